@@ -1,0 +1,13 @@
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace terracast::app {
+
+// Each subcommand registers its options and a callback that runs it.
+void addInfoCommand(CLI::App& app);
+void addRenderCommand(CLI::App& app);
+void addSynthCommand(CLI::App& app);
+void addBenchCommand(CLI::App& app);
+
+}  // namespace terracast::app

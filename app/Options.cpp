@@ -1,0 +1,268 @@
+#include "Options.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <glm/gtc/constants.hpp>
+
+namespace terracast::app {
+
+void warn(const std::string& message) {
+    std::fprintf(stderr, "terracast: warning: %s\n", message.c_str());
+}
+
+std::vector<double> parseNumbers(const std::string& text, const std::string& option) {
+    std::vector<double> values;
+    std::stringstream in(text);
+    for (std::string item; std::getline(in, item, ',');) {
+        std::size_t used = 0;
+        double v = 0;
+        try {
+            v = std::stod(item, &used);
+        } catch (...) {
+            used = 0;
+        }
+        while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
+        if (item.empty() || used != item.size() || !std::isfinite(v))
+            throw UserError{option + " '" + text + "': '" + item + "' is not a finite number"};
+        values.push_back(v);
+    }
+    return values;
+}
+
+void DatasetOptions::add(CLI::App& cmd) {
+    cmd.add_option("files", files,
+                   "DEM files forming one dataset (GeoTIFF, .hgt, .hgt.zip, DTED, VRT, ...)")
+        ->required();
+    cmd.add_option("--cache-dir", cacheDir,
+                   "cache directory (default $XDG_CACHE_HOME/terracast or ~/.cache/terracast)");
+    cmd.add_flag("--no-cache", noCache, "work in memory, write no cache file");
+    cmd.add_option("--tile-size", pyramidTile,
+                   "cells per side of a pyramid level-0 box (power of two)")
+        ->check(CLI::Range(1, 4096));
+}
+
+io::Dataset DatasetOptions::open() const {
+    if (pyramidTile <= 0 || (pyramidTile & (pyramidTile - 1)) != 0)
+        throw UserError{"--tile-size " + std::to_string(pyramidTile) + ": must be a power of two"};
+    io::OpenOptions options;
+    if (!cacheDir.empty()) options.cacheDir = cacheDir;
+    options.useCache = !noCache;
+    options.pyramidTileLog2 = int(std::lround(std::log2(pyramidTile)));
+    options.warn = [](const std::string& m) { warn(m); };
+    auto dataset = io::Dataset::open(files, options);
+    if (!dataset) throw UserError{dataset.error()};
+    return std::move(dataset).value();
+}
+
+void ViewOptions::add(CLI::App& cmd) {
+    cmd.add_option("--camera", camera,
+                   "camera pose LAT,LON,HEIGHT,HEADING,PITCH[,ROLL] (degrees; metres; heading "
+                   "clockwise from north; pitch 0 level, -90 down)");
+    cmd.add_option("--look-at", lookAt,
+                   "orbit focus LAT,LON[,HEIGHT] (height default: the terrain)");
+    cmd.add_option("--range", range, "orbit: distance from the focus in metres");
+    cmd.add_option("--heading", heading, "orbit: heading in degrees clockwise from north");
+    cmd.add_option("--pitch", pitch, "orbit: pitch in degrees (negative looks down)");
+    cmd.add_option("--fov", fovDeg, "vertical field of view in degrees");
+    cmd.add_option("--size", size, "image size WxH");
+    cmd.add_option("--exaggeration", exaggeration, "vertical exaggeration");
+}
+
+std::pair<int, int> ViewOptions::imageSize() const {
+    constexpr int kMaxSide = 16384;
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    std::istringstream in(size);
+    if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> extra))
+        throw UserError{"--size '" + size + "': expected WIDTHxHEIGHT, e.g. 1280x720"};
+    if (w < 1 || h < 1 || w > kMaxSide || h > kMaxSide)
+        throw UserError{"--size '" + size + "': each side must be in 1.." +
+                        std::to_string(kMaxSide)};
+    return {w, h};
+}
+
+namespace {
+
+/// World bounds of the grid's samples (x, y), and the world centre.
+struct Footprint {
+    glm::dvec2 centre;
+    double radius;
+};
+
+Footprint footprintOf(const io::Dataset& dataset, double exaggeration) {
+    const GridFrame frame = dataset.gridFrame(exaggeration);
+    const double w = dataset.heights().width() - 1, h = dataset.heights().height() - 1;
+    const glm::dvec3 c = frame.worldFromGrid({0.5 * w, 0.5 * h, 0.0});
+    double r = 0;
+    for (glm::dvec2 g : {glm::dvec2(0, 0), glm::dvec2(w, 0), glm::dvec2(0, h), glm::dvec2(w, h)}) {
+        const glm::dvec3 p = frame.worldFromGrid({g.x, g.y, 0.0});
+        r = std::max(r, glm::length(glm::dvec2(p.x - c.x, p.y - c.y)));
+    }
+    return {{c.x, c.y}, r};
+}
+
+/// The smallest orbit range at which the dataset's whole bounding box is in view.
+double fittingRange(const io::Dataset& dataset, OrbitPose orbit, double focusHeight,
+                    double exaggeration, double fovDeg, int width, int height) {
+    const GridFrame frame = dataset.gridFrame(exaggeration);
+    const double w = dataset.heights().width() - 1, h = dataset.heights().height() - 1;
+    const io::DatasetInfo& info = dataset.info();
+    std::vector<glm::dvec3> corners;
+    for (double gx : {0.0, w})
+        for (double gy : {0.0, h})
+            for (double gz : {info.minHeight, info.maxHeight})
+                corners.push_back(frame.worldFromGrid({gx, gy, gz}));
+    auto fits = [&](double range) {
+        orbit.rangeMeters = range;
+        const GeodeticPose pose = poseFromOrbit(dataset.geo(), orbit, focusHeight, exaggeration);
+        const Camera cam = cameraFromPose(dataset.geo(), pose, exaggeration, fovDeg, width, height);
+        const double ty = cam.tanHalfFovY(), tx = ty * cam.aspect();
+        for (const glm::dvec3& c : corners) {
+            const glm::dvec3 v = c - cam.position;
+            const double z = glm::dot(v, cam.forward);
+            if (z <= 0.0) return false;
+            if (std::abs(glm::dot(v, cam.right)) > 0.95 * tx * z) return false;
+            if (std::abs(glm::dot(v, cam.up)) > 0.95 * ty * z) return false;
+        }
+        return true;
+    };
+    const double radius = footprintOf(dataset, exaggeration).radius;
+    double lo = 0.01 * radius, hi = 1000.0 * radius;
+    if (!fits(hi)) return 1.5 * radius / std::tan(glm::radians(fovDeg) / 2);
+    for (int k = 0; k < 60; ++k) {
+        const double mid = std::sqrt(lo * hi);
+        (fits(mid) ? hi : lo) = mid;
+    }
+    return hi;
+}
+
+}  // namespace
+
+CameraSpec ViewOptions::spec() const {
+    if (!camera.empty() && !lookAt.empty())
+        throw UserError{"--camera and --look-at are two ways to place the camera: give one"};
+    CameraSpec spec;
+    spec.fovDeg = fovDeg;
+    if (!camera.empty()) {
+        const auto v = parseNumbers(camera, "--camera");
+        if (v.size() != 5 && v.size() != 6)
+            throw UserError{"--camera '" + camera +
+                            "': expected LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]"};
+        spec.pose = GeodeticPose{v[0], v[1], v[2], v[3], v[4], v.size() == 6 ? v[5] : 0.0};
+        return spec;
+    }
+    if (!lookAt.empty() || range) {
+        OrbitPose orbit;
+        orbit.headingDeg = heading;
+        orbit.pitchDeg = pitch;
+        orbit.rangeMeters = range.value_or(0.0);
+        orbit.latDeg = NAN;  // NaN: the dataset's centre
+        orbit.lonDeg = NAN;
+        if (!lookAt.empty()) {
+            const auto v = parseNumbers(lookAt, "--look-at");
+            if (v.size() != 2 && v.size() != 3)
+                throw UserError{"--look-at '" + lookAt + "': expected LAT,LON[,HEIGHT]"};
+            orbit.latDeg = v[0];
+            orbit.lonDeg = v[1];
+            if (v.size() == 3) orbit.heightMeters = v[2];
+        }
+        if (range && !(*range > 0.0)) throw UserError{"--range must be positive"};
+        spec.orbit = orbit;
+        return spec;
+    }
+    if (heading != 0.0 || pitch != -35.0) {
+        OrbitPose orbit;
+        orbit.headingDeg = heading;
+        orbit.pitchDeg = pitch;
+        orbit.rangeMeters = 0.0;
+        orbit.latDeg = orbit.lonDeg = NAN;
+        spec.orbit = orbit;
+    }
+    return spec;
+}
+
+Camera ViewOptions::makeCamera(const io::Dataset& dataset) const {
+    const auto [width, height] = imageSize();
+    return resolveCamera(dataset, spec(), exaggeration, width, height);
+}
+
+Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+                     int width, int height) {
+    const double fovDeg = spec.fovDeg;
+    if (!(fovDeg >= 0.1 && fovDeg <= 170.0))
+        throw UserError{"--fov " + std::to_string(fovDeg) + ": must be in 0.1..170 degrees"};
+    if (!(std::isfinite(exaggeration) && exaggeration > 0.0 && exaggeration <= 1000.0))
+        throw UserError{"--exaggeration must be in (0, 1000]"};
+    const GeoReference& geo = dataset.geo();
+    const io::DatasetInfo& info = dataset.info();
+    const bool geographic = geo.isGeographic();
+    auto checkLatLon = [&](double lat, double lon, const std::string& what) {
+        if (!std::isfinite(lat) || !std::isfinite(lon))
+            throw UserError{what + ": latitude and longitude must be finite numbers"};
+        if (geographic && (lat < -90.0 || lat > 90.0 || lon < -540.0 || lon > 540.0))
+            throw UserError{what + ": latitude must be in -90..90 and longitude in -180..180"};
+    };
+    auto checkAngles = [](double heading, double pitch, double roll) {
+        if (!std::isfinite(heading)) throw UserError{"camera heading must be a finite number"};
+        if (!(pitch >= -90.0 && pitch <= 90.0))
+            throw UserError{"camera pitch " + std::to_string(pitch) + " must be in -90..90"};
+        if (!(roll >= -180.0 && roll <= 180.0)) throw UserError{"camera roll must be in -180..180"};
+    };
+
+    GeodeticPose pose;
+    if (spec.pose) {
+        pose = *spec.pose;
+        checkLatLon(pose.latDeg, pose.lonDeg, "camera");
+        checkAngles(pose.headingDeg, pose.pitchDeg, pose.rollDeg);
+        if (!(std::abs(pose.heightMeters) < 1e7))
+            throw UserError{"camera height " + std::to_string(pose.heightMeters) +
+                            " m is outside any sensible range (|height| < 10,000 km)"};
+    } else {
+        OrbitPose orbit;
+        if (spec.orbit)
+            orbit = *spec.orbit;
+        else
+            orbit.rangeMeters = 0.0;
+        checkAngles(orbit.headingDeg, orbit.pitchDeg, 0.0);
+        if (std::isnan(orbit.latDeg) || !spec.orbit) {
+            // The dataset's centre, at its middle height.
+            const Footprint fp = footprintOf(dataset, exaggeration);
+            const glm::dvec3 llh = geo.lonLatHeightFromWorld({fp.centre.x, fp.centre.y, 0.0});
+            orbit.lonDeg = llh.x;
+            orbit.latDeg = llh.y;
+            if (!orbit.heightMeters) orbit.heightMeters = 0.5 * (info.minHeight + info.maxHeight);
+        }
+        checkLatLon(orbit.latDeg, orbit.lonDeg, "look-at");
+        const double focusHeight = orbit.heightMeters
+                                       ? *orbit.heightMeters
+                                       : dataset.heightAt(orbit.lonDeg, orbit.latDeg)
+                                             .value_or(0.5 * (info.minHeight + info.maxHeight));
+        if (!std::isfinite(focusHeight) || !(std::abs(focusHeight) < 1e7))
+            throw UserError{"look-at height is outside any sensible range"};
+        if (!(orbit.rangeMeters > 0.0))
+            orbit.rangeMeters =
+                fittingRange(dataset, orbit, focusHeight, exaggeration, fovDeg, width, height);
+        if (!(orbit.rangeMeters > 0.0 && orbit.rangeMeters < 1e8))
+            throw UserError{"--range must be in (0, 1e8) metres"};
+        pose = poseFromOrbit(geo, orbit, focusHeight, exaggeration);
+        if (!(std::abs(pose.heightMeters) < 1e7))
+            throw UserError{"camera height is outside any sensible range (|height| < 10,000 km)"};
+    }
+
+    const Camera cam = cameraFromPose(geo, pose, exaggeration, fovDeg, width, height);
+    const Footprint fp = footprintOf(dataset, exaggeration);
+    const double away = glm::length(glm::dvec2(cam.position.x, cam.position.y) - fp.centre);
+    if (!(away <= 100.0 * fp.radius + 1e5))
+        throw UserError{"camera is " + std::to_string(int(away / 1000)) +
+                        " km from the dataset's centre: outside any sensible range"};
+    if (const auto ground = dataset.heightAt(pose.lonDeg, pose.latDeg);
+        ground && pose.heightMeters <= *ground)
+        throw UserError{"camera at " + std::to_string(pose.heightMeters) +
+                        " m is below the terrain (" + std::to_string(*ground) + " m) at lat " +
+                        std::to_string(pose.latDeg) + ", lon " + std::to_string(pose.lonDeg)};
+    return cam;
+}
+
+}  // namespace terracast::app

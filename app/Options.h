@@ -1,0 +1,76 @@
+#pragma once
+// Command-line options shared by the subcommands, and their validation.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include <terracast/core/Camera.h>
+#include <terracast/core/RayCaster.h>
+#include <terracast/io/Dataset.h>
+
+namespace terracast::app {
+
+/// Thrown inside the app (never across a library API) for a user-facing error;
+/// main prints "terracast: error: <message>" and exits 1.
+struct UserError {
+    std::string message;
+};
+
+/// --cache-dir / --no-cache / --tile-size.
+struct DatasetOptions {
+    std::vector<std::string> files;
+    std::string cacheDir;
+    bool noCache = false;
+    int pyramidTile = 1 << kDefaultPyramidTileLog2;
+
+    void add(CLI::App& cmd);
+    /// Opens the dataset or throws UserError with io's message.
+    io::Dataset open() const;
+};
+
+/// Where a camera is, before it meets a dataset: a geodetic pose, an orbit
+/// viewpoint, or neither (the default view of the whole dataset).
+struct CameraSpec {
+    std::optional<GeodeticPose> pose;
+    std::optional<OrbitPose> orbit;  ///< rangeMeters <= 0: fit the dataset
+    double fovDeg = 45;
+};
+
+/// The camera for `spec` on the dataset, validated: finite, sane ranges, inside a
+/// sensible distance of the data, above the terrain. Throws UserError.
+Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+                     int width, int height);
+
+/// Reads a camera path file: a JSON list of cameras (or {"cameras": [...]}) in the
+/// --camera form {"lat", "lon", "height", "heading", "pitch", "roll", "fov"} or the
+/// orbit form {"look_at": {"lat", "lon", "height"?}, "range", "heading", "pitch", "fov"}.
+std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg);
+
+/// --camera / --look-at / --range / --heading / --pitch / --fov / --size / --exaggeration.
+struct ViewOptions {
+    std::string camera;  ///< LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]
+    std::string lookAt;  ///< LAT,LON[,HEIGHT]
+    std::optional<double> range;
+    double heading = 0;
+    double pitch = -35;
+    double fovDeg = 45;
+    std::string size = "1280x720";
+    double exaggeration = 1;
+
+    void add(CLI::App& cmd);
+    /// Width and height from --size, validated.
+    std::pair<int, int> imageSize() const;
+    /// The camera these options describe.
+    CameraSpec spec() const;
+    /// The camera for the dataset, validated (see resolveCamera).
+    Camera makeCamera(const io::Dataset& dataset) const;
+};
+
+/// Comma-separated numbers ("45.9,6.8,4000"), throws UserError naming the option.
+std::vector<double> parseNumbers(const std::string& text, const std::string& option);
+void warn(const std::string& message);
+
+}  // namespace terracast::app

@@ -1,0 +1,209 @@
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include <terracast/core/Renderer.h>
+#include <terracast/io/ImageOutput.h>
+
+#include "Commands.h"
+#include "FrameLoop.h"
+#include "Options.h"
+
+namespace terracast::app {
+
+namespace {
+
+struct RenderOptions {
+    DatasetOptions dataset;
+    ViewOptions view;
+    std::string output;
+    std::string depth;
+    std::string traversal = "raster+pyramid";
+    std::string boxes = "auto";
+    std::string path;
+    std::string colorRamp;
+    double sunAzimuth = 315;
+    double sunAltitude = 45;
+    bool shadows = false;
+    bool stats = false;
+};
+
+ColorRamp loadRamp(const std::string& path, double minHeight, double maxHeight) {
+    std::ifstream in(path);
+    if (!in) throw UserError{path + ": cannot read colour ramp"};
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string error;
+    auto ramp = ColorRamp::parse(text.str(), minHeight, maxHeight, error);
+    if (!ramp) throw UserError{path + ": " + error};
+    return *ramp;
+}
+
+std::string poseString(const GeodeticPose& p) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%.8f,%.8f,%.3f,%.4f,%.4f,%.4f", p.latDeg, p.lonDeg,
+                  p.heightMeters, p.headingDeg, p.pitchDeg, p.rollDeg);
+    return buf;
+}
+
+/// "frame_%04d.png" with index k; the pattern must hold exactly one integer field.
+std::string framePath(const std::string& pattern, std::size_t k) {
+    char buf[4096];
+    std::snprintf(buf, sizeof buf, pattern.c_str(), int(k));
+    return buf;
+}
+
+void checkFramePattern(const std::string& pattern) {
+    const auto p = pattern.find('%');
+    const bool ok = p != std::string::npos && pattern.find('%', p + 1) == std::string::npos &&
+                    pattern.find_first_of("d", p) != std::string::npos &&
+                    pattern.find_first_not_of("0123456789", p + 1) == pattern.find('d', p);
+    if (!ok)
+        throw UserError{
+            "-o '" + pattern +
+            "': with --path the output needs one frame number field, e.g. frame_%04d.png"};
+}
+
+ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
+                          const Camera& camera) {
+    const io::DatasetInfo& info = dataset.info();
+    ShadingOptions shading;
+    shading.minHeight = info.minHeight;
+    shading.maxHeight = info.maxHeight;
+    if (!o.colorRamp.empty()) shading.ramp = loadRamp(o.colorRamp, info.minHeight, info.maxHeight);
+    shading.sunAzimuthDeg = o.sunAzimuth;
+    shading.sunAltitudeDeg = o.sunAltitude;
+    shading.shadows = o.shadows;
+    const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
+    const LocalAxes axes =
+        localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
+    shading.north = axes.north;
+    shading.east = axes.east;
+    return shading;
+}
+
+void printFrameStats(std::size_t k, const FrameStats& s, double shadeMs) {
+    std::fprintf(
+        stderr,
+        "frame %zu: gpu %.2f ms, readback %.2f ms, wait %.2f ms, cast %.2f ms, shade+write "
+        "%.2f ms, frame %.2f ms; boxes %zu, sky skipped %.1f %%, cells/ray %.2f, "
+        "nodes/ray %.2f\n",
+        k, s.gpuMs, s.readbackMs, s.waitMs, s.castMs, shadeMs, s.frameMs, s.boxes,
+        100.0 * s.skyFraction(), s.cellsPerRay(),
+        s.cast.traversal.rays
+            ? double(s.cast.traversal.nodesVisited) / double(s.cast.traversal.rays)
+            : 0.0);
+}
+
+void run(const RenderOptions& o) {
+    const Mode mode = parseMode(o.traversal);
+    const BoxChoice boxes = parseBoxes(o.boxes);
+    if (!(o.sunAltitude >= 0.0 && o.sunAltitude <= 90.0))
+        throw UserError{"--sun-altitude must be in 0..90 degrees"};
+    if (!o.path.empty()) checkFramePattern(o.output);
+    const std::string firstOutput = o.path.empty() ? o.output : framePath(o.output, 0);
+    if (auto ok = io::checkImagePath(firstOutput); !ok) throw UserError{ok.error()};
+    if (!o.depth.empty()) {
+        if (!o.path.empty())
+            throw UserError{"--depth writes one view; it does not combine with --path"};
+        if (auto ok = io::checkImagePath(o.depth); !ok) throw UserError{ok.error()};
+    }
+
+    const io::Dataset dataset = o.dataset.open();
+    const io::DatasetInfo& info = dataset.info();
+    const auto [width, height] = o.view.imageSize();
+    std::vector<Camera> cameras;
+    if (o.path.empty()) {
+        cameras.push_back(o.view.makeCamera(dataset));
+    } else {
+        const auto specs = readCameraPath(o.path, o.view.fovDeg);
+        for (std::size_t k = 0; k < specs.size(); ++k) {
+            try {
+                cameras.push_back(
+                    resolveCamera(dataset, specs[k], o.view.exaggeration, width, height));
+            } catch (const UserError& e) {
+                throw UserError{o.path + ": camera " + std::to_string(k) + ": " + e.message};
+            }
+        }
+    }
+    const Terrain terrain = dataset.terrain(o.view.exaggeration);
+    FrameLoop loop(terrain, mode, boxes);
+    if (o.stats && !loop.gpuSummary().empty())
+        std::fprintf(stderr, "gpu: %s\n", loop.gpuSummary().c_str());
+
+    double sumGpu = 0, sumCast = 0, sumFrame = 0;
+    const auto wallStart = std::chrono::steady_clock::now();
+    loop.run(cameras, [&](std::size_t k, const Camera& camera, const HitBuffer& hits,
+                          const FrameStats& stats) {
+        const auto shadeStart = std::chrono::steady_clock::now();
+        const RgbImage image = shadeFrame(terrain, camera, hits, shadingFor(o, dataset, camera));
+        const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
+        const std::map<std::string, std::string> metadata{
+            {"ImageDescription", "terracast render of " + info.sources.front()},
+            {"terracast:camera", poseString(pose)},
+            {"terracast:fov", std::to_string(camera.fovYDeg)},
+            {"terracast:traversal", toString(loop.mode())}};
+        const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
+        if (auto ok = io::writeRgbImage(out, image, metadata); !ok) throw UserError{ok.error()};
+        if (!o.depth.empty())
+            if (auto ok =
+                    io::writeFloatImage(o.depth, hits.width, hits.height, hits.distance(), "Z");
+                !ok)
+                throw UserError{ok.error()};
+        const double shadeMs =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - shadeStart)
+                .count();
+        sumGpu += stats.gpuMs;
+        sumCast += stats.castMs;
+        sumFrame += stats.frameMs + shadeMs;
+        if (o.stats) {
+            if (k == 0)
+                std::fprintf(stderr, "camera %s fov %.2f size %dx%d traversal %s, prepare %.3f s\n",
+                             poseString(pose).c_str(), camera.fovYDeg, camera.width, camera.height,
+                             toString(loop.mode()), info.prepareSeconds);
+            printFrameStats(k, stats, shadeMs);
+        }
+        std::printf("%s\n", out.c_str());
+    });
+    if (o.stats && cameras.size() > 1) {
+        const double wall =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart)
+                .count();
+        const double n = double(cameras.size());
+        std::fprintf(stderr,
+                     "%zu frames in %.1f ms: %.2f ms/frame; mean gpu %.2f ms, mean cast %.2f ms "
+                     "(sum %.2f, max %.2f)\n",
+                     cameras.size(), wall, wall / n, sumGpu / n, sumCast / n,
+                     (sumGpu + sumCast) / n, std::max(sumGpu, sumCast) / n);
+    }
+}
+
+}  // namespace
+
+void addRenderCommand(CLI::App& app) {
+    auto* cmd = app.add_subcommand("render", "ray cast a view of the dataset to an image");
+    auto o = std::make_shared<RenderOptions>();
+    o->dataset.add(*cmd);
+    o->view.add(*cmd);
+    cmd->add_option("-o,--output", o->output, "image file (.png, .jpg, .tif, .exr)")->required();
+    cmd->add_option("--depth", o->depth,
+                    "also write the ray distance per pixel (e.g. depth.exr; sky = +inf)");
+    cmd->add_option("--traversal", o->traversal,
+                    "grid | pyramid | raster | raster+pyramid (raster: GPU start points)")
+        ->capture_default_str();
+    cmd->add_option("--boxes", o->boxes, "GPU pass: pyramid level of the boxes, or auto")
+        ->capture_default_str();
+    cmd->add_option("--path", o->path, "camera path JSON: render every camera (-o frame_%04d.png)");
+    cmd->add_option("--color-ramp", o->colorRamp, "gdaldem color-relief text file");
+    cmd->add_option("--sun-azimuth", o->sunAzimuth, "degrees clockwise from north")
+        ->capture_default_str();
+    cmd->add_option("--sun-altitude", o->sunAltitude, "degrees above the horizon")
+        ->capture_default_str();
+    cmd->add_flag("--shadows", o->shadows, "cast shadows (secondary rays)");
+    cmd->add_flag("--stats", o->stats, "print timings and traversal counters");
+    cmd->callback([o] { run(*o); });
+}
+
+}  // namespace terracast::app

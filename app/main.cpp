@@ -1,0 +1,29 @@
+// terracast: GIS terrain visualization by GPU-assisted CPU ray casting.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "Commands.h"
+#include "Options.h"
+
+int main(int argc, char** argv) {
+    CLI::App app{"terracast: explore real elevation data with an exact terrain ray caster"};
+    app.require_subcommand(1);
+    terracast::app::addInfoCommand(app);
+    terracast::app::addRenderCommand(app);
+    terracast::app::addSynthCommand(app);
+    terracast::app::addBenchCommand(app);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    } catch (const terracast::app::UserError& e) {
+        std::fprintf(stderr, "terracast: error: %s\n", e.message.c_str());
+        return 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "terracast: error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,13 @@
+# terracast_core: height field, pyramid, camera, ray caster, shading.
+# No GDAL, no GL, no files: testable anywhere.
+add_library(terracast_core STATIC
+  src/HeightField.cpp
+  src/MinMaxPyramid.cpp
+  src/Camera.cpp
+  src/RayCaster.cpp
+  src/Renderer.cpp
+  src/Shading.cpp
+)
+target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)
+terracast_configure_target(terracast_core)

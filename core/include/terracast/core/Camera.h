@@ -1,0 +1,83 @@
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include <terracast/core/GeoReference.h>
+
+namespace terracast {
+
+/// A ray in the world frame: origin in metres, unit direction; distances t in metres.
+struct WorldRay {
+    glm::dvec3 origin;
+    glm::dvec3 dir;
+};
+
+/// A pinhole camera in the world frame (exaggerated z), the one both the CPU ray
+/// caster and the GPU box pass use.
+///
+/// Pixel (x, y) has its origin at the top-left; its primary ray passes through the
+/// pixel centre (x + ½, y + ½). The field of view is vertical.
+struct Camera {
+    glm::dvec3 position{0.0};  ///< world metres
+    glm::dvec3 forward{0.0, 1.0, 0.0};
+    glm::dvec3 right{1.0, 0.0, 0.0};
+    glm::dvec3 up{0.0, 0.0, 1.0};
+    double fovYDeg = 45.0;
+    int width = 1280;
+    int height = 720;
+
+    double tanHalfFovY() const;
+    double aspect() const { return double(width) / double(height); }
+    /// Unnormalised direction through image-plane point (px, py) in pixels.
+    glm::dvec3 dirThrough(double px, double py) const;
+    /// The primary ray of pixel (x, y), through its centre; unit direction.
+    WorldRay primaryRay(int x, int y) const;
+};
+
+/// A geodetic camera pose (DESIGN.md): position and orientation.
+struct GeodeticPose {
+    double latDeg = 0;
+    double lonDeg = 0;
+    double heightMeters = 0;  ///< in the DEM's height reference, not exaggerated
+    double headingDeg = 0;    ///< clockwise from true north
+    double pitchDeg = 0;      ///< 0 level, -90 straight down
+    double rollDeg = 0;       ///< clockwise as seen from behind the camera
+};
+
+/// An orbit viewpoint (as in Cesium / osgEarth): looking at a focus point from
+/// `rangeMeters` away, with the given heading and pitch (pitch < 0 looks down).
+struct OrbitPose {
+    double latDeg = 0;
+    double lonDeg = 0;
+    std::optional<double> heightMeters;  ///< focus height; default: the terrain there
+    double rangeMeters = 1000;
+    double headingDeg = 0;
+    double pitchDeg = -35;
+};
+
+/// True north and east as unit world directions at a world position, from the
+/// GeoReference (this is where grid convergence is corrected).
+struct LocalAxes {
+    glm::dvec3 north;
+    glm::dvec3 east;
+};
+LocalAxes localAxesAt(const GeoReference& geo, glm::dvec3 lonLatHeight);
+
+/// World direction for a heading/pitch at a place (unit vector).
+glm::dvec3 directionFromHeadingPitch(const LocalAxes& axes, double headingDeg, double pitchDeg);
+
+/// Builds the camera for a geodetic pose. `exaggeration` scales world z.
+Camera cameraFromPose(const GeoReference& geo, const GeodeticPose& pose, double exaggeration,
+                      double fovYDeg, int width, int height);
+
+/// Converts an orbit viewpoint (focus height resolved) to a geodetic pose.
+GeodeticPose poseFromOrbit(const GeoReference& geo, const OrbitPose& orbit,
+                           double focusHeightMeters, double exaggeration);
+
+/// The geodetic pose of a camera (inverse of cameraFromPose, up to float rounding).
+GeodeticPose poseFromCamera(const GeoReference& geo, const Camera& camera, double exaggeration);
+
+}  // namespace terracast

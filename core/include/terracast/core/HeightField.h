@@ -1,0 +1,82 @@
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace terracast {
+
+/// Read-only view of a regular grid of height samples, stored in square tiles of
+/// kTileSize × kTileSize samples (row-major tiles, row-major samples in a tile) so
+/// that a ray's neighbourhood is a few pages, not a few rows of a huge raster.
+///
+/// Sample (i, j) is column i, row j of the source raster (row 0 at the top), in the
+/// DEM's height unit before vertical exaggeration. NaN marks nodata. The view does
+/// not own its memory: it points into a memory-mapped cache or a HeightGrid.
+class HeightField {
+  public:
+    static constexpr int kTileLog2 = 5;
+    static constexpr int kTileSize = 1 << kTileLog2;
+    static constexpr int kTileMask = kTileSize - 1;
+
+    HeightField() = default;
+    /// @attention `tiledSamples` must hold tiledSampleCount(width, height) floats.
+    HeightField(int width, int height, const float* tiledSamples)
+        : _width(width), _height(height), _tilesX(tilesAcross(width)), _samples(tiledSamples) {}
+
+    int width() const { return _width; }
+    int height() const { return _height; }
+    /// Cells are the squares between samples: (width-1) × (height-1).
+    int cellsX() const { return _width - 1; }
+    int cellsY() const { return _height - 1; }
+
+    /// Sample (i, j); NaN for nodata. @attention 0 <= i < width, 0 <= j < height.
+    float at(int i, int j) const { return _samples[tiledIndex(i, j, _tilesX)]; }
+    const float* data() const { return _samples; }
+
+    static int tilesAcross(int samples) { return (samples + kTileMask) >> kTileLog2; }
+    /// Number of floats in the tiled layout (edge tiles are padded with NaN).
+    static std::size_t tiledSampleCount(int width, int height) {
+        return std::size_t(tilesAcross(width)) * std::size_t(tilesAcross(height)) * kTileSize *
+               kTileSize;
+    }
+    static std::size_t tiledIndex(int i, int j, int tilesX) {
+        const std::size_t tile =
+            std::size_t(j >> kTileLog2) * std::size_t(tilesX) + std::size_t(i >> kTileLog2);
+        return (tile << (2 * kTileLog2)) + std::size_t((j & kTileMask) << kTileLog2) +
+               std::size_t(i & kTileMask);
+    }
+
+  private:
+    int _width = 0;
+    int _height = 0;
+    int _tilesX = 0;
+    const float* _samples = nullptr;
+};
+
+/// A height field that owns its samples in memory (tests, --no-cache).
+class HeightGrid {
+  public:
+    HeightGrid() = default;
+    /// All samples start as nodata (NaN).
+    HeightGrid(int width, int height);
+    /// From row-major samples (row 0 first), e.g. as read from a raster.
+    static HeightGrid fromRows(int width, int height, std::span<const float> rowMajor);
+
+    void set(int i, int j, float h) {
+        _samples[HeightField::tiledIndex(i, j, HeightField::tilesAcross(_width))] = h;
+    }
+    HeightField view() const { return HeightField(_width, _height, _samples.data()); }
+    int width() const { return _width; }
+    int height() const { return _height; }
+    std::span<const float> tiledSamples() const { return _samples; }
+
+  private:
+    int _width = 0;
+    int _height = 0;
+    std::vector<float> _samples;
+};
+
+}  // namespace terracast

@@ -1,0 +1,73 @@
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include <glm/glm.hpp>
+
+#include <terracast/core/Camera.h>
+#include <terracast/core/Terrain.h>
+
+namespace terracast {
+
+/// How a ray walks the height field from its start point.
+enum class Traversal {
+    Grid,     ///< 2-D DDA over cells (Amanatides & Woo 1987)
+    Pyramid,  ///< maximum-mipmap walk over the min/max pyramid (Tevs, Ihrke & Seidel 2008)
+};
+
+/// A ray in grid space (see GridFrame): t is the world distance in metres.
+struct GridRay {
+    glm::vec3 origin{0.0f};
+    glm::vec3 dir{0.0f};
+};
+GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray);
+
+/// The first hit of a ray with the terrain surface (DESIGN.md: two triangles per
+/// cell along the diagonal from sample (i, j) to (i+1, j+1)).
+struct Hit {
+    float t = std::numeric_limits<float>::infinity();  ///< world metres along the ray
+    int i = -1;                                        ///< cell column
+    int j = -1;                                        ///< cell row
+    int triangle = -1;  ///< 0: u >= v half (samples 00,10,11); 1: u < v half (00,11,01)
+    bool valid() const { return triangle >= 0; }
+};
+
+/// Work counters of a traversal, summed over rays.
+struct TraversalStats {
+    std::uint64_t rays = 0;
+    std::uint64_t cellsTested = 0;   ///< cells whose triangles were intersected
+    std::uint64_t cellsVisited = 0;  ///< cells stepped through (tested or z-rejected)
+    std::uint64_t nodesVisited = 0;  ///< pyramid boxes examined
+    std::uint64_t nodesSkipped = 0;  ///< pyramid boxes the ray passed above or below
+    TraversalStats& operator+=(const TraversalStats& o) {
+        rays += o.rays;
+        cellsTested += o.cellsTested;
+        cellsVisited += o.cellsVisited;
+        nodesVisited += o.nodesVisited;
+        nodesSkipped += o.nodesSkipped;
+        return *this;
+    }
+};
+
+/// Intersects the ray with the two triangles of cell (i, j); hits with t < 0 and
+/// cells with a nodata corner are ignored. A pure function of (ray, cell): every
+/// traversal mode calls it, which is what makes their hits identical.
+Hit intersectCell(const HeightField& heights, const GridRay& ray, int i, int j);
+
+/// First hit along the ray at or after world distance `tStart` (>= 0), walking with
+/// `traversal`. Rays are clipped to the grid's bounds first. Every mode visits the
+/// same sequence of cells (it only skips cells whose bounds exclude a hit), so
+/// every mode returns the same Hit for a ray whose true first hit is >= tStart.
+/// `startLevel` is the pyramid level the walk starts at (-1: the top); a ray that
+/// starts on a box of the GPU pass is already near the surface and starts at 0.
+Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart,
+            TraversalStats& stats, int startLevel = -1);
+
+/// Reference: the nearest hit over every triangle of the grid (O(cells); tests only).
+Hit castBruteForce(const HeightField& heights, const GridRay& ray);
+
+/// The world position of a hit on `ray` (grid space).
+glm::dvec3 hitPointGrid(const GridRay& ray, const Hit& hit);
+
+}  // namespace terracast

@@ -1,0 +1,57 @@
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <terracast/core/Camera.h>
+#include <terracast/core/RayCaster.h>
+#include <terracast/core/Shading.h>
+
+namespace terracast {
+
+/// Per-pixel results of casting a frame's primary rays.
+struct HitBuffer {
+    int width = 0;
+    int height = 0;
+    std::vector<Hit> hits;                ///< row-major, row 0 at the top
+    std::vector<float> distance() const;  ///< t per pixel, +inf for sky
+};
+
+/// Options for casting primary rays.
+struct CastOptions {
+    Traversal traversal = Traversal::Pyramid;
+    /// Optional per-pixel start distances (world metres along the unit primary ray,
+    /// row-major, width × height), e.g. from the GPU box pass. Must never exceed the
+    /// true first hit; +inf means no box covers the pixel: sky, no CPU work.
+    std::span<const float> startDistance;
+    /// Pyramid level a walk from a start distance begins at (see castRay).
+    int startLevel = 0;
+    int tileSize = 16;  ///< screen tile edge in pixels, scheduled dynamically
+};
+
+/// Counters and time of one frame's cast.
+struct CastStats {
+    TraversalStats traversal;
+    std::uint64_t skyPixelsSkipped = 0;  ///< pixels the start buffer marked as sky
+    std::uint64_t raysStartedFromBuffer = 0;
+    double castMs = 0;
+};
+
+/// Casts every primary ray of `camera` over all cores (screen tiles, TBB).
+HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
+                    CastStats* stats = nullptr);
+
+/// An 8-bit RGB image, row-major, row 0 at the top.
+struct RgbImage {
+    int width = 0;
+    int height = 0;
+    std::vector<std::uint8_t> rgb;
+};
+
+/// Shades a cast frame: tint, hillshade, optional cast shadows (secondary rays via
+/// the pyramid walk), sky gradient.
+RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
+                    const ShadingOptions& options);
+
+}  // namespace terracast

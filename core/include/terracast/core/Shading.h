@@ -1,0 +1,49 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace terracast {
+
+/// A colour ramp over elevation, as in gdaldem color-relief: entries sorted by
+/// height, colours linearly interpolated, clamped at the ends.
+class ColorRamp {
+  public:
+    struct Entry {
+        double height;   ///< DEM unit; for percent entries resolved against the range
+        glm::vec4 rgba;  ///< 0..1
+    };
+    /// The built-in hypsometric tint, stretched over [minHeight, maxHeight].
+    static ColorRamp hypsometric(double minHeight, double maxHeight);
+    /// Parses gdaldem color-relief text ("elevation R G B [A]" per line, "nv" for
+    /// nodata, "N%" for percent of [minHeight, maxHeight], '#' comments, names
+    /// white/black/red/green/blue/yellow/cyan/magenta/gray). On error returns
+    /// nullopt and sets `error` to a message naming the line.
+    static std::optional<ColorRamp> parse(std::string_view text, double minHeight, double maxHeight,
+                                          std::string& error);
+
+    glm::vec3 colorAt(double height) const;
+    const std::vector<Entry>& entries() const { return _entries; }
+
+  private:
+    std::vector<Entry> _entries;
+};
+
+/// How hits become colours.
+struct ShadingOptions {
+    std::optional<ColorRamp> ramp;  ///< default: hypsometric over the DEM's range
+    double sunAzimuthDeg = 315;     ///< clockwise from north, as gdaldem
+    double sunAltitudeDeg = 45;
+    bool shadows = false;
+    /// True north and east in the world frame (see localAxesAt), for the sun.
+    glm::dvec3 north{0.0, 1.0, 0.0};
+    glm::dvec3 east{1.0, 0.0, 0.0};
+    double minHeight = 0;
+    double maxHeight = 1;
+};
+
+}  // namespace terracast

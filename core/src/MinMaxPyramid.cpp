@@ -1,0 +1,89 @@
+#include <terracast/core/MinMaxPyramid.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+
+#include <terracast/core/Check.h>
+
+namespace terracast {
+
+namespace {
+constexpr MinMax kEmpty{std::numeric_limits<float>::infinity(),
+                        -std::numeric_limits<float>::infinity()};
+
+MinMax merge(MinMax a, MinMax b) { return {std::min(a.min, b.min), std::max(a.max, b.max)}; }
+}  // namespace
+
+PyramidLayout PyramidLayout::make(int width, int height, int tileLog2) {
+    TERRACAST_CHECK_GE(width, 2);
+    TERRACAST_CHECK_GE(height, 2);
+    TERRACAST_CHECK(tileLog2 >= 0 && tileLog2 <= 12);
+    PyramidLayout layout;
+    layout.tileLog2 = tileLog2;
+    const int tile = 1 << tileLog2;
+    int nx = (width - 1 + tile - 1) / tile;
+    int ny = (height - 1 + tile - 1) / tile;
+    std::size_t offset = 0;
+    for (;;) {
+        layout.levels.push_back({nx, ny, offset});
+        offset += std::size_t(nx) * std::size_t(ny);
+        if (nx == 1 && ny == 1) break;
+        nx = (nx + 1) / 2;
+        ny = (ny + 1) / 2;
+    }
+    layout.nodeCount = offset;
+    return layout;
+}
+
+std::vector<MinMax> buildPyramidNodes(const HeightField& heights, const PyramidLayout& layout) {
+    std::vector<MinMax> nodes(layout.nodeCount, kEmpty);
+    const int tile = 1 << layout.tileLog2;
+    const auto& level0 = layout.levels.front();
+
+    // Level 0: each box bounds the samples its cells touch, i.e. samples
+    // [x·T, x·T + T] inclusive (the border row/column is shared with the neighbour).
+    tbb::parallel_for(0, level0.nodesY, [&](int y) {
+        const int j0 = y * tile;
+        const int j1 = std::min(j0 + tile, heights.height() - 1);
+        for (int x = 0; x < level0.nodesX; ++x) {
+            const int i0 = x * tile;
+            const int i1 = std::min(i0 + tile, heights.width() - 1);
+            MinMax box = kEmpty;
+            for (int j = j0; j <= j1; ++j)
+                for (int i = i0; i <= i1; ++i) {
+                    const float h = heights.at(i, j);
+                    if (std::isnan(h)) continue;
+                    box.min = std::min(box.min, h);
+                    box.max = std::max(box.max, h);
+                }
+            nodes[level0.offset + std::size_t(y) * std::size_t(level0.nodesX) + std::size_t(x)] =
+                box;
+        }
+    });
+
+    for (std::size_t k = 1; k < layout.levels.size(); ++k) {
+        const auto& fine = layout.levels[k - 1];
+        const auto& coarse = layout.levels[k];
+        tbb::parallel_for(0, coarse.nodesY, [&](int y) {
+            for (int x = 0; x < coarse.nodesX; ++x) {
+                MinMax box = kEmpty;
+                for (int dy = 0; dy < 2; ++dy)
+                    for (int dx = 0; dx < 2; ++dx) {
+                        const int fx = 2 * x + dx, fy = 2 * y + dy;
+                        if (fx >= fine.nodesX || fy >= fine.nodesY) continue;
+                        box = merge(box,
+                                    nodes[fine.offset + std::size_t(fy) * std::size_t(fine.nodesX) +
+                                          std::size_t(fx)]);
+                    }
+                nodes[coarse.offset + std::size_t(y) * std::size_t(coarse.nodesX) +
+                      std::size_t(x)] = box;
+            }
+        });
+    }
+    return nodes;
+}
+
+}  // namespace terracast

@@ -1,0 +1,293 @@
+// Exact ray casting of the two-triangles-per-cell height field surface.
+//
+// Traversals: the 2-D DDA of Amanatides & Woo, "A Fast Voxel Traversal Algorithm
+// for Ray Tracing" (Eurographics 1987), and the maximum-mipmap walk of Tevs, Ihrke
+// & Seidel, "Maximum Mipmaps for Fast, Accurate, and Scalable Dynamic Height Field
+// Rendering" (I3D 2008), here over a min/max pyramid whose leaves are tiles of
+// cells. Start distances from the GPU (Balciunas, Dulley & Zuffo, "GPU-Assisted Ray
+// Casting of Large Scenes", RT 2006) enter as tStart.
+//
+// Exactness across modes: every mode walks the same cell sequence. The cell
+// holding the ray at distance t is defined by the grid-line crossing distances
+// tx(k) = (k - ox) / dx and ty(k) (a cell is entered when its entry line's
+// crossing is <= t; simultaneous crossings step diagonally). The DDA steps by
+// exactly those crossings, and a walk that jumps (a pyramid skip, a GPU start)
+// re-derives its cell from the same crossings, so it lands on a cell of the same
+// sequence. Cells are only skipped when conservative bounds exclude a hit, and
+// the hit test is a pure function of (ray, cell): the first hit is the same.
+
+#include <terracast/core/RayCaster.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include <terracast/core/Check.h>
+
+namespace terracast {
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+// Tolerance of the in-triangle test, in cell units: closes cracks between
+// neighbouring triangles that float rounding would otherwise open.
+constexpr double kEdgeTolerance = 1e-6;
+
+/// The crossings of one axis: distance at which the ray crosses grid line k.
+struct Axis {
+    float origin;
+    float invDir;  // 1 / dir, ±inf for dir == 0
+    int step;      // +1, -1 or 0
+    int cells;     // cell count along this axis
+
+    float crossing(int line) const { return (float(line) - origin) * invDir; }
+    /// Distance at which the ray leaves cell c along this axis (+inf if never).
+    float exitOf(int c) const {
+        if (step > 0) return crossing(c + 1);
+        if (step < 0) return crossing(c);
+        return kInf;
+    }
+    /// The cell holding the ray at distance t, consistent with exitOf.
+    int cellAt(float t, float position) const {
+        int c = int(std::floor(position));
+        if (step == 0) return c;
+        c = std::clamp(c, -1, cells);
+        if (step > 0) {
+            while (c < cells && crossing(c + 1) <= t) ++c;
+            while (c > -1 && crossing(c) > t) --c;
+        } else {
+            while (c > -1 && crossing(c) <= t) --c;
+            while (c < cells && crossing(c + 1) > t) ++c;
+        }
+        return c;
+    }
+};
+
+Axis makeAxis(float origin, float dir, int cells) {
+    Axis a;
+    a.origin = origin;
+    a.cells = cells;
+    if (dir > 0) {
+        a.step = 1;
+        a.invDir = 1.0f / dir;
+    } else if (dir < 0) {
+        a.step = -1;
+        a.invDir = 1.0f / dir;
+    } else {
+        a.step = 0;
+        a.invDir = kInf;
+    }
+    return a;
+}
+
+/// Everything a walk needs about one ray, computed once.
+struct RayState {
+    GridRay ray;
+    Axis ax, ay;
+    float tEnter = 0, tExit = -1;
+    float epsZ = 0;  // slack of the "ray above/below the box" tests, grid z units
+
+    float zAt(float t) const { return ray.origin.z + t * ray.dir.z; }
+    /// True when the ray over [t0, t1] may touch heights in [lo, hi].
+    bool mayTouch(float t0, float t1, float lo, float hi) const {
+        const float za = zAt(t0), zb = zAt(t1);
+        return std::min(za, zb) <= hi + epsZ && std::max(za, zb) >= lo - epsZ;
+    }
+};
+
+/// Clips the ray to the grid's box and the height range; false when it misses.
+bool setup(const Terrain& terrain, const GridRay& ray, float tStart, RayState& s) {
+    const HeightField& hf = terrain.heights;
+    const MinMax root = terrain.pyramid.root();
+    if (root.empty()) return false;
+    s.ray = ray;
+    s.ax = makeAxis(ray.origin.x, ray.dir.x, hf.cellsX());
+    s.ay = makeAxis(ray.origin.y, ray.dir.y, hf.cellsY());
+    float t0 = std::max(tStart, 0.0f), t1 = kInf;
+    auto clipAxis = [&](const Axis& a) {
+        if (a.step == 0) {
+            if (!(a.origin >= 0.0f && a.origin <= float(a.cells))) t1 = -1.0f;
+            return;
+        }
+        const float ta = a.crossing(a.step > 0 ? 0 : a.cells);
+        const float tb = a.crossing(a.step > 0 ? a.cells : 0);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    };
+    clipAxis(s.ax);
+    clipAxis(s.ay);
+    // The height range: a hit lies between the lowest and highest sample.
+    const float maxAbs = std::max(std::abs(root.min), std::abs(root.max));
+    const float zSlack = 1e-3f + 4e-6f * maxAbs;
+    const float lo = root.min - zSlack, hi = root.max + zSlack;
+    if (ray.dir.z == 0.0f) {
+        if (!(ray.origin.z >= lo && ray.origin.z <= hi)) return false;
+    } else {
+        const float inv = 1.0f / ray.dir.z;
+        const float ta = (lo - ray.origin.z) * inv, tb = (hi - ray.origin.z) * inv;
+        t0 = std::max(t0, std::min(ta, tb));
+        t1 = std::min(t1, std::max(ta, tb));
+    }
+    if (!(t0 <= t1) || !std::isfinite(t1)) return false;
+    s.tEnter = t0;
+    s.tExit = t1;
+    // The box tests compare the ray's height at cell or box boundaries with the box;
+    // allow for rounding of heights and of distances (relative 4e-6 of the far end).
+    s.epsZ = zSlack + std::abs(ray.dir.z) * 4e-6f * (1.0f + t1);
+    return true;
+}
+
+bool hasHole(float a, float b, float c, float d) {
+    return std::isnan(a) || std::isnan(b) || std::isnan(c) || std::isnan(d);
+}
+
+/// Walks cells from (i, j) at distance t until a hit, the end of the ray, or the
+/// cell leaves [iLo, iHi) × [jLo, jHi). Updates i, j, t to where it stopped.
+Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t, int iLo, int iHi,
+              int jLo, int jHi, TraversalStats& stats) {
+    while (i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit) {
+        const float nx = s.ax.exitOf(i), ny = s.ay.exitOf(j);
+        const float tNext = std::min(nx, ny);
+        ++stats.cellsVisited;
+        const float h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
+        const float h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+        if (!hasHole(h00, h10, h01, h11)) {
+            const float lo = std::min(std::min(h00, h10), std::min(h01, h11));
+            const float hi = std::max(std::max(h00, h10), std::max(h01, h11));
+            if (s.mayTouch(t, std::min(tNext, s.tExit), lo, hi)) {
+                ++stats.cellsTested;
+                const Hit hit = intersectCell(hf, s.ray, i, j);
+                if (hit.valid()) return hit;
+            }
+        }
+        if (!(tNext < kInf)) {  // a vertical ray never leaves its cell
+            t = kInf;
+            break;
+        }
+        if (nx == tNext) i += s.ax.step;
+        if (ny == tNext) j += s.ay.step;
+        t = tNext;
+    }
+    return {};
+}
+
+Hit walkGrid(const Terrain& terrain, const RayState& s, TraversalStats& stats) {
+    const HeightField& hf = terrain.heights;
+    float t = s.tEnter;
+    const glm::vec3 p = s.ray.origin + t * s.ray.dir;
+    int i = std::clamp(s.ax.cellAt(t, p.x), 0, hf.cellsX() - 1);
+    int j = std::clamp(s.ay.cellAt(t, p.y), 0, hf.cellsY() - 1);
+    return walkCells(hf, s, i, j, t, 0, hf.cellsX(), 0, hf.cellsY(), stats);
+}
+
+Hit walkPyramid(const Terrain& terrain, const RayState& s, int startLevel, TraversalStats& stats) {
+    const HeightField& hf = terrain.heights;
+    const MinMaxPyramid& pyr = terrain.pyramid;
+    const int top = pyr.topLevel();
+    const int cellsX = hf.cellsX(), cellsY = hf.cellsY();
+    float t = s.tEnter;
+    glm::vec3 p = s.ray.origin + t * s.ray.dir;
+    int i = std::clamp(s.ax.cellAt(t, p.x), 0, cellsX - 1);
+    int j = std::clamp(s.ay.cellAt(t, p.y), 0, cellsY - 1);
+    int level = startLevel < 0 ? top : std::min(startLevel, top);
+    while (i >= 0 && i < cellsX && j >= 0 && j < cellsY && t <= s.tExit) {
+        const int shift = pyr.layout().cellLog2(level);
+        const int nx = i >> shift, ny = j >> shift;
+        const MinMax& box = pyr.node(level, nx, ny);
+        ++stats.nodesVisited;
+        // Box bounds in cells; the ray leaves the box at the first crossing of them.
+        const int bx0 = nx << shift, by0 = ny << shift;
+        const int bx1 = std::min(bx0 + (1 << shift), cellsX);
+        const int by1 = std::min(by0 + (1 << shift), cellsY);
+        const float exitX = s.ax.step > 0   ? s.ax.crossing(bx1)
+                            : s.ax.step < 0 ? s.ax.crossing(bx0)
+                                            : kInf;
+        const float exitY = s.ay.step > 0   ? s.ay.crossing(by1)
+                            : s.ay.step < 0 ? s.ay.crossing(by0)
+                                            : kInf;
+        const float tBoxExit = std::min(exitX, exitY);
+        if (box.empty() || !s.mayTouch(t, std::min(tBoxExit, s.tExit), box.min, box.max)) {
+            ++stats.nodesSkipped;
+            if (!(tBoxExit < kInf)) break;
+            t = tBoxExit;
+            p = s.ray.origin + t * s.ray.dir;
+            // Re-derive the cell from the crossings (the same sequence as the DDA).
+            i = s.ax.cellAt(t, exitX == tBoxExit ? float(s.ax.step > 0 ? bx1 : bx0 - 1) : p.x);
+            j = s.ay.cellAt(t, exitY == tBoxExit ? float(s.ay.step > 0 ? by1 : by0 - 1) : p.y);
+            level = std::min(level + 1, top);
+            continue;
+        }
+        if (level > 0) {
+            --level;
+            continue;
+        }
+        const Hit hit = walkCells(hf, s, i, j, t, bx0, bx1, by0, by1, stats);
+        if (hit.valid()) return hit;
+        level = std::min(1, top);
+    }
+    return {};
+}
+
+}  // namespace
+
+GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray) {
+    GridRay g;
+    g.origin = glm::vec3(frame.gridFromWorld(ray.origin));
+    g.dir = glm::vec3(frame.gridDirFromWorld(ray.dir));
+    return g;
+}
+
+Hit intersectCell(const HeightField& hf, const GridRay& ray, int i, int j) {
+    const float h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
+    const float h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+    if (hasHole(h00, h10, h01, h11)) return {};
+    // In double: the ray's float origin may lie thousands of cells away, and float
+    // rounding of u(t) there would open cracks between neighbouring cells. Local
+    // cell coordinates u = x - i, v = y - j of the ray: u(t) = pu + t·du.
+    const double pu = double(ray.origin.x) - double(i), pv = double(ray.origin.y) - double(j);
+    const double du = ray.dir.x, dv = ray.dir.y, dz = ray.dir.z, oz = ray.origin.z;
+    double bestT = std::numeric_limits<double>::infinity();
+    int bestTriangle = -1;
+    // Each triangle is a plane z = h00 + a·u + b·v; solve z_ray(t) = plane(u(t), v(t)).
+    auto tryPlane = [&](double a, double b, int triangle) {
+        const double denom = dz - a * du - b * dv;
+        if (denom == 0.0) return;
+        const double t = (double(h00) + a * pu + b * pv - oz) / denom;
+        if (!(t >= 0.0) || !(t < bestT)) return;
+        const double u = pu + t * du, v = pv + t * dv;
+        constexpr double e = kEdgeTolerance;
+        const bool inside = triangle == 0 ? (v >= -e && u <= 1.0 + e && v <= u + e)   // 00, 10, 11
+                                          : (u >= -e && v <= 1.0 + e && u <= v + e);  // 00, 11, 01
+        if (!inside) return;
+        bestT = t;
+        bestTriangle = triangle;
+    };
+    tryPlane(double(h10) - double(h00), double(h11) - double(h10), 0);
+    tryPlane(double(h11) - double(h01), double(h01) - double(h00), 1);
+    if (bestTriangle < 0) return {};
+    return {float(bestT), i, j, bestTriangle};
+}
+
+Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart,
+            TraversalStats& stats, int startLevel) {
+    ++stats.rays;
+    RayState s;
+    if (!setup(terrain, ray, tStart, s)) return {};
+    return traversal == Traversal::Grid ? walkGrid(terrain, s, stats)
+                                        : walkPyramid(terrain, s, startLevel, stats);
+}
+
+Hit castBruteForce(const HeightField& hf, const GridRay& ray) {
+    Hit best;
+    for (int j = 0; j < hf.cellsY(); ++j)
+        for (int i = 0; i < hf.cellsX(); ++i) {
+            const Hit h = intersectCell(hf, ray, i, j);
+            if (h.valid() && h.t < best.t) best = h;
+        }
+    return best;
+}
+
+glm::dvec3 hitPointGrid(const GridRay& ray, const Hit& hit) {
+    return glm::dvec3(ray.origin) + double(hit.t) * glm::dvec3(ray.dir);
+}
+
+}  // namespace terracast

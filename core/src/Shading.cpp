@@ -1,0 +1,135 @@
+#include <terracast/core/Shading.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+namespace terracast {
+
+namespace {
+
+glm::vec4 rgb255(float r, float g, float b, float a = 255.0f) {
+    return glm::vec4(r, g, b, a) / 255.0f;
+}
+
+std::optional<glm::vec4> namedColor(std::string name) {
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    if (name == "white") return rgb255(255, 255, 255);
+    if (name == "black") return rgb255(0, 0, 0);
+    if (name == "red") return rgb255(255, 0, 0);
+    if (name == "green") return rgb255(0, 255, 0);
+    if (name == "blue") return rgb255(0, 0, 255);
+    if (name == "yellow") return rgb255(255, 255, 0);
+    if (name == "cyan") return rgb255(0, 255, 255);
+    if (name == "magenta") return rgb255(255, 0, 255);
+    if (name == "gray" || name == "grey") return rgb255(128, 128, 128);
+    return std::nullopt;
+}
+
+bool parseNumber(const std::string& s, double& out) {
+    const char* end = s.data() + s.size();
+    auto [ptr, ec] = std::from_chars(s.data(), end, out);
+    return ec == std::errc() && ptr == end && std::isfinite(out);
+}
+
+}  // namespace
+
+ColorRamp ColorRamp::hypsometric(double minHeight, double maxHeight) {
+    ColorRamp ramp;
+    // Land: lowland green through tan and brown to rock grey and snow.
+    struct Stop {
+        double f;
+        glm::vec4 c;
+    };
+    const Stop land[] = {{0.00, rgb255(66, 122, 72)},   {0.15, rgb255(118, 156, 86)},
+                         {0.35, rgb255(205, 196, 128)}, {0.55, rgb255(178, 136, 88)},
+                         {0.75, rgb255(140, 118, 104)}, {0.90, rgb255(190, 186, 182)},
+                         {1.00, rgb255(250, 250, 252)}};
+    // Blues only for real bathymetry: SRTM seas read 0 with a few metres of noise.
+    const bool bathymetry = minHeight < -100.0 && maxHeight > 0.0;
+    const double lo = bathymetry ? 0.0 : minHeight;
+    const double span = std::max(maxHeight - lo, 1e-6);
+    if (bathymetry) {
+        // Bathymetry below sea level in blues.
+        ramp._entries.push_back({minHeight, rgb255(20, 40, 110)});
+        ramp._entries.push_back({minHeight * 0.1, rgb255(70, 120, 190)});
+        ramp._entries.push_back({-1e-6, rgb255(130, 180, 220)});
+    }
+    for (const Stop& s : land) ramp._entries.push_back({lo + s.f * span, s.c});
+    return ramp;
+}
+
+std::optional<ColorRamp> ColorRamp::parse(std::string_view text, double minHeight, double maxHeight,
+                                          std::string& error) {
+    ColorRamp ramp;
+    std::istringstream in{std::string(text)};
+    std::string line;
+    int lineNo = 0;
+    while (std::getline(in, line)) {
+        ++lineNo;
+        if (auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+        std::replace_if(
+            line.begin(), line.end(), [](char c) { return c == ',' || c == ':' || c == '\t'; },
+            ' ');
+        std::istringstream fields(line);
+        std::vector<std::string> f;
+        for (std::string w; fields >> w;) f.push_back(w);
+        if (f.empty()) continue;
+        auto fail = [&](const std::string& why) {
+            error = "line " + std::to_string(lineNo) + ": " + why;
+            return std::nullopt;
+        };
+        std::string key = f[0];
+        std::transform(key.begin(), key.end(), key.begin(),
+                       [](unsigned char c) { return char(std::tolower(c)); });
+        if (key == "nv") continue;  // nodata colour: holes show what lies behind them
+        double height = 0;
+        if (!key.empty() && key.back() == '%') {
+            double pct = 0;
+            if (!parseNumber(key.substr(0, key.size() - 1), pct) || pct < 0 || pct > 100)
+                return fail("bad percentage '" + f[0] + "'");
+            height = minHeight + pct / 100.0 * (maxHeight - minHeight);
+        } else if (!parseNumber(f[0], height)) {
+            return fail("expected an elevation, got '" + f[0] + "'");
+        }
+        glm::vec4 c;
+        if (f.size() == 2) {
+            auto named = namedColor(f[1]);
+            if (!named) return fail("unknown colour name '" + f[1] + "'");
+            c = *named;
+        } else if (f.size() == 4 || f.size() == 5) {
+            double v[4] = {0, 0, 0, 255};
+            for (std::size_t k = 1; k < f.size(); ++k)
+                if (!parseNumber(f[k], v[k - 1]) || v[k - 1] < 0 || v[k - 1] > 255)
+                    return fail("colour component '" + f[k] + "' is not in 0..255");
+            c = glm::vec4(float(v[0]), float(v[1]), float(v[2]), float(v[3])) / 255.0f;
+        } else {
+            return fail("expected 'elevation R G B [A]'");
+        }
+        ramp._entries.push_back({height, c});
+    }
+    if (ramp._entries.empty()) {
+        error = "no colour entries";
+        return std::nullopt;
+    }
+    std::stable_sort(ramp._entries.begin(), ramp._entries.end(),
+                     [](const Entry& a, const Entry& b) { return a.height < b.height; });
+    return ramp;
+}
+
+glm::vec3 ColorRamp::colorAt(double height) const {
+    if (_entries.empty()) return glm::vec3(0.5f);
+    if (!(height > _entries.front().height)) return glm::vec3(_entries.front().rgba);
+    if (!(height < _entries.back().height)) return glm::vec3(_entries.back().rgba);
+    const auto hi = std::upper_bound(_entries.begin(), _entries.end(), height,
+                                     [](double h, const Entry& e) { return h < e.height; });
+    const auto lo = hi - 1;
+    const double span = hi->height - lo->height;
+    const float f = span > 0 ? float((height - lo->height) / span) : 0.0f;
+    return glm::vec3(glm::mix(lo->rgba, hi->rgba, f));
+}
+
+}  // namespace terracast

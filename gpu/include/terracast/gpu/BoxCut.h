@@ -1,0 +1,81 @@
+#pragma once
+// Which pyramid boxes the GPU pass draws for a camera, and the per-box data the
+// shaders need (grid-space corners, precision margins).
+//
+// Precision (why a start distance never exceeds the CPU's first hit):
+// the CPU casts a float grid-space ray (gridRayFromWorld) and accepts hits up to
+// kEdgeTolerance outside a triangle; the GPU casts its own float ray. Both rays lie
+// within a world distance ρ(t) = kAbsMarginMeters + kRelMargin·t of the exact ray
+// at distance t, so each box is dilated, in grid space, by
+//   δ_k = ρ(tFar)·|row k of gridFromWorld| + origin rounding (8 ulp of the largest
+//         grid coordinate) + CPU in-triangle tolerance (4e-5 cells, 4e-5 of the box's
+//         height range in z),
+// where tFar is the box's farthest corner from the camera. The fragment shader's
+// slab test against that dilated box is then a lower bound of the CPU's hit
+// distance with room to spare; its result is also scaled by (1 - kDistanceShrink).
+// Rasterization: the triangles drawn are the box dilated by a further 2 pixels'
+// worth (2 · pixel angle · tFar), so a pixel centre whose ray meets the slab box is
+// well inside the rasterized area and edge rounding cannot drop it; the slab test
+// discards the extra fragments.
+//
+// Near plane: a box whose rasterized proxy reaches closer than
+// max(kNearMeters, kNearFraction · tFar) to the camera plane (which includes every
+// box holding the camera) is not rasterized as a cube but drawn as a full-screen
+// triangle running the same exact slab test, so the rays it can meet get their
+// analytic entry distance (0 inside the box) whatever the near plane would clip.
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include <terracast/core/Camera.h>
+#include <terracast/core/Terrain.h>
+
+namespace terracast::gpu {
+
+/// How the pass cuts through the pyramid (`--boxes LEVEL` or auto).
+struct BoxCut {
+    enum class Mode { Fixed, Auto };
+    Mode mode = Mode::Auto;
+    int level = 0;             ///< Fixed: pyramid level drawn (clamped to [0, top])
+    int maxBoxes = 65536;      ///< Auto: stop refining before exceeding this many boxes
+    double targetPixels = 24;  ///< Auto: refine boxes whose projected size exceeds this
+};
+
+inline constexpr double kAbsMarginMeters = 1e-3;
+inline constexpr double kRelMargin = 1e-5;
+inline constexpr double kCpuEdgeTolerance = 4e-5;  ///< ≥ 4 × RayCaster's kEdgeTolerance
+inline constexpr float kDistanceShrink = 1.0f / (1 << 20);
+inline constexpr double kNearMeters = 0.05;
+inline constexpr double kNearFraction = 1e-3;
+
+/// One box as the vertex shader reads it (per-instance attributes, 48 bytes).
+struct BoxInstance {
+    glm::vec4 gridXY;    ///< x0, y0, x1, y1: grid-space sample columns/rows (integers)
+    glm::vec4 zRange;    ///< z0, z1 (DEM units), raster pad (world metres), unused
+    glm::vec4 dilation;  ///< δx, δy (cells), δz (DEM units) of the slab box, unused
+};
+static_assert(sizeof(BoxInstance) == 48);
+
+/// Per-frame constants of the pass (uniforms), all relative to the camera.
+struct CutFrame {
+    std::vector<BoxInstance> rasterBoxes;      ///< drawn as dilated cubes
+    std::vector<BoxInstance> fullscreenBoxes;  ///< near/holding the camera: full screen
+    glm::vec2 cameraCell{0.0f};                ///< floor of the camera's grid x, y (exact integers)
+    glm::vec3 cameraFrac{0.0f};                ///< grid x, y minus cameraCell; grid z (DEM units)
+    glm::mat3 viewFromWorld{1.0f};  ///< world offset → (α, β, γ) with X = α·r + β·u + γ·f
+    glm::mat2 worldFromGridXY{1.0f};
+    glm::mat2 gridFromWorldXY{1.0f};
+    glm::vec3 gridPerWorld{1.0f};  ///< row norms of gridFromWorld, 1 / exaggeration
+    float exaggeration = 1.0f;
+    int levelsUsedMin = 0, levelsUsedMax = 0;
+    std::size_t boxCount() const { return rasterBoxes.size() + fullscreenBoxes.size(); }
+};
+
+/// Selects the cut for `camera` (frustum-culled, empty nodes skipped) and fills
+/// the per-box data. Pure CPU; the GPU pass uploads the result.
+/// @attention camera.width, height > 0, 0 < fovYDeg < 180, frame.exaggeration > 0.
+CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut);
+
+}  // namespace terracast::gpu

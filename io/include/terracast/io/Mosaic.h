@@ -1,0 +1,61 @@
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <terracast/core/Result.h>
+
+namespace terracast::io {
+
+/// Closes a GDALDatasetH.
+struct GdalDatasetCloser {
+    void operator()(void* dataset) const;
+};
+using GdalDatasetPtr = std::unique_ptr<void, GdalDatasetCloser>;
+
+/// The single raster a list of DEM files forms: the file itself, or an in-memory
+/// VRT mosaic (GDALBuildVRT) of them, where files in another CRS than the first
+/// were warped (bilinear) to the first's CRS and grid. Band 1 is the elevation.
+struct Mosaic {
+    /// /vsimem/ files holding warped VRTs (GDALBuildVRT refers to sources by name);
+    /// unlinked last.
+    struct MemFiles {
+        std::vector<std::string> names;
+        MemFiles() = default;
+        MemFiles(MemFiles&& other) noexcept : names(std::move(other.names)) { other.names.clear(); }
+        MemFiles& operator=(MemFiles&&) = delete;
+        ~MemFiles();
+    } memFiles;
+    std::vector<GdalDatasetPtr> parts;  ///< sources and the VRTs over them, in build order
+    GdalDatasetPtr dataset;             ///< the raster to read
+    std::string name;                   ///< for messages: the file, or "FIRST (mosaic of N files)"
+    int width = 0;
+    int height = 0;
+    std::array<double, 6> geoTransform{0, 1, 0, 0, 0, -1};  ///< GDAL's; pixel units if none
+    std::string crsWkt;                                     ///< WKT2; empty without CRS
+    std::optional<double> declaredNodata;                   ///< as the first source declares it
+    std::optional<double> nodata;  ///< band 1 nodata of `dataset` (read as NaN)
+    std::string heightUnit = "m";
+    std::vector<std::string> notes;  ///< one-line warnings (warps)
+
+    Mosaic() = default;
+    Mosaic(Mosaic&&) noexcept = default;
+    Mosaic& operator=(Mosaic&&) = delete;
+    ~Mosaic();  ///< closes `dataset`, then `parts` newest first (VRTs hold their sources)
+};
+
+/// How GDAL should open `file`: `.zip` archives become `/vsizip/ARCHIVE/MEMBER` for
+/// the raster member (a `.hgt.zip` holds one `.hgt`), anything else is unchanged.
+std::string gdalPathFor(const std::string& file);
+
+/// Opens `files` as one raster. Errors name the file: missing, a directory, not a
+/// raster, no band, a CRS that does not mix with the first file's, ...
+Result<Mosaic> openMosaic(const std::vector<std::string>& files);
+
+/// "EPSG:4326", else the CRS name, else "an unknown CRS".
+std::string crsLabel(const std::string& crsWkt);
+
+}  // namespace terracast::io

@@ -1,0 +1,363 @@
+#include <terracast/io/Dataset.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <vector>
+
+#include <gdal.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
+
+#include <terracast/io/CacheFile.h>
+#include <terracast/io/GdalError.h>
+#include <terracast/io/GdalGeoReference.h>
+#include <terracast/io/Mosaic.h>
+#include <terracast/io/Progress.h>
+#include <terracast/io/SourceFingerprint.h>
+
+namespace terracast::io {
+
+namespace fs = std::filesystem;
+
+struct Dataset::Impl {
+    DatasetInfo info;
+    std::shared_ptr<GdalGeoReference> geo;
+    HeightField heights;
+    MinMaxPyramid pyramid;
+    // Storage behind the views: a cache mapping, or memory (--no-cache).
+    std::optional<CacheFile> cache;
+    std::vector<float> samples;
+    std::optional<OwnedPyramid> ownedPyramid;
+};
+
+namespace {
+
+constexpr std::uint64_t kMaxSamples = std::uint64_t(65536) * 65536;
+constexpr int kMaxSide = 1 << 20;
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+std::string gib(std::uint64_t bytes) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.1f GiB", double(bytes) / double(1ull << 30));
+    return text;
+}
+
+std::uint64_t physicalMemoryBytes() {
+    const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && pageSize > 0 ? std::uint64_t(pages) * std::uint64_t(pageSize) : 0;
+}
+
+std::optional<std::uint64_t> freeDiskBytes(const fs::path& dir) {
+    struct statvfs st {};
+    if (statvfs(dir.c_str(), &st) != 0) return std::nullopt;
+    return std::uint64_t(st.f_bavail) * std::uint64_t(st.f_frsize);
+}
+
+fs::path defaultCacheDir() {
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+        return fs::path(xdg) / "terracast";
+    if (const char* home = std::getenv("HOME"); home && *home)
+        return fs::path(home) / ".cache" / "terracast";
+    return fs::temp_directory_path() / "terracast-cache";
+}
+
+/// The cache directory, created if needed; nullopt (after a warning) when unusable.
+std::optional<fs::path> usableCacheDir(const OpenOptions& options,
+                                       const std::function<void(const std::string&)>& warn) {
+    const fs::path dir = options.cacheDir ? *options.cacheDir : defaultCacheDir();
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir) || ::access(dir.c_str(), W_OK | X_OK) != 0) {
+        warn("cache directory " + dir.string() + " is not writable" +
+             (ec ? " (" + ec.message() + ")" : std::string()) + ": keeping the data in memory");
+        return std::nullopt;
+    }
+    return dir;
+}
+
+struct SampleStats {
+    std::uint64_t valid = 0;
+    double min = std::numeric_limits<double>::infinity();
+    double max = -std::numeric_limits<double>::infinity();
+};
+
+/// Streams band 1 of the mosaic, one tile row (32 raster rows) at a time, into
+/// `tiled` (HeightField's layout, tiledSampleCount floats; padding becomes NaN).
+/// Nodata values and non-finite samples become NaN.
+Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool showProgress) {
+    using R = Result<SampleStats>;
+    GdalErrorCapture errors;
+    const int w = mosaic.width, h = mosaic.height;
+    const int tilesX = HeightField::tilesAcross(w);
+    const int rowStride = tilesX * HeightField::kTileSize;
+    GDALRasterBandH band = GDALGetRasterBand(static_cast<GDALDatasetH>(mosaic.dataset.get()), 1);
+    const bool hasNodata = mosaic.nodata.has_value() && !std::isnan(*mosaic.nodata);
+    const float nodata = hasNodata ? float(*mosaic.nodata) : 0.0f;
+
+    SampleStats stats;
+    Progress progress("terracast: reading " + mosaic.name, showProgress);
+    std::vector<float> rows(std::size_t(w) * HeightField::kTileSize);
+    for (int row0 = 0; row0 < h; row0 += HeightField::kTileSize) {
+        const int count = std::min(HeightField::kTileSize, h - row0);
+        if (GDALRasterIO(band, GF_Read, 0, row0, w, count, rows.data(), w, count, GDT_Float32, 0,
+                         0) != CE_None)
+            return R::failure(mosaic.name + ": reading rows " + std::to_string(row0) + ".." +
+                              std::to_string(row0 + count - 1) + " failed" +
+                              (errors.lastError().empty()
+                                   ? std::string(" (file truncated or corrupt?)")
+                                   : errors.detail()));
+        for (int r = 0; r < HeightField::kTileSize; ++r) {
+            const int j = row0 + r;
+            for (int i = 0; i < rowStride; ++i) {
+                float v = kNaNf;
+                if (r < count && i < w) {
+                    v = rows[std::size_t(r) * std::size_t(w) + std::size_t(i)];
+                    if (!std::isfinite(v) || (hasNodata && v == nodata)) {
+                        v = kNaNf;
+                    } else {
+                        ++stats.valid;
+                        stats.min = std::min(stats.min, double(v));
+                        stats.max = std::max(stats.max, double(v));
+                    }
+                }
+                tiled[HeightField::tiledIndex(i, j, tilesX)] = v;
+            }
+        }
+        progress.update(double(row0 + count) / double(h));
+    }
+    if (stats.valid == 0) return R::failure(mosaic.name + ": every sample is nodata");
+    return R(stats);
+}
+
+CacheMetadata metadataFor(const Mosaic& mosaic, const SourceFingerprint& fp, int pyramidTileLog2) {
+    CacheMetadata meta;
+    meta.width = mosaic.width;
+    meta.height = mosaic.height;
+    meta.pyramidTileLog2 = pyramidTileLog2;
+    meta.geoTransform = mosaic.geoTransform;
+    meta.nodata = mosaic.declaredNodata;
+    meta.crsWkt = mosaic.crsWkt;
+    meta.fingerprint = fp.text;
+    meta.heightUnit = mosaic.heightUnit;
+    for (const auto& note : mosaic.notes) meta.notes += note + "\n";
+    return meta;
+}
+
+void fillInfo(DatasetInfo& info, const CacheMetadata& meta, const GdalGeoReference& geo) {
+    info.width = meta.width;
+    info.height = meta.height;
+    info.hasCrs = !meta.crsWkt.empty();
+    info.crsWkt = meta.crsWkt;
+    const CrsDescription crs = describeCrs(meta.crsWkt);
+    info.crsName = crs.name;
+    info.epsg = crs.epsg;
+    info.epsgConfidence = crs.epsgConfidence;
+    info.geographicCrs = crs.geographic;
+    const auto& gt = meta.geoTransform;
+    info.geoTransform = gt;
+    info.pixelSizeX = std::hypot(gt[1], gt[4]);
+    info.pixelSizeY = std::hypot(gt[2], gt[5]);
+    const double w = meta.width, h = meta.height;
+    auto crsAt = [&](double px, double py) {  // pixel-edge coordinates
+        return glm::dvec2(gt[0] + gt[1] * px + gt[2] * py, gt[3] + gt[4] * px + gt[5] * py);
+    };
+    info.extentCrs = {
+        std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+        -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    info.extentLonLat = info.extentCrs;
+    auto grow = [](std::array<double, 4>& e, glm::dvec2 p) {
+        if (std::isnan(p.x) || std::isnan(p.y)) return;
+        e[0] = std::min(e[0], p.x);
+        e[1] = std::min(e[1], p.y);
+        e[2] = std::max(e[2], p.x);
+        e[3] = std::max(e[3], p.y);
+    };
+    // Corners and edge points: a projected grid's edges are curves in lon/lat.
+    constexpr int kSteps = 32;
+    for (int k = 0; k <= kSteps; ++k) {
+        const double t = double(k) / kSteps;
+        for (const glm::dvec2 p :
+             {crsAt(t * w, 0), crsAt(t * w, h), crsAt(0, t * h), crsAt(w, t * h)}) {
+            grow(info.extentCrs, p);
+            grow(info.extentLonLat, geo.lonLatFromCrs(p));
+        }
+    }
+    info.minHeight = meta.minHeight;
+    info.maxHeight = meta.maxHeight;
+    info.nodata = meta.nodata;
+    info.nodataFraction = 1.0 - double(meta.validCount) / (w * h);
+    info.heightUnit = meta.heightUnit.empty() ? "m" : meta.heightUnit;
+}
+
+}  // namespace
+
+Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenOptions& options) {
+    using R = Result<Dataset>;
+    const auto start = std::chrono::steady_clock::now();
+    ensureGdalRegistered();
+    GdalErrorCapture errors;
+    const auto warn = options.warn ? options.warn : [](const std::string&) {};
+    if (files.empty()) return R::failure("no DEM files given");
+    if (options.pyramidTileLog2 < 0 || options.pyramidTileLog2 > 12)
+        return R::failure("pyramid tile size 2^" + std::to_string(options.pyramidTileLog2) +
+                          " is out of range (2^0 .. 2^12)");
+    auto fp = fingerprintSources(files);
+    if (!fp) return R::failure(fp.error());
+
+    auto impl = std::make_unique<Impl>();
+    impl->info.sources = files;
+    std::optional<fs::path> cachePath;
+    if (options.useCache)
+        if (const auto dir = usableCacheDir(options, warn))
+            cachePath = cacheFilePath(*dir, fp->canonicalPaths, options.pyramidTileLog2);
+
+    auto finish = [&](const CacheMetadata& meta) -> R {
+        const std::string name = files.size() == 1 ? files.front() : files.front() + " (mosaic)";
+        auto geo =
+            GdalGeoReference::create(name, meta.crsWkt, meta.geoTransform, meta.width, meta.height);
+        if (!geo) return R::failure(geo.error());
+        impl->geo = std::move(geo).value();
+        fillInfo(impl->info, meta, *impl->geo);
+        if (meta.crsWkt.empty()) warn(name + " has no CRS: rendering in pixel units");
+        impl->info.prepareSeconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        return R(Dataset(std::move(impl)));
+    };
+
+    // 1. An existing cache that checks out.
+    std::error_code ec;
+    if (cachePath && fs::exists(*cachePath, ec)) {
+        auto mapped = CacheFile::map(*cachePath, fp->text, options.pyramidTileLog2);
+        if (mapped) {
+            impl->cache.emplace(std::move(mapped).value());
+            impl->heights = impl->cache->heights();
+            impl->pyramid = impl->cache->pyramid();
+            impl->info.cachePath = cachePath->string();
+            impl->info.cacheHit = true;
+            const CacheMetadata meta = impl->cache->metadata();
+            for (std::size_t at = 0; at < meta.notes.size();) {
+                const auto end = meta.notes.find('\n', at);
+                warn(meta.notes.substr(at, end - at));
+                at = end == std::string::npos ? meta.notes.size() : end + 1;
+            }
+            return finish(meta);
+        }
+        warn("cache " + cachePath->string() + " was corrupt/stale, rebuilding (" + mapped.error() +
+             ")");
+    }
+
+    // 2. Read the sources.
+    auto mosaicResult = openMosaic(files);
+    if (!mosaicResult) return R::failure(mosaicResult.error());
+    const Mosaic& mosaic = mosaicResult.value();
+    for (const auto& note : mosaic.notes) warn(note);
+    const int w = mosaic.width, h = mosaic.height;
+    if (w < 2 || h < 2)
+        return R::failure(mosaic.name + ": " + std::to_string(w) + "x" + std::to_string(h) +
+                          " samples; a DEM needs at least 2x2");
+    if (w > kMaxSide || h > kMaxSide || std::uint64_t(w) * std::uint64_t(h) > kMaxSamples)
+        return R::failure(mosaic.name + ": " + std::to_string(w) + "x" + std::to_string(h) +
+                          " samples is too large (at most 65536x65536 samples, 2^20 per side)");
+    CacheMetadata meta = metadataFor(mosaic, fp.value(), options.pyramidTileLog2);
+    const CacheLayout layout = CacheLayout::make(meta);
+
+    if (cachePath) {
+        const auto freeBytes = freeDiskBytes(cachePath->parent_path());
+        if (freeBytes && *freeBytes < layout.fileBytes + (64u << 20)) {
+            warn("cache directory " + cachePath->parent_path().string() + " has " +
+                 gib(*freeBytes) + " free, the cache needs " + gib(layout.fileBytes) +
+                 ": keeping the data in memory");
+            cachePath.reset();
+        }
+    }
+    if (cachePath) {
+        auto writer = CacheWriter::create(*cachePath, meta);
+        if (!writer) {
+            warn("cannot write cache (" + writer.error() + "): keeping the data in memory");
+            cachePath.reset();
+        } else {
+            auto stats = readTiledSamples(mosaic, writer->samples(), options.showProgress);
+            if (!stats) return R::failure(stats.error());  // the writer removes its temp file
+            meta.validCount = stats->valid;
+            meta.minHeight = stats->min;
+            meta.maxHeight = stats->max;
+            const HeightField written(w, h, writer->samples());
+            const PyramidLayout pyramidLayout = PyramidLayout::make(w, h, options.pyramidTileLog2);
+            const std::vector<MinMax> nodes = buildPyramidNodes(written, pyramidLayout);
+            std::memcpy(writer->nodes(), nodes.data(), nodes.size() * sizeof(MinMax));
+            if (auto committed = writer->commit(meta); !committed)
+                return R::failure(committed.error());
+            auto mapped = CacheFile::map(*cachePath, fp->text, options.pyramidTileLog2);
+            if (!mapped) return R::failure(mapped.error());
+            impl->cache.emplace(std::move(mapped).value());
+            impl->heights = impl->cache->heights();
+            impl->pyramid = impl->cache->pyramid();
+            impl->info.cachePath = cachePath->string();
+            return finish(meta);
+        }
+    }
+
+    // 3. In memory (--no-cache, or no usable cache directory).
+    const std::uint64_t memory = physicalMemoryBytes();
+    if (memory && layout.fileBytes > memory / 10 * 8)
+        return R::failure(mosaic.name + ": its samples need " + gib(layout.fileBytes) +
+                          ", more than this machine's memory (" + gib(memory) + ")");
+    impl->samples.assign(layout.sampleCount, kNaNf);
+    auto stats = readTiledSamples(mosaic, impl->samples.data(), options.showProgress);
+    if (!stats) return R::failure(stats.error());
+    meta.validCount = stats->valid;
+    meta.minHeight = stats->min;
+    meta.maxHeight = stats->max;
+    impl->heights = HeightField(w, h, impl->samples.data());
+    impl->ownedPyramid.emplace(impl->heights, options.pyramidTileLog2);
+    impl->pyramid = impl->ownedPyramid->view();
+    return finish(meta);
+}
+
+Dataset::Dataset(std::unique_ptr<Impl> impl) : _impl(std::move(impl)) {}
+Dataset::Dataset(Dataset&&) noexcept = default;
+Dataset& Dataset::operator=(Dataset&&) noexcept = default;
+Dataset::~Dataset() = default;
+
+const HeightField& Dataset::heights() const { return _impl->heights; }
+const MinMaxPyramid& Dataset::pyramid() const { return _impl->pyramid; }
+const DatasetInfo& Dataset::info() const { return _impl->info; }
+const GeoReference& Dataset::geo() const { return *_impl->geo; }
+GridFrame Dataset::gridFrame(double exaggeration) const {
+    return _impl->geo->gridFrame(exaggeration);
+}
+
+Terrain Dataset::terrain(double exaggeration) const {
+    return Terrain{_impl->heights, _impl->pyramid, gridFrame(exaggeration)};
+}
+
+std::optional<double> Dataset::heightAt(double lonDeg, double latDeg) const {
+    const glm::dvec3 world = _impl->geo->worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
+    if (!std::isfinite(world.x) || !std::isfinite(world.y)) return std::nullopt;
+    glm::dvec3 g = gridFrame(1.0).gridFromWorld(world);
+    const HeightField& hf = _impl->heights;
+    // Points on the border may land a rounding error outside after the CRS round trip.
+    constexpr double kBorderSlack = 1e-6;  // cells
+    if (!(g.x >= -kBorderSlack && g.y >= -kBorderSlack && g.x <= hf.cellsX() + kBorderSlack &&
+          g.y <= hf.cellsY() + kBorderSlack))
+        return std::nullopt;
+    g.x = std::clamp(g.x, 0.0, double(hf.cellsX()));
+    g.y = std::clamp(g.y, 0.0, double(hf.cellsY()));
+    const int i = std::min(int(g.x), hf.cellsX() - 1);
+    const int j = std::min(int(g.y), hf.cellsY() - 1);
+    const double u = g.x - i, v = g.y - j;
+    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
+    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+    if (std::isnan(h00) || std::isnan(h10) || std::isnan(h01) || std::isnan(h11))
+        return std::nullopt;
+    // Cells split along the diagonal from sample (i, j) to (i + 1, j + 1).
+    if (u >= v) return h00 + (h10 - h00) * u + (h11 - h10) * v;
+    return h00 + (h11 - h01) * u + (h01 - h00) * v;
+}
+
+}  // namespace terracast::io

@@ -1,0 +1,276 @@
+#include <terracast/io/Mosaic.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include <cpl_string.h>
+#include <cpl_vsi.h>
+#include <gdal.h>
+#include <gdal_utils.h>
+#include <ogr_spatialref.h>
+
+#include <terracast/io/GdalError.h>
+#include <terracast/io/GdalGeoReference.h>
+
+namespace terracast::io {
+
+void GdalDatasetCloser::operator()(void* dataset) const {
+    if (dataset) GDALClose(static_cast<GDALDatasetH>(dataset));
+}
+
+Mosaic::~Mosaic() {
+    dataset.reset();
+    while (!parts.empty()) parts.pop_back();
+}
+
+Mosaic::MemFiles::~MemFiles() {
+    for (const auto& name : names) VSIUnlink(name.c_str());
+}
+
+namespace {
+
+bool endsWithNoCase(const std::string& s, const std::string& suffix) {
+    if (s.size() < suffix.size()) return false;
+    return std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
+                      [](char a, char b) { return std::tolower(a) == std::tolower(b); });
+}
+
+std::string toWkt(const OGRSpatialReference& srs) {
+    char* wkt = nullptr;
+    const char* const options[] = {"FORMAT=WKT2_2019", "MULTILINE=NO", nullptr};
+    srs.exportToWkt(&wkt, options);
+    std::string out = wkt ? wkt : "";
+    CPLFree(wkt);
+    return out;
+}
+
+/// A CPLStringList of options, for the gdal_utils option constructors.
+class Args {
+  public:
+    Args& add(const std::string& a) {
+        _list.AddString(a.c_str());
+        return *this;
+    }
+    Args& add(double v) { return add(CPLSPrintf("%.17g", v)); }
+    char** get() { return _list.List(); }
+
+  private:
+    CPLStringList _list;
+};
+
+struct Source {
+    std::string file;
+    GdalDatasetPtr dataset;
+    std::array<double, 6> gt{0, 1, 0, 0, 0, -1};
+    bool hasGeoTransform = false;
+    std::string wkt;
+    std::optional<double> nodata;
+    GDALDataType type = GDT_Unknown;
+};
+
+Result<Source> openSource(const std::string& file) {
+    using R = Result<Source>;
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return R::failure(file + ": no such file");
+    if (std::filesystem::is_directory(file, ec))
+        return R::failure(file + ": is a directory; pass the DEM files it holds");
+    GdalErrorCapture errors;
+    Source s;
+    s.file = file;
+    const std::string path = gdalPathFor(file);
+    s.dataset.reset(GDALOpenEx(path.c_str(),
+                               GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR, nullptr,
+                               nullptr, nullptr));
+    auto* ds = static_cast<GDALDatasetH>(s.dataset.get());
+    if (!ds) return R::failure(file + ": not a raster GDAL can read" + errors.detail());
+    if (GDALGetRasterCount(ds) < 1) return R::failure(file + ": has no raster band");
+    GDALRasterBandH band = GDALGetRasterBand(ds, 1);
+    s.type = GDALGetRasterDataType(band);
+    if (GDALDataTypeIsComplex(s.type))
+        return R::failure(file + ": band 1 holds complex numbers, not heights");
+    s.hasGeoTransform = GDALGetGeoTransform(ds, s.gt.data()) == CE_None;
+    if (!s.hasGeoTransform) s.gt = {0, 1, 0, 0, 0, -1};
+    if (auto* srs = OGRSpatialReference::FromHandle(GDALGetSpatialRef(ds))) s.wkt = toWkt(*srs);
+    int hasNodata = 0;
+    const double nodata = GDALGetRasterNoDataValue(band, &hasNodata);
+    if (hasNodata) s.nodata = nodata;
+    return R(std::move(s));
+}
+
+/// A Float32 single-band VRT of band 1 of `ds` with undefined colour interpretation,
+/// so that GDALBuildVRT accepts sources of mixed types and colour interpretations.
+Result<GdalDatasetPtr> normalized(GDALDatasetH ds, const std::string& file,
+                                  const std::string& memName) {
+    using R = Result<GdalDatasetPtr>;
+    GdalErrorCapture errors;
+    Args args;
+    args.add("-of").add("VRT").add("-b").add("1").add("-ot").add("Float32");
+    args.add("-colorinterp").add("undefined");
+    GDALTranslateOptions* options = GDALTranslateOptionsNew(args.get(), nullptr);
+    int usageError = 0;
+    GdalDatasetPtr out(GDALTranslate(memName.c_str(), ds, options, &usageError));
+    GDALTranslateOptionsFree(options);
+    if (!out) return R::failure(file + ": cannot add it to the mosaic" + errors.detail());
+    GDALFlushCache(static_cast<GDALDatasetH>(out.get()));
+    return R(std::move(out));
+}
+
+/// Warps `src` to `reference`'s CRS on a grid aligned with the reference's pixels.
+Result<GdalDatasetPtr> warpTo(GDALDatasetH in, const Source& src, const Source& reference,
+                              const std::string& memName) {
+    using R = Result<GdalDatasetPtr>;
+    GdalErrorCapture errors;
+    const double resX = std::abs(reference.gt[1]), resY = std::abs(reference.gt[5]);
+    auto warp = [&](Args& args, const std::string& dest) -> GdalDatasetPtr {
+        GDALWarpAppOptions* options = GDALWarpAppOptionsNew(args.get(), nullptr);
+        if (!options) return nullptr;
+        int usageError = 0;
+        GDALDatasetH out = GDALWarp(dest.c_str(), nullptr, 1, &in, options, &usageError);
+        GDALWarpAppOptionsFree(options);
+        return GdalDatasetPtr(out);
+    };
+    Args common;
+    common.add("-of").add("VRT").add("-t_srs").add(reference.wkt).add("-r").add("bilinear");
+    common.add("-ot").add("Float32").add("-dstnodata").add("nan");
+    Args first = common;
+    first.add("-tr").add(resX).add(resY);
+    GdalDatasetPtr probe = warp(first, "");
+    if (!probe)
+        return R::failure(src.file + ": cannot warp it to the mosaic's CRS" + errors.detail());
+    std::array<double, 6> gt{};
+    GDALGetGeoTransform(static_cast<GDALDatasetH>(probe.get()), gt.data());
+    const double w = GDALGetRasterXSize(static_cast<GDALDatasetH>(probe.get()));
+    const double h = GDALGetRasterYSize(static_cast<GDALDatasetH>(probe.get()));
+    // Snap the suggested extent outwards onto the reference's pixel grid.
+    const double x0 = reference.gt[0], y0 = reference.gt[3];
+    const double minX = x0 + std::floor((gt[0] - x0) / resX + 1e-6) * resX;
+    const double maxX = x0 + std::ceil((gt[0] + w * gt[1] - x0) / resX - 1e-6) * resX;
+    const double maxY = y0 - std::floor((y0 - gt[3]) / resY + 1e-6) * resY;
+    const double minY = y0 - std::ceil((y0 - (gt[3] + h * gt[5])) / resY - 1e-6) * resY;
+    Args aligned = common;
+    aligned.add("-te").add(minX).add(minY).add(maxX).add(maxY).add("-tr").add(resX).add(resY);
+    GdalDatasetPtr out = warp(aligned, memName);
+    if (!out)
+        return R::failure(src.file + ": cannot warp it to the mosaic's CRS" + errors.detail());
+    GDALFlushCache(static_cast<GDALDatasetH>(out.get()));  // writes the VRT the mosaic reopens
+    return R(std::move(out));
+}
+
+}  // namespace
+
+std::string gdalPathFor(const std::string& file) {
+    if (!endsWithNoCase(file, ".zip")) return file;
+    std::error_code ec;
+    const std::string archive = "/vsizip/" + std::filesystem::absolute(file, ec).string();
+    char** entries = VSIReadDirRecursive(archive.c_str());
+    std::string member, firstFile;
+    for (int k = 0; entries && entries[k]; ++k) {
+        const std::string e = entries[k];
+        if (e.empty() || e.back() == '/') continue;
+        if (firstFile.empty()) firstFile = e;
+        if (member.empty() &&
+            (endsWithNoCase(e, ".hgt") || endsWithNoCase(e, ".tif") || endsWithNoCase(e, ".tiff") ||
+             endsWithNoCase(e, ".dt1") || endsWithNoCase(e, ".dt2") || endsWithNoCase(e, ".dem")))
+            member = e;
+    }
+    CSLDestroy(entries);
+    if (member.empty()) member = firstFile;
+    return member.empty() ? archive : archive + "/" + member;
+}
+
+std::string crsLabel(const std::string& crsWkt) {
+    const CrsDescription d = describeCrs(crsWkt);
+    if (d.epsg) return "EPSG:" + std::to_string(*d.epsg);
+    if (!d.name.empty()) return "\"" + d.name + "\"";
+    return "an unknown CRS";
+}
+
+Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
+    using R = Result<Mosaic>;
+    ensureGdalRegistered();
+    if (files.empty()) return R::failure("no DEM files given");
+    std::vector<Source> sources;
+    for (const auto& file : files) {
+        auto s = openSource(file);
+        if (!s) return R::failure(s.error());
+        sources.push_back(std::move(s).value());
+    }
+    Mosaic m;
+    const Source& ref = sources.front();
+    m.name = files.size() == 1
+                 ? ref.file
+                 : ref.file + " (mosaic of " + std::to_string(files.size()) + " files)";
+    m.crsWkt = ref.wkt;
+    m.declaredNodata = ref.nodata;
+    if (const char* unit = GDALGetRasterUnitType(
+            GDALGetRasterBand(static_cast<GDALDatasetH>(ref.dataset.get()), 1));
+        unit && *unit)
+        m.heightUnit = unit;
+
+    if (sources.size() == 1) {
+        m.dataset = std::move(sources.front().dataset);
+    } else {
+        GdalErrorCapture errors;
+        OGRSpatialReference refSrs;
+        if (!ref.wkt.empty()) refSrs.importFromWkt(ref.wkt.c_str());
+        std::vector<GDALDatasetH> handles;
+        auto memName = [&m](const char* what) {
+            static std::atomic<unsigned> counter{0};
+            m.memFiles.names.push_back("/vsimem/terracast/" + std::string(what) + "-" +
+                                       std::to_string(counter++) + ".vrt");
+            return m.memFiles.names.back();
+        };
+        for (auto& s : sources) {
+            if (!s.hasGeoTransform)
+                return R::failure(s.file + ": has no geotransform, so it cannot join a mosaic");
+            if (s.wkt.empty() != ref.wkt.empty())
+                return R::failure(
+                    s.file + (s.wkt.empty() ? ": has no CRS but " : ": has a CRS but ") + ref.file +
+                    (s.wkt.empty() ? " has one" : " has none") + "; cannot mosaic them");
+            if (s.gt[2] != 0 || s.gt[4] != 0)
+                return R::failure(s.file + ": its grid is rotated; mosaics need north-up grids");
+            OGRSpatialReference srs;
+            if (!s.wkt.empty()) srs.importFromWkt(s.wkt.c_str());
+            m.parts.push_back(std::move(s.dataset));
+            if (&s != &ref && !s.wkt.empty() && !srs.IsSame(&refSrs)) {
+                auto warped = warpTo(static_cast<GDALDatasetH>(m.parts.back().get()), s, ref,
+                                     memName("warped"));
+                if (!warped) return R::failure(warped.error());
+                m.notes.push_back(s.file + " is in " + crsLabel(s.wkt) + ", warped to " +
+                                  crsLabel(ref.wkt));
+                m.parts.push_back(std::move(warped).value());
+            }
+            auto part = normalized(static_cast<GDALDatasetH>(m.parts.back().get()), s.file,
+                                   memName("source"));
+            if (!part) return R::failure(part.error());
+            m.parts.push_back(std::move(part).value());
+            handles.push_back(static_cast<GDALDatasetH>(m.parts.back().get()));
+        }
+        Args args;
+        args.add("-b").add("1").add("-resolution").add("user");
+        args.add("-tr").add(std::abs(ref.gt[1])).add(std::abs(ref.gt[5]));
+        args.add("-vrtnodata").add("nan");  // where no source has a valid sample
+        GDALBuildVRTOptions* options = GDALBuildVRTOptionsNew(args.get(), nullptr);
+        int usageError = 0;
+        m.dataset.reset(
+            GDALBuildVRT("", int(handles.size()), handles.data(), nullptr, options, &usageError));
+        GDALBuildVRTOptionsFree(options);
+        if (!m.dataset) return R::failure(m.name + ": cannot build the mosaic" + errors.detail());
+    }
+
+    auto* ds = static_cast<GDALDatasetH>(m.dataset.get());
+    m.width = GDALGetRasterXSize(ds);
+    m.height = GDALGetRasterYSize(ds);
+    if (GDALGetGeoTransform(ds, m.geoTransform.data()) != CE_None)
+        m.geoTransform = {0, 1, 0, 0, 0, -1};
+    int hasNodata = 0;
+    const double nodata = GDALGetRasterNoDataValue(GDALGetRasterBand(ds, 1), &hasNodata);
+    if (hasNodata) m.nodata = nodata;
+    return R(std::move(m));
+}
+
+}  // namespace terracast::io

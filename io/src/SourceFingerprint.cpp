@@ -1,0 +1,47 @@
+#include <terracast/io/SourceFingerprint.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+
+#include <gdal.h>
+#include <sys/stat.h>
+
+namespace terracast::io {
+
+std::uint64_t fnv1a64(const void* data, std::size_t bytes, std::uint64_t seed) {
+    constexpr std::uint64_t kPrime = 0x100000001b3ull;
+    const auto* p = static_cast<const unsigned char*>(data);
+    std::uint64_t h = seed;
+    for (std::size_t k = 0; k < bytes; ++k) {
+        h ^= p[k];
+        h *= kPrime;
+    }
+    return h;
+}
+
+Result<SourceFingerprint> fingerprintSources(const std::vector<std::string>& files) {
+    using R = Result<SourceFingerprint>;
+    SourceFingerprint fp;
+    for (const auto& file : files) {
+        struct stat st {};
+        if (::stat(file.c_str(), &st) != 0)
+            return R::failure(file + ": " +
+                              (errno == ENOENT ? std::string("no such file")
+                                               : std::string(std::strerror(errno))));
+        if (S_ISDIR(st.st_mode))
+            return R::failure(file + ": is a directory; pass the DEM files it holds");
+        std::error_code ec;
+        const auto canonical = std::filesystem::canonical(file, ec);
+        const std::string path = ec ? std::filesystem::absolute(file).string() : canonical.string();
+        const long long mtimeNs =
+            (long long)(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
+        fp.canonicalPaths.push_back(path);
+        fp.text += path + "\t" + std::to_string((long long)st.st_size) + "\t" +
+                   std::to_string(mtimeNs) + "\n";
+    }
+    fp.text += std::string("GDAL ") + GDALVersionInfo("RELEASE_NAME") + "\n";
+    return R(std::move(fp));
+}
+
+}  // namespace terracast::io

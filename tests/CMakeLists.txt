@@ -1,0 +1,25 @@
+# One test executable, one file per module (tests/<layer>/Test<Module>.cpp).
+file(GLOB TERRACAST_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+if(TARGET terracast_gpu)
+  file(GLOB TERRACAST_GPU_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*.cpp)
+  list(APPEND TERRACAST_TEST_SOURCES ${TERRACAST_GPU_TEST_SOURCES})
+endif()
+add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
+target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io Catch2::Catch2
+  GDAL::GDAL OpenImageIO::OpenImageIO GeographicLib::GeographicLib nlohmann_json::nlohmann_json TBB::tbb)
+if(TARGET terracast_gpu)
+  target_link_libraries(terracast_tests PRIVATE terracast_gpu)
+  target_compile_definitions(terracast_tests PRIVATE TERRACAST_HAVE_GPU=1)
+endif()
+target_compile_definitions(terracast_tests PRIVATE
+  TERRACAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TERRACAST_BINARY="$<TARGET_FILE:terracast>")
+add_dependencies(terracast_tests terracast)
+terracast_configure_target(terracast_tests)
+
+include(Catch)
+catch_discover_tests(terracast_tests PROPERTIES ENVIRONMENT "TERRACAST_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")

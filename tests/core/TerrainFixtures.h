@@ -1,0 +1,53 @@
+#pragma once
+// Generated terrains for core tests: random heights with holes, owned in memory.
+
+#include <cmath>
+#include <random>
+
+#include <terracast/core/MinMaxPyramid.h>
+#include <terracast/core/Terrain.h>
+
+namespace terracast::test {
+
+/// A height grid, its pyramid and a frame, all owned (Terrain is a view of them).
+struct OwnedTerrain {
+    HeightGrid grid;
+    OwnedPyramid pyramid;
+    GridFrame frame;
+    Terrain terrain() const { return {grid.view(), pyramid.view(), frame}; }
+};
+
+/// Smooth random hills (sums of sines) plus noise, with `holeFraction` of the
+/// samples set to nodata in blobs.
+inline OwnedTerrain makeRandomTerrain(int width, int height, unsigned seed, double holeFraction,
+                                      int tileLog2 = 2, double cellMeters = 30.0) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    HeightGrid grid(width, height);
+    const double f1 = 0.05 + 0.2 * u(rng), f2 = 0.1 + 0.4 * u(rng), ph = 6.28 * u(rng);
+    const double amp = 50 + 400 * u(rng), base = -100 + 1000 * u(rng);
+    for (int j = 0; j < height; ++j)
+        for (int i = 0; i < width; ++i) {
+            const double h = base +
+                             amp * (std::sin(f1 * i + ph) * std::cos(f1 * 0.7 * j) +
+                                    0.3 * std::sin(f2 * (i + j))) +
+                             20.0 * (u(rng) - 0.5);
+            grid.set(i, j, float(h));
+        }
+    const int holes = int(holeFraction * width * height / 9.0);
+    for (int k = 0; k < holes; ++k) {
+        const int ci = int(u(rng) * width), cj = int(u(rng) * height);
+        for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di) {
+                const int i = ci + di, j = cj + dj;
+                if (i >= 0 && i < width && j >= 0 && j < height) grid.set(i, j, NAN);
+            }
+    }
+    GridFrame frame;
+    frame.xyFromGrid = glm::dmat2(cellMeters, 0.0, 0.0, -cellMeters);  // rows run south
+    frame.xyOffset = glm::dvec2(-0.5 * cellMeters * width, 0.5 * cellMeters * height);
+    OwnedPyramid pyramid(grid.view(), tileLog2);
+    return {std::move(grid), std::move(pyramid), frame};
+}
+
+}  // namespace terracast::test

@@ -1,0 +1,379 @@
+// The GPU start distances are an acceleration, never an approximation (DESIGN.md):
+// for every pixel of many random cameras, start <= the reference first hit, a
+// pixel the GPU calls sky is sky, and casting from the starts gives bit-identical
+// hits.
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <sstream>
+
+#include <catch2/catch.hpp>
+
+#include <terracast/core/Renderer.h>
+#include <terracast/gpu/BoxCut.h>
+#include <terracast/gpu/DistancePass.h>
+
+#include "gpu/GlTestSupport.h"
+#include "gpu/TerrainGen.h"
+
+using namespace terracast;
+using namespace terracast::gpu;
+using terracast::test::GpuTestTerrain;
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+Camera lookCamera(glm::dvec3 position, glm::dvec3 forward, double fovYDeg, int width, int height,
+                  double rollDeg = 0) {
+    Camera c;
+    c.position = position;
+    c.forward = glm::normalize(forward);
+    glm::dvec3 worldUp(0.0, 0.0, 1.0);
+    if (glm::length(glm::cross(c.forward, worldUp)) < 1e-9) worldUp = glm::dvec3(0.0, 1.0, 0.0);
+    glm::dvec3 right = glm::normalize(glm::cross(c.forward, worldUp));
+    glm::dvec3 up = glm::cross(right, c.forward);
+    const double r = glm::radians(rollDeg);
+    c.right = std::cos(r) * right + std::sin(r) * up;
+    c.up = glm::cross(c.right, c.forward);
+    c.fovYDeg = fovYDeg;
+    c.width = width;
+    c.height = height;
+    return c;
+}
+
+bool sameHit(const Hit& a, const Hit& b) {
+    return std::memcmp(&a.t, &b.t, sizeof(float)) == 0 && a.i == b.i && a.j == b.j &&
+           a.triangle == b.triangle;
+}
+
+/// Totals over cameras, so the test can also show the starts are useful.
+struct Tally {
+    std::size_t cameras = 0, pixels = 0, hitPixels = 0, gpuSky = 0, fullscreenFrames = 0;
+    double sumStart = 0, sumHit = 0;
+};
+
+/// Checks one camera; returns a description of the first failure, or empty.
+std::string checkCamera(const Terrain& terrain, DistancePass& pass, const Camera& cam,
+                        Traversal traversal, Tally& tally) {
+    auto frame = pass.render(cam);
+    if (!frame) return "render failed: " + frame.error();
+    const DistanceFrame& f = frame.value();
+    if (f.width != cam.width || f.height != cam.height ||
+        f.startDistance.size() != std::size_t(cam.width) * std::size_t(cam.height))
+        return "bad frame size";
+    CastOptions refOptions;
+    refOptions.traversal = traversal;
+    const HitBuffer ref = castFrame(terrain, cam, refOptions);
+    CastOptions startOptions = refOptions;
+    startOptions.startDistance = f.startDistance;
+    const HitBuffer fast = castFrame(terrain, cam, startOptions);
+    ++tally.cameras;
+    if (f.stats.fullscreenBoxes > 0) ++tally.fullscreenFrames;
+    for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) {
+            const std::size_t p = std::size_t(y) * std::size_t(cam.width) + std::size_t(x);
+            const float start = f.startDistance[p];
+            const Hit& r = ref.hits[p];
+            ++tally.pixels;
+            std::ostringstream where;
+            where.precision(9);
+            where << "pixel (" << x << ", " << y << ") start " << start << " ref t " << r.t
+                  << " cell (" << r.i << ", " << r.j << ") fast t " << fast.hits[p].t << " boxes "
+                  << f.stats.boxesDrawn << " fullscreen " << f.stats.fullscreenBoxes;
+            if (!(start >= 0.0f)) return "negative/NaN start at " + where.str();
+            if (start == kInf) {
+                ++tally.gpuSky;
+                if (r.valid()) return "GPU sky but reference hit at " + where.str();
+            }
+            if (r.valid()) {
+                if (!(start <= r.t)) return "start beyond first hit at " + where.str();
+                ++tally.hitPixels;
+                tally.sumStart += start;
+                tally.sumHit += r.t;
+            }
+            if (!sameHit(r, fast.hits[p])) return "hit differs with start points at " + where.str();
+        }
+    return {};
+}
+
+std::string describe(const Camera& c, const std::string& kind) {
+    std::ostringstream s;
+    s.precision(10);
+    s << kind << " camera pos (" << c.position.x << ", " << c.position.y << ", " << c.position.z
+      << ") fwd (" << c.forward.x << ", " << c.forward.y << ", " << c.forward.z << ") fov "
+      << c.fovYDeg << " " << c.width << "x" << c.height;
+    return s.str();
+}
+
+/// Random cameras of every kind the brief lists, over one terrain.
+struct CameraMaker {
+    const GpuTestTerrain& t;
+    std::mt19937 rng;
+    std::uniform_real_distribution<double> u{0.0, 1.0};
+
+    double uniform(double a, double b) { return a + (b - a) * u(rng); }
+    glm::dvec3 world(double i, double j, double h) const {
+        return t.frame.worldFromGrid(glm::dvec3(i, j, h));
+    }
+    glm::dvec3 validSamplePoint() {
+        const HeightField hf = t.grid.view();
+        for (;;) {
+            const int i = int(u(rng) * hf.width()), j = int(u(rng) * hf.height());
+            const float h = hf.at(std::min(i, hf.width() - 1), std::min(j, hf.height() - 1));
+            if (!std::isnan(h)) return world(i, j, h);
+        }
+    }
+    double extent() const {
+        const HeightField hf = t.grid.view();
+        return glm::length(world(hf.cellsX(), hf.cellsY(), 0) - world(0, 0, 0));
+    }
+    glm::dvec3 randomDir() {
+        for (;;) {
+            glm::dvec3 d(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+            if (glm::length(d) > 0.1 && glm::length(d) < 1) return glm::normalize(d);
+        }
+    }
+    glm::dvec3 horizontal(double pitchDeg) {
+        const double a = uniform(0, 6.283185307179586), p = glm::radians(pitchDeg);
+        return {std::cos(a) * std::cos(p), std::sin(a) * std::cos(p), std::sin(p)};
+    }
+    int sizeIndex = 0;
+    void size(int& w, int& h) {
+        static const int sizes[][2] = {{64, 48}, {97, 31}, {40, 64}, {64, 48}};
+        w = sizes[sizeIndex % 4][0];
+        h = sizes[sizeIndex % 4][1];
+        ++sizeIndex;
+    }
+    double fov() {
+        static const double fovs[] = {1, 10, 30, 45, 60, 90, 120, 150};
+        return fovs[std::size_t(u(rng) * 8) % 8];
+    }
+
+    /// Camera number k: cycles through the kinds.
+    std::pair<Camera, std::string> make(int k) {
+        const MinMax root = t.pyramid.view().root();
+        const double zMax = double(root.max) * t.frame.exaggeration;
+        const double ext = extent();
+        int w, h;
+        size(w, h);
+        const HeightField hf = t.grid.view();
+        switch (k % 7) {
+            case 0: {  // overview, looking at a surface point
+                const glm::dvec3 target = validSamplePoint();
+                const glm::dvec3 c =
+                    world(hf.cellsX() * uniform(-0.3, 1.3), hf.cellsY() * uniform(-0.3, 1.3), 0);
+                const glm::dvec3 pos(c.x, c.y, zMax + uniform(0.02, 0.6) * ext);
+                return {lookCamera(pos, target - pos, fov(), w, h, uniform(-30, 30)), "overview"};
+            }
+            case 1: {  // straight down
+                const glm::dvec3 c = world(hf.cellsX() * u(rng), hf.cellsY() * u(rng), 0);
+                const glm::dvec3 pos(c.x, c.y, zMax + uniform(1, 0.3 * ext));
+                return {lookCamera(pos, {0, 0, -1}, fov(), w, h), "straight-down"};
+            }
+            case 2: {  // just above the surface, near-horizontal (near plane cuts boxes)
+                const glm::dvec3 s = validSamplePoint();
+                const glm::dvec3 pos = s + glm::dvec3(0, 0, uniform(0.01, 2.0));
+                return {lookCamera(pos, horizontal(uniform(-10, 4)), fov(), w, h),
+                        "just-above-surface"};
+            }
+            case 3: {  // inside a pyramid box (possibly under the surface)
+                const MinMaxPyramid pyr = t.pyramid.view();
+                const int level = std::min(int(u(rng) * 3), pyr.topLevel());
+                for (;;) {
+                    const int x = int(u(rng) * pyr.nodesX(level)) % pyr.nodesX(level);
+                    const int y = int(u(rng) * pyr.nodesY(level)) % pyr.nodesY(level);
+                    const MinMax& mm = pyr.node(level, x, y);
+                    if (mm.empty()) continue;
+                    const int s = pyr.layout().cellLog2(level);
+                    const double gx =
+                        std::min(double((x << s)) + u(rng) * (1 << s), double(hf.cellsX()));
+                    const double gy =
+                        std::min(double((y << s)) + u(rng) * (1 << s), double(hf.cellsY()));
+                    const double gz = mm.min + u(rng) * (mm.max - mm.min);
+                    return {lookCamera(world(gx, gy, gz), randomDir(), fov(), w, h), "inside-box"};
+                }
+            }
+            case 4: {  // grazing: level rays just over the highest box
+                const glm::dvec3 c = world(hf.cellsX() * u(rng), hf.cellsY() * u(rng), 0);
+                const glm::dvec3 pos(c.x, c.y, zMax + uniform(-2.0, 0.5));
+                return {
+                    lookCamera(pos, horizontal(uniform(-0.2, 0.2)), fov(), w, h, uniform(-5, 5)),
+                    "grazing"};
+            }
+            case 5: {  // far away, narrow field of view
+                const glm::dvec3 target = validSamplePoint();
+                const glm::dvec3 dir =
+                    glm::normalize(glm::dvec3(uniform(-1, 1), uniform(-1, 1), uniform(0.05, 0.8)));
+                const glm::dvec3 pos = target + dir * ext * uniform(2, 10);
+                return {lookCamera(pos, target - pos, uniform(0.5, 3), w, h), "far-narrow"};
+            }
+            default: {  // very wide, low over the terrain
+                const glm::dvec3 s = validSamplePoint();
+                const glm::dvec3 pos = s + glm::dvec3(0, 0, uniform(5, 200));
+                return {lookCamera(pos, horizontal(uniform(-60, 10)), 150, w, h), "wide-150"};
+            }
+        }
+    }
+};
+
+void runCameras(const GpuTestTerrain& gen, unsigned seed, int count, Tally& tally) {
+    auto ctx = test::headlessContextOrSkip();
+    if (!ctx) return;
+    const Terrain terrain = gen.terrain();
+    auto created = DistancePass::create(terrain);
+    INFO((created ? std::string("pass created") : created.error()));
+    REQUIRE(created.ok());
+    DistancePass& pass = *created.value();
+    CameraMaker maker{gen, std::mt19937(seed)};
+    for (int k = 0; k < count; ++k) {
+        auto [cam, kind] = maker.make(k);
+        BoxCut cut;
+        if (k % 5 == 4) {  // every fifth camera: a fixed level
+            cut.mode = BoxCut::Mode::Fixed;
+            cut.level = (k / 5) % (terrain.pyramid.levelCount() + 1);
+        }
+        pass.setCut(cut);
+        const Traversal traversal = (k % 3 == 2) ? Traversal::Grid : Traversal::Pyramid;
+        const std::string failure = checkCamera(terrain, pass, cam, traversal, tally);
+        INFO("camera " << k << ": " << describe(cam, kind) << " cut "
+                       << (cut.mode == BoxCut::Mode::Fixed ? "fixed " + std::to_string(cut.level)
+                                                           : std::string("auto")));
+        REQUIRE(failure == "");
+    }
+    ctx->releaseCurrent();
+}
+
+}  // namespace
+
+TEST_CASE("DistancePass: start distances never exceed the first hit and change no hit") {
+    Tally tally;
+    SECTION("north-up 30 m grid, holes, exaggeration 1") {
+        const auto gen =
+            test::makeFbmTerrain(129, 97, 11, 0.08, 3, test::northUpFrame(129, 97, 30.0, 1.0));
+        runCameras(gen, 101, 105, tally);
+    }
+    SECTION("rotated anisotropic grid, exaggeration 2.5, more holes") {
+        const auto gen = test::makeFbmTerrain(
+            150, 110, 23, 0.15, 2, test::rotatedFrame(25.0, 40.0, 33.0, 2.5), 1500, -300);
+        runCameras(gen, 202, 105, tally);
+    }
+    SECTION("terraced plateaus: hits lie exactly on box faces, exaggeration 1.7") {
+        const auto gen = test::makeFbmTerrain(
+            120, 90, 41, 0.05, 2, test::rotatedFrame(30.0, 30.0, -12.0, 1.7), 900, 1000, 60.0);
+        runCameras(gen, 404, 70, tally);
+    }
+    SECTION("tiny grid, one tile, 1 m cells") {
+        const auto gen =
+            test::makeFbmTerrain(33, 17, 5, 0.0, 4, test::northUpFrame(33, 17, 1.0, 1.0), 20, 5);
+        runCameras(gen, 303, 35, tally);
+    }
+    if (tally.cameras == 0) return;  // TERRACAST_NO_GL=1
+    // The property above holds trivially for start = 0 everywhere: show the starts
+    // do real work (most of the way to the hit on average) and sky is found.
+    INFO("cameras " << tally.cameras << " hit pixels " << tally.hitPixels << " GPU sky "
+                    << tally.gpuSky << " of " << tally.pixels << " start/hit "
+                    << tally.sumStart / tally.sumHit << " frames with full-screen boxes "
+                    << tally.fullscreenFrames);
+    CHECK(tally.hitPixels > 0);
+    CHECK(tally.gpuSky > 0);
+    CHECK(tally.sumStart > 0.5 * tally.sumHit);
+    CHECK(tally.fullscreenFrames > 0);  // the near-plane / inside-box path ran
+}
+
+TEST_CASE(
+    "DistancePass: sky is +inf, rows are top first, a box above gives the analytic distance") {
+    auto ctx = test::headlessContextOrSkip();
+    if (!ctx) return;
+    // A flat plane at height 100 over 64 × 64 cells of 1 m: one box z in [100, 100].
+    HeightGrid grid(65, 65);
+    for (int j = 0; j < 65; ++j)
+        for (int i = 0; i < 65; ++i) grid.set(i, j, 100.0f);
+    OwnedPyramid pyramid(grid.view(), 4);
+    GridFrame frame;  // identity: grid = world
+    const Terrain terrain{grid.view(), pyramid.view(), frame};
+    auto pass = DistancePass::create(terrain);
+    REQUIRE(pass.ok());
+    // Level look north from the middle at height 110: top half sky, bottom half plane.
+    const Camera cam = lookCamera({32.0, 2.0, 110.0}, {0.0, 1.0, 0.0}, 90, 32, 24);
+    auto f = pass.value()->render(cam);
+    REQUIRE(f.ok());
+    const auto& d = f.value().startDistance;
+    for (int x = 0; x < 32; ++x) {
+        CHECK(d[std::size_t(x)] == kInf);           // row 0: top, looking up
+        CHECK(d[std::size_t(23 * 32 + x)] < kInf);  // last row: down at the plane
+    }
+    // Pixel (16, 23): exact entry into the plane z = 100 along the unit ray.
+    const WorldRay ray = cam.primaryRay(16, 23);
+    const double tPlane = (100.0 - 110.0) / ray.dir.z;
+    const double got = d[std::size_t(23 * 32 + 16)];
+    CHECK(got <= tPlane);
+    CHECK(got > tPlane * (1 - 1e-4) - 1e-2);
+    const auto& stats = f.value().stats;
+    CHECK(stats.boxesDrawn >= 1);
+    CHECK(stats.gpuMs >= 0);
+    CHECK(stats.readbackMs >= 0);
+    ctx->releaseCurrent();
+}
+
+TEST_CASE("DistancePass: the PBO ring returns frames in order") {
+    auto ctx = test::headlessContextOrSkip();
+    if (!ctx) return;
+    const auto gen = test::makeFbmTerrain(65, 65, 3, 0.05, 3, test::northUpFrame(65, 65, 10, 1));
+    const Terrain terrain = gen.terrain();
+    auto created = DistancePass::create(terrain);
+    REQUIRE(created.ok());
+    DistancePass& pass = *created.value();
+    const Camera a = lookCamera({0, -400, 1500}, {0, 1, -1}, 60, 64, 48);
+    const Camera b = lookCamera({100, 300, 1200}, {-1, -1, -0.5}, 45, 97, 31);
+    auto refA = pass.render(a, 1), refB = pass.render(b, 2);
+    REQUIRE((refA.ok() && refB.ok()));
+    REQUIRE(pass.submit(a, 10).ok());
+    REQUIRE(pass.submit(b, 11).ok());
+    CHECK(pass.pending() == 2);
+    auto fa = pass.fetch();
+    auto fb = pass.fetch();
+    REQUIRE((fa.ok() && fb.ok()));
+    CHECK(fa.value().frameIndex == 10);
+    CHECK(fb.value().frameIndex == 11);
+    CHECK(fa.value().startDistance == refA.value().startDistance);
+    CHECK(fb.value().startDistance == refB.value().startDistance);
+    CHECK(!pass.fetch().ok());  // nothing pending is an error value
+    ctx->releaseCurrent();
+}
+
+TEST_CASE("BoxCut: fixed levels, the auto budget, and boxes around the camera") {
+    const auto gen = test::makeFbmTerrain(257, 257, 9, 0.0, 2, test::northUpFrame(257, 257, 30, 1));
+    const Terrain terrain = gen.terrain();
+    const Camera over = lookCamera({0, -6000, 3000}, {0, 1, -0.5}, 60, 640, 480);
+    for (int level = 0; level < terrain.pyramid.levelCount(); ++level) {
+        const CutFrame cut = buildCut(terrain, over, {BoxCut::Mode::Fixed, level, 0, 0});
+        CHECK(cut.levelsUsedMin == level);
+        CHECK(cut.levelsUsedMax == level);
+        CHECK(cut.boxCount() > 0);
+    }
+    BoxCut autoCut;
+    autoCut.maxBoxes = 300;
+    const CutFrame small = buildCut(terrain, over, autoCut);
+    CHECK(small.boxCount() <= 300);
+    CHECK(small.boxCount() > 10);
+    autoCut.maxBoxes = 65536;
+    const CutFrame big = buildCut(terrain, over, autoCut);
+    CHECK(big.boxCount() >= small.boxCount());
+    CHECK(big.levelsUsedMin == 0);  // refined down to tiles near the camera
+
+    // A camera inside the root box sees that box full screen; looking away from
+    // the terrain culls everything.
+    const MinMax root = terrain.pyramid.root();
+    const glm::dvec3 inside =
+        terrain.frame.worldFromGrid({128.5, 128.5, 0.5 * (root.min + root.max)});
+    const CutFrame top = buildCut(terrain, lookCamera(inside, {1, 0, 0}, 45, 64, 48),
+                                  {BoxCut::Mode::Fixed, terrain.pyramid.topLevel(), 0, 0});
+    CHECK(top.rasterBoxes.empty());
+    CHECK(top.fullscreenBoxes.size() == 1);
+    const glm::dvec3 high = terrain.frame.worldFromGrid({128.5, 128.5, root.max + 100.0});
+    const CutFrame none = buildCut(terrain, lookCamera(high, {0, 0, 1}, 45, 64, 48), autoCut);
+    CHECK(none.boxCount() == 0);
+}
