@@ -96,8 +96,9 @@ std::pair<double, double> memoryMiB() {
 
 struct Row {
     std::string camera, mode;
-    double frameMs, gpuMs, castMs, mrays, cellsPerRay, nodesPerRay, skyPercent, speedup;
-    std::size_t boxes;
+    double frameMs = 0, gpuMs = 0, castMs = 0, mrays = 0, cellsPerRay = 0, cellsPerPixel = 0,
+           nodesPerRay = 0, skyPercent = 0, speedup = 0;
+    std::size_t boxes = 0;
 };
 
 void run(const BenchOptions& o) {
@@ -123,7 +124,7 @@ void run(const BenchOptions& o) {
             if (loop.mode() != requested) continue;  // no GL: the fallback row would repeat
             if (!loop.gpuSummary().empty()) gpuSummary = loop.gpuSummary();
             std::vector<Camera> path(std::size_t(o.frames) + 1, cam.camera);  // +1 warm-up
-            std::vector<double> frame, gpu, cast, cells, nodes, sky;
+            std::vector<double> frame, gpu, cast, cells, cellsPixel, nodes, sky;
             std::size_t boxesDrawn = 0;
             auto last = std::chrono::steady_clock::now();
             loop.run(path, [&](std::size_t k, const Camera&, const HitBuffer&,
@@ -137,14 +138,23 @@ void run(const BenchOptions& o) {
                 cast.push_back(s.castMs);
                 cells.push_back(s.cellsPerRay());
                 const auto& t = s.cast.traversal;
+                cellsPixel.push_back(double(t.cellsVisited) / (double(w) * double(h)));
                 nodes.push_back(t.rays ? double(t.nodesVisited) / double(t.rays) : 0.0);
                 sky.push_back(100.0 * s.skyFraction());
                 boxesDrawn = s.boxes;
             });
-            Row r{cam.name,    toString(requested), median(frame),
-                  mean(gpu),   median(cast),        double(w) * double(h) / (median(cast) * 1e3),
-                  mean(cells), mean(nodes),         mean(sky),
-                  0.0,         boxesDrawn};
+            Row r;
+            r.camera = cam.name;
+            r.mode = toString(requested);
+            r.frameMs = median(frame);
+            r.gpuMs = mean(gpu);
+            r.castMs = median(cast);
+            r.mrays = double(w) * double(h) / (r.castMs * 1e3);
+            r.cellsPerRay = mean(cells);
+            r.cellsPerPixel = mean(cellsPixel);
+            r.nodesPerRay = mean(nodes);
+            r.skyPercent = mean(sky);
+            r.boxes = boxesDrawn;
             if (requested == Mode::Grid) gridMs = r.frameMs;
             r.speedup = gridMs > 0 ? gridMs / r.frameMs : 0.0;
             rows.push_back(r);
@@ -184,14 +194,17 @@ void run(const BenchOptions& o) {
                 info.prepareSeconds, info.cacheHit ? "cache mapped" : "built", rss, peak,
                 gpuSummary.empty() ? "" : "; gpu: ", gpuSummary.c_str());
     std::printf(
-        "| camera | mode | frame ms | GPU pass ms | CPU cast ms | Mrays/s | cells/ray | nodes/ray "
-        "| sky skipped | boxes | speedup vs grid |\n");
-    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    for (const Row& r : rows)
+        "| camera | mode | frame ms | GPU pass ms | CPU cast ms | Mrays/s | cells/ray | "
+        "cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid |\n");
+    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (const Row& r : rows) {
+        char speedup[32] = "-";
+        if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
         std::printf(
-            "| %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.1f %% | %zu | %.2fx |\n",
+            "| %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | %zu | %s |\n",
             r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.mrays, r.cellsPerRay,
-            r.nodesPerRay, r.skyPercent, r.boxes, r.speedup);
+            r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes, speedup);
+    }
 }
 
 }  // namespace

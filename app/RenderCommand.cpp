@@ -27,6 +27,7 @@ struct RenderOptions {
     double sunAzimuth = 315;
     double sunAltitude = 45;
     bool shadows = false;
+    double hazeKm = 250;
     bool stats = false;
 };
 
@@ -76,6 +77,7 @@ ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
     shading.sunAzimuthDeg = o.sunAzimuth;
     shading.sunAltitudeDeg = o.sunAltitude;
     shading.shadows = o.shadows;
+    shading.hazeMeters = o.hazeKm * 1000.0;
     const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
     const LocalAxes axes =
         localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
@@ -133,7 +135,7 @@ void run(const RenderOptions& o) {
     if (o.stats && !loop.gpuSummary().empty())
         std::fprintf(stderr, "gpu: %s\n", loop.gpuSummary().c_str());
 
-    double sumGpu = 0, sumCast = 0, sumFrame = 0;
+    double sumGpu = 0, sumCast = 0, sumShade = 0, sumWait = 0;
     const auto wallStart = std::chrono::steady_clock::now();
     loop.run(cameras, [&](std::size_t k, const Camera& camera, const HitBuffer& hits,
                           const FrameStats& stats) {
@@ -157,7 +159,8 @@ void run(const RenderOptions& o) {
                 .count();
         sumGpu += stats.gpuMs;
         sumCast += stats.castMs;
-        sumFrame += stats.frameMs + shadeMs;
+        sumShade += shadeMs;
+        sumWait += stats.waitMs;
         if (o.stats) {
             if (k == 0)
                 std::fprintf(stderr, "camera %s fov %.2f size %dx%d traversal %s, prepare %.3f s\n",
@@ -172,11 +175,14 @@ void run(const RenderOptions& o) {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart)
                 .count();
         const double n = double(cameras.size());
+        // Pipelined, the CPU waits only for what the GPU pass did not hide behind the
+        // previous frame's cast and shading: frame ≈ max(GPU, CPU), not their sum.
         std::fprintf(stderr,
-                     "%zu frames in %.1f ms: %.2f ms/frame; mean gpu %.2f ms, mean cast %.2f ms "
-                     "(sum %.2f, max %.2f)\n",
-                     cameras.size(), wall, wall / n, sumGpu / n, sumCast / n,
-                     (sumGpu + sumCast) / n, std::max(sumGpu, sumCast) / n);
+                     "%zu frames in %.1f ms: %.2f ms/frame; per frame: GPU pass %.2f ms, CPU cast "
+                     "%.2f ms + shade/write %.2f ms, CPU waited for the GPU %.2f ms "
+                     "(serial would be %.2f ms)\n",
+                     cameras.size(), wall, wall / n, sumGpu / n, sumCast / n, sumShade / n,
+                     sumWait / n, (sumGpu + sumCast + sumShade) / n);
     }
 }
 
@@ -202,6 +208,8 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--sun-altitude", o->sunAltitude, "degrees above the horizon")
         ->capture_default_str();
     cmd->add_flag("--shadows", o->shadows, "cast shadows (secondary rays)");
+    cmd->add_option("--haze", o->hazeKm, "aerial perspective distance in km (0: off)")
+        ->capture_default_str();
     cmd->add_flag("--stats", o->stats, "print timings and traversal counters");
     cmd->callback([o] { run(*o); });
 }

@@ -230,9 +230,12 @@ Hit walkPyramid(const Terrain& terrain, const RayState& s, int startLevel, Trave
 }  // namespace
 
 GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray) {
+    const glm::dmat2 gridFromXY = glm::inverse(frame.xyFromGrid);
+    const glm::dvec2 o = gridFromXY * (glm::dvec2(ray.origin.x, ray.origin.y) - frame.xyOffset);
+    const glm::dvec2 d = gridFromXY * glm::dvec2(ray.dir.x, ray.dir.y);
     GridRay g;
-    g.origin = glm::vec3(frame.gridFromWorld(ray.origin));
-    g.dir = glm::vec3(frame.gridDirFromWorld(ray.dir));
+    g.origin = glm::vec3(float(o.x), float(o.y), float(ray.origin.z / frame.exaggeration));
+    g.dir = glm::vec3(float(d.x), float(d.y), float(ray.dir.z / frame.exaggeration));
     return g;
 }
 

@@ -93,9 +93,11 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
 
 namespace {
 
+const glm::vec3 kHorizon(0.86f, 0.90f, 0.95f);
+
 glm::vec3 skyColor(const glm::dvec3& dir) {
     const float e = float(std::clamp(dir.z, 0.0, 1.0));
-    const glm::vec3 horizon(0.86f, 0.90f, 0.95f), zenith(0.30f, 0.50f, 0.82f);
+    const glm::vec3 horizon = kHorizon, zenith(0.30f, 0.50f, 0.82f);
     return glm::mix(horizon, zenith, std::pow(e, 0.6f));
 }
 
@@ -159,6 +161,9 @@ RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffe
                 }
                 const float shade = float(0.30 + 0.70 * light);
                 c = ramp.colorAt(g.z) * shade;
+                if (options.hazeMeters > 0.0)
+                    c = glm::mix(c, kHorizon,
+                                 float(1.0 - std::exp(-double(hit.t) / options.hazeMeters)));
             }
             img.rgb[3 * p + 0] = toByte(c.x);
             img.rgb[3 * p + 1] = toByte(c.y);

@@ -1,8 +1,10 @@
 #include <terracast/gpu/GlContext.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include <EGL/egl.h>
@@ -275,6 +277,9 @@ class GlfwContext final : public GlContext {
 
 Result<std::unique_ptr<GlContext>> GlContext::createHeadless(const GlContextOptions& options) {
     using Ptr = std::unique_ptr<GlContext>;
+    // The switch that makes a machine without EGL reproducible anywhere (tests, CI).
+    if (const char* off = std::getenv("TERRACAST_NO_GL"); off && std::string(off) == "1")
+        return Result<Ptr>::failure("OpenGL disabled by TERRACAST_NO_GL=1");
     std::string report;
     auto note = [&](const char* path, const std::string& why) {
         report += (report.empty() ? "" : "; ") + std::string(path) + ": " + why;

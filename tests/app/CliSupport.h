@@ -15,9 +15,15 @@ struct CommandResult {
     std::string output;  ///< stdout and stderr together
 };
 
-/// Runs `terracast ARGS` through the shell (ARGS already quoted as needed).
-inline CommandResult runTerracast(const std::string& args) {
-    const std::string cmd = "'" + terracastBinary() + "' " + args + " 2>&1";
+/// Runs `terracast ARGS` through the shell (ARGS already quoted as needed), with
+/// `environment` ("NAME=value ...") set for it.
+inline CommandResult runTerracast(const std::string& args, const std::string& environment = "") {
+    std::string cmd = environment;
+    cmd += " '";
+    cmd += terracastBinary();
+    cmd += "' ";
+    cmd += args;
+    cmd += " 2>&1";
     CommandResult r;
     FILE* pipe = popen(cmd.c_str(), "r");
     REQUIRE(pipe);

@@ -163,3 +163,91 @@ TEST_CASE("info: text and JSON describe the sample", "[cli]") {
     REQUIRE(json.output.find("\"epsg\": 32632") != std::string::npos);
     REQUIRE(json.output.find("\"cache_hit\": true") != std::string::npos);  // second open maps it
 }
+
+namespace {
+
+std::vector<float> readFloats(const std::string& path) {
+    auto in = OIIO::ImageInput::open(path);
+    REQUIRE(in);
+    std::vector<float> v(std::size_t(in->spec().width) * std::size_t(in->spec().height) *
+                         std::size_t(in->spec().nchannels));
+    REQUIRE(in->read_image(0, 0, 0, in->spec().nchannels, OIIO::TypeDesc::FLOAT, v.data()));
+    return v;
+}
+
+}  // namespace
+
+TEST_CASE("render: a camera path renders every frame as the same cameras one by one", "[cli]") {
+    TempDir dir;
+    const auto path = dir.file("path.json");
+    std::ofstream(path) << R"([
+      {"lat": 45.80, "lon": 6.90, "height": 4500, "heading": 20, "pitch": -25, "fov": 50},
+      {"look_at": {"lat": 45.90, "lon": 7.00}, "range": 12000, "heading": 200, "pitch": -40},
+      {"look_at": {"lat": 45.85, "lon": 6.95, "height": 1500}, "range": 20000, "heading": 90, "pitch": -20}
+    ])";
+    const std::string common = quote(samplePath()) + " --no-cache --size 96x64 ";
+    const auto r = runTerracast("render " + common + "--path " + quote(path) + " --stats -o " +
+                                quote(dir.file("frame_%02d.png")));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    REQUIRE(r.output.find("frame 2:") != std::string::npos);  // per-frame stats
+    const std::string singles[] = {
+        "--camera 45.80,6.90,4500,20,-25 --fov 50",
+        "--look-at 45.90,7.00 --range 12000 --heading 200 --pitch -40",
+        "--look-at 45.85,6.95,1500 --range 20000 --heading 90 --pitch -20",
+    };
+    for (int k = 0; k < 3; ++k) {
+        const std::string index = std::to_string(k);
+        const auto one = dir.file(std::string("one_").append(index).append(".png"));
+        const auto s = runTerracast("render " + common + singles[k] + " -o " + quote(one));
+        INFO(s.output);
+        REQUIRE(s.exitCode == 0);
+        const auto framed =
+            readFloats(dir.file(std::string("frame_0").append(index).append(".png")));
+        REQUIRE(framed == readFloats(one));
+    }
+}
+
+TEST_CASE("render: bad camera path files are clear errors", "[cli]") {
+    TempDir dir;
+    const fs::path out = dir.path() / "f_%03d.png";
+    const auto path = dir.file("bad.json");
+    const std::string cmd = "render " + quote(samplePath()) + " --no-cache --path " + quote(path) +
+                            " -o " + quote(out.string());
+    SECTION("not JSON") {
+        std::ofstream(path) << "[{\"lat\": 45.8,";
+        requireCleanFailure(runTerracast(cmd), "bad.json: not valid JSON",
+                            dir.path() / "f_000.png");
+    }
+    SECTION("a missing field") {
+        std::ofstream(path) << R"([{"lat": 45.8, "lon": 6.9}])";
+        requireCleanFailure(runTerracast(cmd), "camera 0: missing \"height\"",
+                            dir.path() / "f_000.png");
+    }
+    SECTION("a camera under the terrain") {
+        std::ofstream(path)
+            << R"([{"lat": 45.8, "lon": 6.9, "height": 5000}, {"lat": 45.8, "lon": 6.9, "height": 10}])";
+        requireCleanFailure(runTerracast(cmd), "camera 1: camera at", dir.path() / "f_000.png");
+    }
+}
+
+TEST_CASE("render: without OpenGL one warning, the CPU pyramid walk and the same image", "[cli]") {
+    TempDir dir;
+    const std::string common = "render " + quote(samplePath()) + " --no-cache --size 120x80 ";
+    const auto gl = runTerracast(common + "-o " + quote(dir.file("gl.png")) + " --depth " +
+                                 quote(dir.file("gl.exr")));
+    const auto nogl = runTerracast(
+        common + "-o " + quote(dir.file("nogl.png")) + " --depth " + quote(dir.file("nogl.exr")),
+        "TERRACAST_NO_GL=1");
+    INFO(gl.output << nogl.output);
+    REQUIRE(gl.exitCode == 0);
+    REQUIRE(nogl.exitCode == 0);
+    REQUIRE(gl.output.find("warning") == std::string::npos);
+    std::size_t warnings = 0;
+    for (auto p = nogl.output.find("warning"); p != std::string::npos;
+         p = nogl.output.find("warning", p + 1))
+        ++warnings;
+    REQUIRE(warnings == 1);
+    REQUIRE(readFloats(dir.file("gl.png")) == readFloats(dir.file("nogl.png")));
+    REQUIRE(readFloats(dir.file("gl.exr")) == readFloats(dir.file("nogl.exr")));
+}

@@ -15,8 +15,13 @@
 #include <terracast/gpu/BoxCut.h>
 #include <terracast/gpu/DistancePass.h>
 
+#include "TestData.h"
 #include "gpu/GlTestSupport.h"
 #include "gpu/TerrainGen.h"
+
+#include <optional>
+
+#include <terracast/io/Dataset.h>
 
 using namespace terracast;
 using namespace terracast::gpu;
@@ -376,4 +381,49 @@ TEST_CASE("BoxCut: fixed levels, the auto budget, and boxes around the camera") 
     const glm::dvec3 high = terrain.frame.worldFromGrid({128.5, 128.5, root.max + 100.0});
     const CutFrame none = buildCut(terrain, lookCamera(high, {0, 0, 1}, 45, 64, 48), autoCut);
     CHECK(none.boxCount() == 0);
+}
+
+namespace {
+
+/// A real DEM from ../shared/data copied into an owned grid with the default
+/// pyramid and its real world frame (exaggeration `z`), or nullopt when absent.
+std::optional<GpuTestTerrain> realTerrain(const std::string& relative, double z) {
+    const std::string path = test::dataFile(relative);
+    if (path.empty()) return std::nullopt;
+    io::OpenOptions options;
+    options.useCache = false;
+    options.showProgress = false;
+    auto ds = io::Dataset::open({path}, options);
+    INFO((ds.ok() ? std::string() : ds.error()));
+    REQUIRE(ds.ok());
+    const HeightField& hf = ds.value().heights();
+    HeightGrid grid(hf.width(), hf.height());
+    for (int j = 0; j < hf.height(); ++j)
+        for (int i = 0; i < hf.width(); ++i) grid.set(i, j, hf.at(i, j));
+    OwnedPyramid pyramid(grid.view(), kDefaultPyramidTileLog2);
+    return GpuTestTerrain{std::move(grid), std::move(pyramid), ds.value().gridFrame(z)};
+}
+
+}  // namespace
+
+TEST_CASE("DistancePass: on real DEMs, 200 cameras each, starts never pass the first hit") {
+    Tally tally;
+    const std::pair<const char*, double> dems[] = {
+        {"hgt/alps/N44E008.hgt", 1.0},                       // SRTM, 25 % sea voids
+        {"hgt/alps/N45E006.hgt", 2.0},                       // Mont Blanc, exaggerated
+        {"dem/projected/lf_elev_220_mt_hood_utm.tif", 1.0},  // UTM, nodata 32767
+        {"dem/geographic/dem-hills.tiff", 3.0},              // Float32, 10 m, odd datum
+    };
+    for (const auto& [file, z] : dems) {
+        const auto terrain = realTerrain(file, z);
+        if (!terrain) continue;
+        INFO(file);
+        runCameras(*terrain, 7u + unsigned(tally.cameras), 200, tally);
+    }
+    if (tally.cameras == 0) return;  // data absent (SKIPPED above) or TERRACAST_NO_GL=1
+    INFO("cameras " << tally.cameras << " hit pixels " << tally.hitPixels << " start/hit "
+                    << tally.sumStart / tally.sumHit);
+    CHECK(tally.hitPixels > tally.pixels / 4);
+    CHECK(tally.sumStart > 0.5 * tally.sumHit);
+    CHECK(tally.fullscreenFrames > 0);
 }

@@ -39,6 +39,9 @@ struct ShadingOptions {
     double sunAzimuthDeg = 315;     ///< clockwise from north, as gdaldem
     double sunAltitudeDeg = 45;
     bool shadows = false;
+    /// Aerial perspective: colours fade to the horizon's haze over this distance
+    /// (world metres, e-folding); 0 turns it off.
+    double hazeMeters = 0;
     /// True north and east in the world frame (see localAxesAt), for the sun.
     glm::dvec3 north{0.0, 1.0, 0.0};
     glm::dvec3 east{1.0, 0.0, 0.0};

@@ -60,7 +60,8 @@ class GlContext {
     /// A headless context: EGL surfaceless platform, then the EGL device platform
     /// (each device in turn), then EGL_DEFAULT_DISPLAY. Render into FBOs; there is
     /// no default framebuffer. Returns one line naming each path's failure; never
-    /// aborts (callers print it and fall back to the CPU).
+    /// aborts (callers print it and fall back to the CPU). The environment variable
+    /// TERRACAST_NO_GL=1 makes it fail, as on a machine without EGL.
     static Result<std::unique_ptr<GlContext>> createHeadless(const GlContextOptions& options = {});
 
     /// A GLFW window of `width` × `height` screen coordinates with its context.
