@@ -188,6 +188,12 @@ Camera ViewOptions::makeCamera(const io::Dataset& dataset) const {
     return resolveCamera(dataset, spec(), exaggeration, width, height);
 }
 
+double datasetRadiusMeters(const io::Dataset& dataset) { return footprintOf(dataset, 1.0).radius; }
+
+// Heights beyond this are typing errors: the default view of a whole-Earth DEM
+// (ETOPO1) sits about 30,000 km up.
+constexpr double kMaxHeightMeters = 1e8;
+
 Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
                      int width, int height) {
     const double fovDeg = spec.fovDeg;
@@ -216,9 +222,9 @@ Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double 
         pose = *spec.pose;
         checkLatLon(pose.latDeg, pose.lonDeg, "camera");
         checkAngles(pose.headingDeg, pose.pitchDeg, pose.rollDeg);
-        if (!(std::abs(pose.heightMeters) < 1e7))
+        if (!(std::abs(pose.heightMeters) < kMaxHeightMeters))
             throw UserError{"camera height " + std::to_string(pose.heightMeters) +
-                            " m is outside any sensible range (|height| < 10,000 km)"};
+                            " m is outside any sensible range (|height| < 100,000 km)"};
     } else {
         OrbitPose orbit;
         if (spec.orbit)
@@ -239,7 +245,7 @@ Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double 
                                        ? *orbit.heightMeters
                                        : dataset.heightAt(orbit.lonDeg, orbit.latDeg)
                                              .value_or(0.5 * (info.minHeight + info.maxHeight));
-        if (!std::isfinite(focusHeight) || !(std::abs(focusHeight) < 1e7))
+        if (!std::isfinite(focusHeight) || !(std::abs(focusHeight) < kMaxHeightMeters))
             throw UserError{"look-at height is outside any sensible range"};
         if (!(orbit.rangeMeters > 0.0))
             orbit.rangeMeters =
@@ -247,8 +253,8 @@ Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double 
         if (!(orbit.rangeMeters > 0.0 && orbit.rangeMeters < 1e8))
             throw UserError{"--range must be in (0, 1e8) metres"};
         pose = poseFromOrbit(geo, orbit, focusHeight, exaggeration);
-        if (!(std::abs(pose.heightMeters) < 1e7))
-            throw UserError{"camera height is outside any sensible range (|height| < 10,000 km)"};
+        if (!(std::abs(pose.heightMeters) < kMaxHeightMeters))
+            throw UserError{"camera height is outside any sensible range (|height| < 100,000 km)"};
     }
 
     const Camera cam = cameraFromPose(geo, pose, exaggeration, fovDeg, width, height);

@@ -44,6 +44,9 @@ struct CameraSpec {
 Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
                      int width, int height);
 
+/// Half the diagonal of the dataset's footprint in the world frame (metres).
+double datasetRadiusMeters(const io::Dataset& dataset);
+
 /// Reads a camera path file: a JSON list of cameras (or {"cameras": [...]}) in the
 /// --camera form {"lat", "lon", "height", "heading", "pitch", "roll", "fov"} or the
 /// orbit form {"look_at": {"lat", "lon", "height"?}, "range", "heading", "pitch", "fov"}.

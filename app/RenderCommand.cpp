@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <terracast/core/Renderer.h>
@@ -27,7 +28,7 @@ struct RenderOptions {
     double sunAzimuth = 315;
     double sunAltitude = 45;
     bool shadows = false;
-    double hazeKm = 250;
+    std::optional<double> hazeKm;  ///< default: max(250 km, 4 × the dataset's radius)
     bool stats = false;
 };
 
@@ -77,7 +78,8 @@ ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
     shading.sunAzimuthDeg = o.sunAzimuth;
     shading.sunAltitudeDeg = o.sunAltitude;
     shading.shadows = o.shadows;
-    shading.hazeMeters = o.hazeKm * 1000.0;
+    shading.hazeMeters =
+        o.hazeKm ? *o.hazeKm * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
     const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
     const LocalAxes axes =
         localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
@@ -208,8 +210,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--sun-altitude", o->sunAltitude, "degrees above the horizon")
         ->capture_default_str();
     cmd->add_flag("--shadows", o->shadows, "cast shadows (secondary rays)");
-    cmd->add_option("--haze", o->hazeKm, "aerial perspective distance in km (0: off)")
-        ->capture_default_str();
+    cmd->add_option("--haze", o->hazeKm,
+                    "aerial perspective distance in km (0: off; default: max(250, 4 x the "
+                    "dataset's radius))");
     cmd->add_flag("--stats", o->stats, "print timings and traversal counters");
     cmd->callback([o] { run(*o); });
 }

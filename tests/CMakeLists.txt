@@ -22,4 +22,6 @@ add_dependencies(terracast_tests terracast)
 terracast_configure_target(terracast_tests)
 
 include(Catch)
-catch_discover_tests(terracast_tests PROPERTIES ENVIRONMENT "TERRACAST_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
+catch_discover_tests(terracast_tests PROPERTIES
+  ENVIRONMENT "TERRACAST_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+  SKIP_RETURN_CODE 77)

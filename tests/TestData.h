@@ -10,6 +10,16 @@
 
 namespace terracast::test {
 
+/// Exit code of the test binary when a case skipped for missing data (ctest's
+/// SKIP_RETURN_CODE: the case is listed as "Skipped", never as "Passed").
+inline constexpr int kSkipExitCode = 77;
+
+/// How many real-data files this run asked for and did not find.
+inline int& skippedDataCount() {
+    static int count = 0;
+    return count;
+}
+
 /// ../shared/data beside the checkout (TERRACAST_SHARED_DATA overrides), or empty.
 inline std::filesystem::path sharedData() {
     if (const char* env = std::getenv("TERRACAST_SHARED_DATA"))
@@ -22,6 +32,7 @@ inline std::filesystem::path sharedData() {
 inline std::string dataFile(const std::string& relative) {
     const auto root = sharedData();
     if (root.empty() || !std::filesystem::exists(root / relative)) {
+        ++skippedDataCount();
         WARN("SKIPPED: real data file ../shared/data/" << relative << " is absent");
         std::fprintf(stderr, "SKIPPED: real data file ../shared/data/%s is absent\n",
                      relative.c_str());

@@ -11,14 +11,12 @@
 #include <terracast/core/MinMaxPyramid.h>
 #include <terracast/core/Terrain.h>
 
+#include "core/TerrainFixtures.h"
+
 namespace terracast::test {
 
-struct GpuTestTerrain {
-    HeightGrid grid;
-    OwnedPyramid pyramid;
-    GridFrame frame;
-    Terrain terrain() const { return {grid.view(), pyramid.view(), frame}; }
-};
+/// The GPU tests' terrains are the core tests' owned terrains.
+using GpuTestTerrain = OwnedTerrain;
 
 /// `width` × `height` samples of fBm (4 octaves of bilinear value noise) in
 /// [base, base + amplitude], `holeFraction` of it nodata in square blobs.
