@@ -229,14 +229,38 @@ Hit walkPyramid(const Terrain& terrain, const RayState& s, int startLevel, Trave
 
 }  // namespace
 
-GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray) {
-    const glm::dmat2 gridFromXY = glm::inverse(frame.xyFromGrid);
+namespace {
+GridRay toGrid(const glm::dmat2& gridFromXY, const GridFrame& frame, const WorldRay& ray) {
     const glm::dvec2 o = gridFromXY * (glm::dvec2(ray.origin.x, ray.origin.y) - frame.xyOffset);
     const glm::dvec2 d = gridFromXY * glm::dvec2(ray.dir.x, ray.dir.y);
     GridRay g;
     g.origin = glm::vec3(float(o.x), float(o.y), float(ray.origin.z / frame.exaggeration));
     g.dir = glm::vec3(float(d.x), float(d.y), float(ray.dir.z / frame.exaggeration));
     return g;
+}
+}  // namespace
+
+GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray) {
+    return toGrid(glm::inverse(frame.xyFromGrid), frame, ray);
+}
+
+PrimaryGridRays::PrimaryGridRays(const Camera& camera, const GridFrame& frame)
+    : _camera(camera),
+      _tanY(camera.tanHalfFovY()),
+      _tanX(_tanY * camera.aspect()),
+      _gridFromXY(glm::inverse(frame.xyFromGrid)),
+      _frame(frame) {}
+
+glm::dvec3 PrimaryGridRays::worldDir(int x, int y) const {
+    // The arithmetic of Camera::dirThrough, with its constants hoisted.
+    const double px = double(x) + 0.5, py = double(y) + 0.5;
+    const double sx = (2.0 * px / double(_camera.width) - 1.0) * _tanX;
+    const double sy = (1.0 - 2.0 * py / double(_camera.height)) * _tanY;
+    return glm::normalize(_camera.forward + sx * _camera.right + sy * _camera.up);
+}
+
+GridRay PrimaryGridRays::operator()(int x, int y) const {
+    return toGrid(_gridFromXY, _frame, WorldRay{_camera.position, worldDir(x, y)});
 }
 
 Hit intersectCell(const HeightField& hf, const GridRay& ray, int i, int j) {

@@ -67,24 +67,25 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     if (useStart) TERRACAST_CHECK_EQ(options.startDistance.size(), out.hits.size());
 
     CastStats total;
-    forEachPixelTiled(
-        camera.width, camera.height, std::max(1, options.tileSize), total,
-        [&](int x, int y, CastStats& s) {
-            const std::size_t p = std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
-            float tStart = 0.0f;
-            if (useStart) {
-                tStart = options.startDistance[p];
-                if (!(tStart < std::numeric_limits<float>::infinity())) {
-                    ++s.skyPixelsSkipped;
-                    return;
-                }
-                tStart = std::max(tStart, 0.0f);
-                ++s.raysStartedFromBuffer;
-            }
-            const GridRay ray = gridRayFromWorld(terrain.frame, camera.primaryRay(x, y));
-            out.hits[p] = castRay(terrain, ray, options.traversal, tStart, s.traversal,
-                                  useStart ? options.startLevel : -1);
-        });
+    const PrimaryGridRays rays(camera, terrain.frame);
+    forEachPixelTiled(camera.width, camera.height, std::max(1, options.tileSize), total,
+                      [&](int x, int y, CastStats& s) {
+                          const std::size_t p =
+                              std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
+                          float tStart = 0.0f;
+                          if (useStart) {
+                              tStart = options.startDistance[p];
+                              if (!(tStart < std::numeric_limits<float>::infinity())) {
+                                  ++s.skyPixelsSkipped;
+                                  return;
+                              }
+                              tStart = std::max(tStart, 0.0f);
+                              ++s.raysStartedFromBuffer;
+                          }
+                          const GridRay ray = rays(x, y);
+                          out.hits[p] = castRay(terrain, ray, options.traversal, tStart,
+                                                s.traversal, useStart ? options.startLevel : -1);
+                      });
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (stats) *stats = total;
@@ -125,6 +126,14 @@ std::uint8_t toByte(float v) {
 
 RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
                     const ShadingOptions& options) {
+    const PrimaryGridRays rays(camera, terrain.frame);
+    const PixelRays pixelRays{[&](int x, int y) { return rays(x, y); },
+                              [&](int x, int y) { return rays.worldDir(x, y); }};
+    return shadeHits(terrain, pixelRays, hits, options);
+}
+
+RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffer& hits,
+                   const ShadingOptions& options) {
     RgbImage img;
     img.width = hits.width;
     img.height = hits.height;
@@ -145,9 +154,9 @@ RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffe
             const Hit& hit = hits.hits[p];
             glm::vec3 c;
             if (!hit.valid()) {
-                c = skyColor(camera.primaryRay(x, y).dir);
+                c = skyColor(rays.worldDir(x, y));
             } else {
-                const GridRay ray = gridRayFromWorld(terrain.frame, camera.primaryRay(x, y));
+                const GridRay ray = rays.grid(x, y);
                 const glm::dvec3 g = hitPointGrid(ray, hit);
                 const glm::dvec3 n = triangleNormal(terrain, hit);
                 double light = std::max(0.0, glm::dot(n, sun));

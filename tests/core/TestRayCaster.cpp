@@ -152,3 +152,24 @@ TEST_CASE("RayCaster: the pyramid walk tests fewer cells than the grid walk", "[
     REQUIRE(pyr.cellsVisited < grid.cellsVisited);
     REQUIRE(pyr.nodesSkipped > 0);
 }
+
+TEST_CASE("RayCaster: PrimaryGridRays equals gridRayFromWorld of Camera::primaryRay",
+          "[raycaster]") {
+    const auto owned = test::makeRandomTerrain(20, 20, 8, 0.0, 2);
+    Camera cam;
+    cam.position = glm::dvec3(123.0, -456.0, 789.0);
+    cam.forward = glm::normalize(glm::dvec3(0.3, 0.9, -0.3));
+    cam.right = glm::normalize(glm::cross(cam.forward, glm::dvec3(0, 0, 1)));
+    cam.up = glm::cross(cam.right, cam.forward);
+    cam.width = 37;
+    cam.height = 23;
+    cam.fovYDeg = 61.0;
+    const PrimaryGridRays rays(cam, owned.frame);
+    for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) {
+            const GridRay a = rays(x, y);
+            const GridRay b = gridRayFromWorld(owned.frame, cam.primaryRay(x, y));
+            REQUIRE(a.origin == b.origin);
+            REQUIRE(a.dir == b.dir);
+        }
+}

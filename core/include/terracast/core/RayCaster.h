@@ -23,6 +23,23 @@ struct GridRay {
 };
 GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray);
 
+/// The grid-space primary rays of a camera, with the per-frame constants (field
+/// of view, grid inverse) computed once: ray(x, y) equals
+/// gridRayFromWorld(frame, camera.primaryRay(x, y)) bit for bit.
+class PrimaryGridRays {
+  public:
+    PrimaryGridRays(const Camera& camera, const GridFrame& frame);
+    GridRay operator()(int x, int y) const;
+    /// The unit world direction of pixel (x, y)'s ray.
+    glm::dvec3 worldDir(int x, int y) const;
+
+  private:
+    Camera _camera;
+    double _tanY, _tanX;
+    glm::dmat2 _gridFromXY;
+    GridFrame _frame;
+};
+
 /// The first hit of a ray with the terrain surface (DESIGN.md: two triangles per
 /// cell along the diagonal from sample (i, j) to (i+1, j+1)).
 struct Hit {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -49,8 +50,19 @@ struct RgbImage {
     std::vector<std::uint8_t> rgb;
 };
 
-/// Shades a cast frame: tint, hillshade, optional cast shadows (secondary rays via
-/// the pyramid walk), sky gradient.
+/// Where each pixel's ray comes from, for shading: its grid-space ray (the one the
+/// hit was cast along) and its unit world direction (for the sky colour).
+struct PixelRays {
+    std::function<GridRay(int x, int y)> grid;
+    std::function<glm::dvec3(int x, int y)> worldDir;
+};
+
+/// Shades cast hits: tint, hillshade, optional cast shadows (secondary rays via
+/// the pyramid walk), aerial perspective, sky gradient. Any projection.
+RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffer& hits,
+                   const ShadingOptions& options);
+
+/// shadeHits for the primary rays of a perspective camera.
 RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
                     const ShadingOptions& options);
 
