@@ -39,6 +39,7 @@ add_subdirectory(io)
 if(TERRACAST_WITH_GPU)
   add_subdirectory(gpu)
 endif()
+add_subdirectory(bench)
 add_subdirectory(app)
 
 if(TERRACAST_BUILD_TESTS)

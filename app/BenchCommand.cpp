@@ -2,12 +2,19 @@
 // "Performance is measured, not asserted").
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#ifdef TERRACAST_HAVE_EMBREE
+#include <terracast/bench/EmbreePeer.h>
+#endif
+
+#include <terracast/core/DepthCompare.h>
 
 #include "Commands.h"
 #include "FrameLoop.h"
@@ -24,6 +31,8 @@ struct BenchOptions {
     std::string modes = "grid,pyramid,raster,raster+pyramid";
     std::string boxes = "auto";
     double exaggeration = 1.0;
+    std::string peers = "embree-grid,embree-triangles";
+    double peerMemoryGiB = 0;  ///< 0: 60 % of physical memory
     bool json = false;
 };
 
@@ -99,7 +108,106 @@ struct Row {
     double frameMs = 0, gpuMs = 0, castMs = 0, mrays = 0, cellsPerRay = 0, cellsPerPixel = 0,
            nodesPerRay = 0, skyPercent = 0, speedup = 0;
     std::size_t boxes = 0;
+    double agree = -1;  ///< fraction of pixels equal to the first mode's (compareDepths)
 };
+
+/// A peer's preparation: what building its acceleration structure cost.
+struct PeerSummary {
+    std::string name;
+    double buildSeconds = 0;
+    double embreeMiB = 0;
+    double rssMiB = 0;  ///< process resident memory with the peer's scene built
+    std::string note;   ///< why it did not run, when it did not
+};
+
+double physicalMemoryGiB() {
+    std::ifstream in("/proc/meminfo");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("MemTotal:", 0) == 0) return std::stod(line.substr(9)) / (1024.0 * 1024.0);
+    return 0;
+}
+
+/// Per-pixel distances (+inf sky) of every camera, from the first terracast mode.
+using ReferenceDistances = std::vector<std::vector<float>>;
+
+std::vector<std::string> splitList(const std::string& text) {
+    std::vector<std::string> out;
+    std::stringstream list(text);
+    for (std::string m; std::getline(list, m, ',');)
+        if (!m.empty()) out.push_back(m);
+    return out;
+}
+
+#ifdef TERRACAST_HAVE_EMBREE
+/// Builds each requested Embree scene in turn, casts every camera with both
+/// queries, and appends rows; one scene is alive at a time.
+void runEmbreePeers(const BenchOptions& o, const Terrain& terrain,
+                    const std::vector<NamedCamera>& cameras, const ReferenceDistances& reference,
+                    std::vector<Row>& rows, std::vector<PeerSummary>& summaries) {
+    const double budgetGiB = o.peerMemoryGiB > 0 ? o.peerMemoryGiB : 0.6 * physicalMemoryGiB();
+    for (const std::string& peer : splitList(o.peers)) {
+        if (peer == "none") continue;
+        bench::EmbreeGeometry geometry;
+        if (peer == "embree-grid")
+            geometry = bench::EmbreeGeometry::Grid;
+        else if (peer == "embree-triangles")
+            geometry = bench::EmbreeGeometry::Triangles;
+        else
+            throw UserError{"--peers: unknown peer '" + peer +
+                            "' (embree-grid, embree-triangles or none)"};
+        PeerSummary summary;
+        summary.name = "embree " + std::string(bench::toString(geometry));
+        const double needGiB = bench::estimatedEmbreeBytes(terrain, geometry) / double(1 << 30);
+        if (needGiB > budgetGiB) {
+            char note[160];
+            std::snprintf(note, sizeof note,
+                          "skipped: needs about %.1f GiB, over the %.1f GiB budget "
+                          "(--peer-memory)",
+                          needGiB, budgetGiB);
+            summary.note = note;
+            summaries.push_back(summary);
+            continue;
+        }
+        std::fprintf(stderr, "terracast: building the %s scene (about %.1f GiB)...\n",
+                     summary.name.c_str(), needGiB);
+        auto scene = bench::EmbreeScene::build(terrain, geometry);
+        if (!scene) {
+            summary.note = scene.error();
+            summaries.push_back(summary);
+            continue;
+        }
+        summary.buildSeconds = scene.value()->buildSeconds();
+        summary.embreeMiB = scene.value()->embreeBytes() / double(1 << 20);
+        summary.rssMiB = memoryMiB().first;
+        summaries.push_back(summary);
+        for (std::size_t c = 0; c < cameras.size(); ++c) {
+            double gridMs = 0;
+            for (const Row& r : rows)
+                if (r.camera == cameras[c].name && r.mode == "grid") gridMs = r.frameMs;
+            for (auto query : {bench::EmbreeQuery::Single, bench::EmbreeQuery::Packet8}) {
+                std::vector<double> ms;
+                std::vector<float> distances;
+                for (int k = 0; k <= o.frames; ++k) {  // frame 0 warms up
+                    const auto start = std::chrono::steady_clock::now();
+                    distances = scene.value()->castFrame(cameras[c].camera, query);
+                    const double t = std::chrono::duration<double, std::milli>(
+                                         std::chrono::steady_clock::now() - start)
+                                         .count();
+                    if (k > 0) ms.push_back(t);
+                }
+                Row r;
+                r.camera = cameras[c].name;
+                r.mode = summary.name + " " + bench::toString(query);
+                r.frameMs = r.castMs = median(ms);
+                r.mrays = double(distances.size()) / (r.castMs * 1e3);
+                r.speedup = gridMs > 0 ? gridMs / r.frameMs : 0.0;
+                if (!reference.empty()) r.agree = compareDepths(reference[c], distances).fraction();
+                rows.push_back(r);
+            }
+        }
+    }
+}
+#endif
 
 void run(const BenchOptions& o) {
     if (o.frames < 1 || o.frames > 1000) throw UserError{"--frames must be in 1..1000"};
@@ -108,8 +216,7 @@ void run(const BenchOptions& o) {
     view.exaggeration = o.exaggeration;
     const auto [w, h] = view.imageSize();
     std::vector<Mode> modes;
-    std::stringstream list(o.modes);
-    for (std::string m; std::getline(list, m, ',');) modes.push_back(parseMode(m));
+    for (const std::string& m : splitList(o.modes)) modes.push_back(parseMode(m));
     const BoxChoice boxes = parseBoxes(o.boxes);
 
     const io::Dataset ds = o.dataset.open();
@@ -117,8 +224,10 @@ void run(const BenchOptions& o) {
     const auto cameras = benchCameras(ds, o.exaggeration, w, h);
     std::vector<Row> rows;
     std::string gpuSummary;
+    ReferenceDistances reference;
     for (const NamedCamera& cam : cameras) {
         double gridMs = 0;
+        bool firstMode = true;
         for (Mode requested : modes) {
             FrameLoop loop(terrain, requested, boxes);
             if (loop.mode() != requested) continue;  // no GL: the fallback row would repeat
@@ -126,13 +235,20 @@ void run(const BenchOptions& o) {
             std::vector<Camera> path(std::size_t(o.frames) + 1, cam.camera);  // +1 warm-up
             std::vector<double> frame, gpu, cast, cells, cellsPixel, nodes, sky;
             std::size_t boxesDrawn = 0;
+            double agree = -1;
             auto last = std::chrono::steady_clock::now();
-            loop.run(path, [&](std::size_t k, const Camera&, const HitBuffer&,
+            loop.run(path, [&](std::size_t k, const Camera&, const HitBuffer& hits,
                                const FrameStats& s) {
                 const auto now = std::chrono::steady_clock::now();
                 const double wall = std::chrono::duration<double, std::milli>(now - last).count();
                 last = now;
-                if (k == 0) return;  // warm-up: page faults, first GL compile
+                if (k == 0) {  // warm-up: page faults, first GL compile
+                    if (firstMode)
+                        reference.push_back(hits.distance());
+                    else
+                        agree = compareDepths(reference.back(), hits.distance()).fraction();
+                    return;
+                }
                 frame.push_back(wall);
                 gpu.push_back(s.gpuMs);
                 cast.push_back(s.castMs);
@@ -155,12 +271,30 @@ void run(const BenchOptions& o) {
             r.nodesPerRay = mean(nodes);
             r.skyPercent = mean(sky);
             r.boxes = boxesDrawn;
+            r.agree = firstMode ? 1.0 : agree;
+            firstMode = false;
             if (requested == Mode::Grid) gridMs = r.frameMs;
             r.speedup = gridMs > 0 ? gridMs / r.frameMs : 0.0;
             rows.push_back(r);
         }
     }
     const auto [rss, peak] = memoryMiB();
+    std::vector<PeerSummary> peers;
+#ifdef TERRACAST_HAVE_EMBREE
+    runEmbreePeers(o, terrain, cameras, reference, rows, peers);
+#else
+    if (o.peers != "none")
+        peers.push_back({"embree", 0, 0, 0, "not built: install libembree-dev and reconfigure"});
+#endif
+    const double peakAll = memoryMiB().second;
+    std::stable_sort(rows.begin(), rows.end(), [&](const Row& a, const Row& b) {
+        auto rank = [&](const std::string& name) {
+            for (std::size_t c = 0; c < cameras.size(); ++c)
+                if (cameras[c].name == name) return c;
+            return cameras.size();
+        };
+        return rank(a.camera) < rank(b.camera);
+    });
     const io::DatasetInfo& info = ds.info();
     if (o.json) {
         nlohmann::json j;
@@ -172,6 +306,13 @@ void run(const BenchOptions& o) {
         j["prepare_seconds"] = info.prepareSeconds;
         j["rss_mib"] = rss;
         j["peak_rss_mib"] = peak;
+        j["peak_rss_with_peers_mib"] = peakAll;
+        for (const PeerSummary& p : peers)
+            j["peers"].push_back({{"name", p.name},
+                                  {"build_seconds", p.buildSeconds},
+                                  {"embree_mib", p.embreeMiB},
+                                  {"rss_mib", p.rssMiB},
+                                  {"note", p.note}});
         for (const Row& r : rows)
             j["rows"].push_back({{"camera", r.camera},
                                  {"mode", r.mode},
@@ -183,7 +324,8 @@ void run(const BenchOptions& o) {
                                  {"nodes_per_ray", r.nodesPerRay},
                                  {"sky_skipped_percent", r.skyPercent},
                                  {"boxes", r.boxes},
-                                 {"speedup_vs_grid", r.speedup}});
+                                 {"speedup_vs_grid", r.speedup},
+                                 {"agree", r.agree}});
         std::printf("%s\n", j.dump(2).c_str());
         return;
     }
@@ -193,18 +335,40 @@ void run(const BenchOptions& o) {
     std::printf("prepare %.3f s (%s), memory %.0f MiB resident, %.0f MiB peak%s%s\n",
                 info.prepareSeconds, info.cacheHit ? "cache mapped" : "built", rss, peak,
                 gpuSummary.empty() ? "" : "; gpu: ", gpuSummary.c_str());
+    for (const PeerSummary& p : peers) {
+        if (!p.note.empty())
+            std::printf("%s: %s\n", p.name.c_str(), p.note.c_str());
+        else
+            std::printf(
+                "%s: build %.2f s, %.0f MiB allocated by Embree, %.0f MiB resident with "
+                "it\n",
+                p.name.c_str(), p.buildSeconds, p.embreeMiB, p.rssMiB);
+    }
+    if (!peers.empty()) std::printf("peak resident memory with peers: %.0f MiB\n", peakAll);
     std::printf(
         "| camera | mode | frame ms | GPU pass ms | CPU cast ms | Mrays/s | cells/ray | "
-        "cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid |\n");
-    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        "cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | agree |\n");
+    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const Row& r : rows) {
-        char speedup[32] = "-";
+        char speedup[32] = "-", agree[32] = "-";
         if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
-        std::printf(
-            "| %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | %zu | %s |\n",
-            r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.mrays, r.cellsPerRay,
-            r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes, speedup);
+        if (r.agree >= 0) std::snprintf(agree, sizeof agree, "%.3f %%", 100.0 * r.agree);
+        const bool peer = r.mode.rfind("embree", 0) == 0;
+        if (peer)
+            std::printf("| %s | %s | %.1f | - | %.1f | %.2f | - | - | - | - | - | %s | %s |\n",
+                        r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.mrays, speedup,
+                        agree);
+        else
+            std::printf(
+                "| %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
+                "%zu | %s | %s |\n",
+                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.mrays,
+                r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes, speedup,
+                agree);
     }
+    std::printf(
+        "agree: pixels whose hit/sky class and distance (within 1e-4 relative) equal "
+        "the first mode's\n");
 }
 
 }  // namespace
@@ -221,6 +385,11 @@ void addBenchCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--exaggeration", o->exaggeration, "vertical exaggeration")
         ->capture_default_str();
+    cmd->add_option("--peers", o->peers,
+                    "peers cast on the same cameras: embree-grid, embree-triangles, none")
+        ->capture_default_str();
+    cmd->add_option("--peer-memory", o->peerMemoryGiB,
+                    "GiB a peer's scene may take (default 60 % of physical memory)");
     cmd->add_flag("--json", o->json, "print JSON");
     cmd->callback([o] { run(*o); });
 }

@@ -4,6 +4,7 @@ add_library(terracast_core STATIC
   src/HeightField.cpp
   src/MinMaxPyramid.cpp
   src/Camera.cpp
+  src/DepthCompare.cpp
   src/RayCaster.cpp
   src/Renderer.cpp
   src/Shading.cpp

@@ -7,6 +7,10 @@ if(TARGET terracast_gpu)
   file(GLOB TERRACAST_GPU_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*.cpp)
   list(APPEND TERRACAST_TEST_SOURCES ${TERRACAST_GPU_TEST_SOURCES})
 endif()
+if(TARGET terracast_embree_peer)
+  file(GLOB TERRACAST_BENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  list(APPEND TERRACAST_TEST_SOURCES ${TERRACAST_BENCH_TEST_SOURCES})
+endif()
 add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
 target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io Catch2::Catch2
@@ -14,6 +18,9 @@ target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io Catch2
 if(TARGET terracast_gpu)
   target_link_libraries(terracast_tests PRIVATE terracast_gpu)
   target_compile_definitions(terracast_tests PRIVATE TERRACAST_HAVE_GPU=1)
+endif()
+if(TARGET terracast_embree_peer)
+  target_link_libraries(terracast_tests PRIVATE terracast_embree_peer)
 endif()
 target_compile_definitions(terracast_tests PRIVATE
   TERRACAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
