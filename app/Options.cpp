@@ -56,6 +56,50 @@ io::Dataset DatasetOptions::open() const {
     return std::move(dataset).value();
 }
 
+void ImageryOptions::add(CLI::App& cmd) {
+    cmd.add_option("--imagery", files,
+                   "imagery draped over the terrain: any GDAL raster (GeoTIFF, JPEG/PNG with a "
+                   "world file, ...); several files mosaic, later ones on top");
+    cmd.add_option("--bands", bands,
+                   "imagery bands to show: R,G,B (e.g. 3,2,1 for Landsat), R,G,B,A, GREY or "
+                   "GREY,A (default: the RGB(A) bands, else 1,2,3)");
+    cmd.add_option("--shade-imagery", shadeImagery,
+                   "how much hillshade and shadows darken the imagery: 0 (its own colours) .. 1")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
+}
+
+io::Imagery ImageryOptions::load(const io::Dataset& dataset) const {
+    if (files.empty()) return io::Imagery();
+    io::ImageryOptions options;
+    if (!bands.empty())
+        for (double b : parseNumbers(bands, "--bands")) {
+            if (b != std::floor(b) || b < 1 || b > 65535)
+                throw UserError{"--bands '" + bands + "': band numbers start at 1"};
+            options.bands.push_back(int(b));
+        }
+    options.useCache = !dataset.info().cachePath.empty();
+    options.warn = [](const std::string& m) { warn(m); };
+    auto imagery = io::Imagery::load(files, dataset, options);
+    if (!imagery) throw UserError{imagery.error()};
+    return std::move(imagery).value();
+}
+
+void ImageryOptions::apply(const io::Imagery& imagery, ShadingOptions& shading) const {
+    shading.imagery = imagery.layers();
+    shading.imageryShade = shadeImagery;
+}
+
+void printImageryStats(const io::Imagery& imagery) {
+    for (const auto& s : imagery.sources())
+        if (s.overlaps)
+            std::fprintf(stderr, "imagery %s: %s, cache %s\n", s.file.c_str(),
+                         s.description.c_str(),
+                         s.cachePath.empty() ? "none" : (s.cacheHit ? "hit" : "written"));
+    if (!imagery.sources().empty())
+        std::fprintf(stderr, "imagery prepared in %.3f s\n", imagery.prepareSeconds());
+}
+
 void ViewOptions::add(CLI::App& cmd) {
     cmd.add_option("--camera", camera,
                    "camera pose LAT,LON,HEIGHT,HEADING,PITCH[,ROLL] (degrees; metres; heading "

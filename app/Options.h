@@ -9,7 +9,9 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/RayCaster.h>
+#include <terracast/core/Shading.h>
 #include <terracast/io/Dataset.h>
+#include <terracast/io/ImageryLoader.h>
 
 namespace terracast::app {
 
@@ -71,6 +73,24 @@ struct ViewOptions {
     /// The camera for the dataset, validated (see resolveCamera).
     Camera makeCamera(const io::Dataset& dataset) const;
 };
+
+/// --imagery FILE... / --bands / --shade-imagery: imagery draped over the DEM, shared
+/// by the commands that shade terrain (render, ortho, and the viewer).
+struct ImageryOptions {
+    std::vector<std::string> files;
+    std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryOptions)
+    double shadeImagery = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
+
+    void add(CLI::App& cmd);
+    /// Warps and caches the imagery over `dataset` (cache beside the DEM's), or
+    /// throws UserError naming the file. Empty when no --imagery was given.
+    io::Imagery load(const io::Dataset& dataset) const;
+    /// Hands the layers and --shade-imagery to the shading.
+    void apply(const io::Imagery& imagery, ShadingOptions& shading) const;
+};
+
+/// One stderr line per imagery source: grid, bands, stretch, cache; then the time.
+void printImageryStats(const io::Imagery& imagery);
 
 /// Comma-separated numbers ("45.9,6.8,4000"), throws UserError naming the option.
 std::vector<double> parseNumbers(const std::string& text, const std::string& option);

@@ -19,6 +19,7 @@ namespace {
 struct RenderOptions {
     DatasetOptions dataset;
     ViewOptions view;
+    ImageryOptions imagery;
     std::string output;
     std::string depth;
     std::string traversal = "raster+pyramid";
@@ -69,7 +70,7 @@ void checkFramePattern(const std::string& pattern) {
 }
 
 ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
-                          const Camera& camera) {
+                          const io::Imagery& imagery, const Camera& camera) {
     const io::DatasetInfo& info = dataset.info();
     ShadingOptions shading;
     shading.minHeight = info.minHeight;
@@ -85,6 +86,7 @@ ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
         localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
     shading.north = axes.north;
     shading.east = axes.east;
+    o.imagery.apply(imagery, shading);
     return shading;
 }
 
@@ -132,6 +134,8 @@ void run(const RenderOptions& o) {
             }
         }
     }
+    const io::Imagery imagery = o.imagery.load(dataset);
+    if (o.stats) printImageryStats(imagery);
     const Terrain terrain = dataset.terrain(o.view.exaggeration);
     FrameLoop loop(terrain, mode, boxes);
     if (o.stats && !loop.gpuSummary().empty())
@@ -142,7 +146,8 @@ void run(const RenderOptions& o) {
     loop.run(cameras, [&](std::size_t k, const Camera& camera, const HitBuffer& hits,
                           const FrameStats& stats) {
         const auto shadeStart = std::chrono::steady_clock::now();
-        const RgbImage image = shadeFrame(terrain, camera, hits, shadingFor(o, dataset, camera));
+        const RgbImage image =
+            shadeFrame(terrain, camera, hits, shadingFor(o, dataset, imagery, camera));
         const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
         const std::map<std::string, std::string> metadata{
             {"ImageDescription", "terracast render of " + info.sources.front()},
@@ -195,6 +200,7 @@ void addRenderCommand(CLI::App& app) {
     auto o = std::make_shared<RenderOptions>();
     o->dataset.add(*cmd);
     o->view.add(*cmd);
+    o->imagery.add(*cmd);
     cmd->add_option("-o,--output", o->output, "image file (.png, .jpg, .tif, .exr)")->required();
     cmd->add_option("--depth", o->depth,
                     "also write the ray distance per pixel (e.g. depth.exr; sky = +inf)");

@@ -92,6 +92,69 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     return out;
 }
 
+GridRay orthoRay(const Terrain& terrain, glm::dvec2 gridXY) {
+    const HeightField& hf = terrain.heights;
+    // CRS round trips may land a border sample a rounding error outside.
+    constexpr double kSlack = 1e-6;  // cells
+    auto clampAxis = [](double v, int cells) {
+        if (v < 0.0 && v >= -kSlack) return 0.0;
+        if (v > double(cells) && v <= double(cells) + kSlack) return double(cells);
+        return v;
+    };
+    const MinMax root = terrain.pyramid.root();
+    const float top = root.empty() ? 0.0f : root.max;
+    GridRay ray;
+    ray.origin =
+        glm::vec3(float(clampAxis(gridXY.x, hf.cellsX())), float(clampAxis(gridXY.y, hf.cellsY())),
+                  top + 1.0f + 1e-3f * std::abs(top));
+    ray.dir = glm::vec3(terrain.frame.gridDirFromWorld({0.0, 0.0, -1.0}));
+    return ray;
+}
+
+HitBuffer castOrtho(const Terrain& terrain, int width, int height,
+                    const std::function<glm::dvec2(int x, int y)>& gridXY, Traversal traversal,
+                    CastStats* stats) {
+    const auto start = std::chrono::steady_clock::now();
+    HitBuffer out;
+    out.width = width;
+    out.height = height;
+    out.hits.assign(std::size_t(width) * std::size_t(height), Hit{});
+    tbb::enumerable_thread_specific<TraversalStats> local;
+    tbb::parallel_for(0, height, [&](int y) {
+        TraversalStats& s = local.local();
+        for (int x = 0; x < width; ++x) {
+            const glm::dvec2 g = gridXY(x, y);
+            if (!std::isfinite(g.x) || !std::isfinite(g.y)) continue;
+            const GridRay ray = orthoRay(terrain, g);
+            Hit hit = castRay(terrain, ray, traversal, 0.0f, s);
+            if (!hit.valid()) {
+                // On a cell edge the walk picks the cell to the right/below; the
+                // cells to the left/above share the point.
+                const float ox = ray.origin.x, oy = ray.origin.y;
+                const bool onX = ox == std::floor(ox) && ox > 0.0f;
+                const bool onY = oy == std::floor(oy) && oy > 0.0f;
+                for (int k = 1; k <= 3 && !hit.valid(); ++k) {
+                    if (((k & 1) && !onX) || ((k & 2) && !onY)) continue;
+                    GridRay shifted = ray;
+                    if (k & 1) shifted.origin.x = std::nextafter(ox, 0.0f);
+                    if (k & 2) shifted.origin.y = std::nextafter(oy, 0.0f);
+                    hit = castRay(terrain, shifted, traversal, 0.0f, s);
+                }
+            }
+            out.hits[std::size_t(y) * std::size_t(width) + std::size_t(x)] = hit;
+        }
+    });
+    if (stats) {
+        CastStats total;
+        for (const TraversalStats& s : local) total.traversal += s;
+        total.castMs =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count();
+        *stats = total;
+    }
+    return out;
+}
+
 namespace {
 
 const glm::vec3 kHorizon(0.86f, 0.90f, 0.95f);
@@ -170,6 +233,16 @@ RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffe
                 }
                 const float shade = float(0.30 + 0.70 * light);
                 c = ramp.colorAt(g.z) * shade;
+                if (!options.imagery.empty()) {
+                    const glm::dvec3 w = terrain.frame.worldFromGrid(g);
+                    const glm::vec4 drape = compositeImagery(options.imagery, glm::dvec2(w.x, w.y));
+                    if (drape.w > 0.0f) {
+                        const float imageShade = glm::mix(
+                            1.0f, shade, float(std::clamp(options.imageryShade, 0.0, 1.0)));
+                        c = drape.w >= 1.0f ? glm::vec3(drape) * imageShade
+                                            : glm::mix(c, glm::vec3(drape) * imageShade, drape.w);
+                    }
+                }
                 if (options.hazeMeters > 0.0)
                     c = glm::mix(c, kHorizon,
                                  float(1.0 - std::exp(-double(hit.t) / options.hazeMeters)));

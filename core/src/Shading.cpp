@@ -120,6 +120,21 @@ std::optional<ColorRamp> ColorRamp::parse(std::string_view text, double minHeigh
     return ramp;
 }
 
+glm::vec4 compositeImagery(const std::vector<ImageryLayer>& layers, glm::dvec2 worldXY) {
+    glm::vec3 rgb(0.0f);
+    float alpha = 0.0f;
+    for (const ImageryLayer& layer : layers) {
+        const auto sample = layer.bilinear(worldXY);
+        if (!sample) continue;
+        const float a = sample->w;
+        // Non-premultiplied "over": the new layer covers a of what lies below.
+        const float outAlpha = a + alpha * (1.0f - a);
+        if (outAlpha > 0.0f) rgb = (glm::vec3(*sample) * a + rgb * alpha * (1.0f - a)) / outAlpha;
+        alpha = outAlpha;
+    }
+    return glm::vec4(rgb, alpha);
+}
+
 glm::vec3 ColorRamp::colorAt(double height) const {
     if (_entries.empty()) return glm::vec3(0.5f);
     if (!(height > _entries.front().height)) return glm::vec3(_entries.front().rgba);

@@ -43,6 +43,20 @@ struct CastStats {
 HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     CastStats* stats = nullptr);
 
+/// The straight-down (orthographic) ray through grid position `gridXY` (sample
+/// (i, j) at (i, j)), starting above the highest sample. Positions a rounding
+/// error outside the grid are clamped onto its border.
+GridRay orthoRay(const Terrain& terrain, glm::dvec2 gridXY);
+
+/// Casts one straight-down ray per pixel through the same traversal as castFrame:
+/// pixel (x, y)'s ray is orthoRay(terrain, gridXY(x, y)); a non-finite position is
+/// a miss. A ray exactly on a cell edge or corner belongs to every cell there: when
+/// the cell the walk picks is a hole, the neighbours sharing the point are tried,
+/// so the result covers every point of the surface (DESIGN.md). Rows in parallel.
+HitBuffer castOrtho(const Terrain& terrain, int width, int height,
+                    const std::function<glm::dvec2(int x, int y)>& gridXY,
+                    Traversal traversal = Traversal::Pyramid, CastStats* stats = nullptr);
+
 /// An 8-bit RGB image, row-major, row 0 at the top.
 struct RgbImage {
     int width = 0;

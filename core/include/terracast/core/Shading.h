@@ -7,6 +7,8 @@
 
 #include <glm/glm.hpp>
 
+#include <terracast/core/Imagery.h>
+
 namespace terracast {
 
 /// A colour ramp over elevation, as in gdaldem color-relief: entries sorted by
@@ -47,6 +49,17 @@ struct ShadingOptions {
     glm::dvec3 east{1.0, 0.0, 0.0};
     double minHeight = 0;
     double maxHeight = 1;
+    /// Imagery draped over the terrain, later layers on top ("over" with their
+    /// alpha); where none covers a hit, the tint shows.
+    std::vector<ImageryLayer> imagery;
+    /// How much hillshade and shadows darken the imagery, in [0, 1]: 0 keeps the
+    /// imagery's own colours (with hazeMeters 0 a hit shows exactly the bilinear
+    /// imagery sample), 1 shades it as the tint is shaded.
+    double imageryShade = 0.5;
 };
+
+/// The imagery layers composited at a world position (later layers over earlier
+/// ones): colour in 0..1 and total alpha; alpha 0 where no layer covers it.
+glm::vec4 compositeImagery(const std::vector<ImageryLayer>& layers, glm::dvec2 worldXY);
 
 }  // namespace terracast

@@ -1,0 +1,80 @@
+#pragma once
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <terracast/core/Imagery.h>
+#include <terracast/core/Result.h>
+#include <terracast/io/Dataset.h>
+
+namespace terracast::io {
+
+/// How imagery is read.
+struct ImageryOptions {
+    /// 1-based source bands: 1 (grey), 2 (grey + alpha), 3 (R, G, B) or 4 (R, G, B,
+    /// alpha). Empty: the bands whose colour interpretation is red/green/blue(/alpha),
+    /// else bands 1, 2, 3, else band 1 as grey. A paletted band is expanded to RGBA.
+    std::vector<int> bands;
+    /// Bands wider than 8 bits are stretched per band from this percentile to that
+    /// one of their valid samples onto 0..255 (exact up to 4 M pixels, from a
+    /// decimated read above); 8-bit bands pass through.
+    double stretchLowPercent = 2.0;
+    double stretchHighPercent = 98.0;
+    /// Cache the warped RGBA beside the DEM's cache file (none when the DEM has none).
+    bool useCache = true;
+    bool showProgress = true;
+    /// One-line notices: a source that does not overlap the DEM, a missing CRS, ...
+    std::function<void(const std::string&)> warn;
+};
+
+/// What became of one imagery source.
+struct ImagerySourceInfo {
+    std::string file;
+    bool overlaps = false;  ///< false: skipped, the tint shows
+    int width = 0;          ///< warped grid, samples
+    int height = 0;
+    std::array<double, 6> geoTransform{0, 1, 0, 0, 0, -1};  ///< in the DEM's CRS
+    std::string description;  ///< bands, stretch and resampling, one line
+    std::string cachePath;    ///< empty without cache
+    bool cacheHit = false;
+};
+
+/// Imagery over a DEM: each source warped (GDAL) to the DEM's CRS over the DEM's
+/// extent at the source's own resolution, as RGBA8, memory-mapped from a cache
+/// beside the DEM's (or in memory). One ImageryLayer per source that overlaps the
+/// DEM, in the order given (later ones on top). Move-only.
+class Imagery {
+  public:
+    /// Loads `files` over `dem`. Never throws. Errors (a file missing, unreadable or
+    /// corrupt, bad --bands, no georeferencing) name the file; a source that overlaps
+    /// no part of the DEM is not an error: one warning, and no layer for it.
+    static Result<Imagery> load(const std::vector<std::string>& files, const Dataset& dem,
+                                const ImageryOptions& options);
+
+    Imagery();
+    Imagery(Imagery&&) noexcept;
+    Imagery& operator=(Imagery&&) noexcept;
+    ~Imagery();
+
+    /// Views for ShadingOptions::imagery; valid while this object lives.
+    const std::vector<ImageryLayer>& layers() const;
+    const std::vector<ImagerySourceInfo>& sources() const;
+    double prepareSeconds() const;
+
+    struct Impl;
+
+  private:
+    std::unique_ptr<Impl> _impl;
+};
+
+/// The GDAL geotransform of an ImageryLayer's grid → the layer's world mapping,
+/// given the DEM's geotransform and world frame (both north-up affine).
+ImageryLayer imageryLayerFor(int width, int height, const std::uint8_t* rgba,
+                             const std::array<double, 6>& imageGeoTransform,
+                             const std::array<double, 6>& demGeoTransform,
+                             const GridFrame& demFrame);
+
+}  // namespace terracast::io

@@ -1,0 +1,167 @@
+// render --imagery: what the CLI writes, compared with the imagery sampled by GDAL at
+// each hit's position (the hit rebuilt from the image's camera metadata and --depth).
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <catch2/catch.hpp>
+
+#include <terracast/io/Dataset.h>
+
+#include "CliSupport.h"
+#include "app/ImageSupport.h"
+#include "io/ImageryTestSupport.h"
+#include "io/IoTestSupport.h"
+
+using namespace terracast;
+using namespace terracast::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+int countOf(const std::string& text, const std::string& needle) {
+    int n = 0;
+    for (auto p = text.find(needle); p != std::string::npos; p = text.find(needle, p + 1)) ++n;
+    return n;
+}
+
+io::Dataset openDataset(const std::string& file, const TempDir& cache) {
+    io::OpenOptions options;
+    options.cacheDir = cache.path();
+    options.showProgress = false;
+    auto ds = io::Dataset::open({file}, options);
+    REQUIRE(ds);
+    return std::move(ds).value();
+}
+
+}  // namespace
+
+TEST_CASE("render --imagery: with shading off each hit shows the imagery at its lon/lat",
+          "[cli][imagery]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
+    if (dem.empty() || landsat.empty()) return;
+    TempDir dir;
+    const auto png = dir.file("drape.png"), exr = dir.file("depth.exr");
+    const std::string common = "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                               " --size 320x200 --exaggeration 3 --look-at -8.0,-34.87 --range "
+                               "9000 --heading 30 --pitch -40 --haze 0";
+    const auto r = runTerracast(common + " --imagery " + quote(landsat) +
+                                " --bands 3,2,1 --shade-imagery 0 -o " + quote(png) + " --depth " +
+                                quote(exr));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const Image8 img = readImage8(png);
+    const std::vector<float> depth = readDepth(exr, img.width, img.height);
+
+    // The camera as the image records it, on the same DEM.
+    TempDir cache;
+    const io::Dataset dataset = openDataset(dem, cache);
+    const Camera camera = cameraFromPose(dataset.geo(), parsePose(img.camera), 3.0, img.fovDeg,
+                                         img.width, img.height);
+    const ReferenceSampler ref(landsat);
+    int hits = 0, compared = 0, maxDiff = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const float t = depth[std::size_t(y * img.width + x)];
+            if (!std::isfinite(t)) continue;
+            ++hits;
+            const WorldRay ray = camera.primaryRay(x, y);
+            const glm::dvec3 world = ray.origin + double(t) * ray.dir;
+            const glm::dvec3 ll = dataset.geo().lonLatHeightFromWorld(world);
+            const int bands[3] = {3, 2, 1};
+            for (int k = 0; k < 3; ++k) {
+                const auto want = ref.bilinearLonLat(bands[k], ll.x, ll.y);
+                if (!want) break;  // beyond the imagery's edge: the tint
+                const int diff = std::abs(int(img.at(x, y)[k]) - int(std::lround(*want)));
+                INFO("pixel " << x << ", " << y << " lon " << ll.x << " lat " << ll.y);
+                REQUIRE(diff <= 3);
+                maxDiff = std::max(maxDiff, diff);
+                if (k == 2) ++compared;
+            }
+        }
+    REQUIRE(hits > 320 * 200 / 3);
+    REQUIRE(compared > hits * 9 / 10);
+    WARN("imagery alignment: " << compared << " pixels, max difference " << maxDiff << " levels");
+
+    SECTION("--shade-imagery 1 applies the hillshade over the same imagery") {
+        const auto shadedPng = dir.file("shaded.png");
+        const auto s = runTerracast(common + " --imagery " + quote(landsat) +
+                                    " --bands 3,2,1 --shade-imagery 1 -o " + quote(shadedPng));
+        REQUIRE(s.exitCode == 0);
+        const Image8 shaded = readImage8(shadedPng);
+        long darker = 0, brighter = 0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                if (!std::isfinite(depth[std::size_t(y * img.width + x)])) continue;
+                const int d = int(shaded.at(x, y)[0]) - int(img.at(x, y)[0]);
+                (d < 0 ? darker : brighter) += d != 0;
+            }
+        REQUIRE(darker > 10 * (brighter + 1));
+    }
+}
+
+TEST_CASE("render --imagery: imagery that misses the DEM warns once and leaves the tint",
+          "[cli][imagery]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string naip = dataFile("imagery/regional/m_3607824_se_17_1_20160620_sub.tif");
+    const std::string bahamas = dataFile("imagery/regional/RGB.byte.tif");
+    if (dem.empty() || naip.empty() || bahamas.empty()) return;
+    TempDir dir;
+    const std::string common =
+        "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) + " --size 160x100";
+    const auto tintPng = dir.file("tint.png"), drapedPng = dir.file("missed.png");
+    REQUIRE(runTerracast(common + " -o " + quote(tintPng)).exitCode == 0);
+    const auto r = runTerracast(common + " --imagery " + quote(naip) + " " + quote(bahamas) +
+                                " -o " + quote(drapedPng));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    REQUIRE(countOf(r.output, "does not overlap the DEM") == 2);
+    REQUIRE(countOf(r.output, "m_3607824_se_17_1_20160620_sub.tif does not overlap") == 1);
+    REQUIRE(countOf(r.output, "RGB.byte.tif does not overlap") == 1);
+    REQUIRE(readImage8(tintPng).pixels == readImage8(drapedPng).pixels);
+}
+
+TEST_CASE("render --imagery: the global images drape over any DEM", "[cli][imagery]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string world = dataFile("imagery/global/world.tif");
+    if (dem.empty() || world.empty()) return;
+    TempDir dir;
+    const std::string common = "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                               " --size 160x100 --haze 0";
+    const auto tintPng = dir.file("tint.png"), drapedPng = dir.file("world.png");
+    REQUIRE(runTerracast(common + " -o " + quote(tintPng)).exitCode == 0);
+    const auto r = runTerracast(common + " --imagery " + quote(world) + " --shade-imagery 0 -o " +
+                                quote(drapedPng));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    REQUIRE(r.output.find("warning") == std::string::npos);
+    REQUIRE(readImage8(tintPng).pixels != readImage8(drapedPng).pixels);
+}
+
+TEST_CASE("render --imagery: unreadable imagery is one error naming it, and no image",
+          "[cli][imagery]") {
+    TempDir dir;
+    const fs::path out = dir.path() / "out.png";
+    std::string bad;
+    SECTION("not a raster") {
+        bad = dir.file("broken.tif");
+        std::ofstream(bad) << "II*\0garbage";
+    }
+    SECTION("truncated") {
+        bad = dir.file("broken.tif");
+        writeRaster(bad, 300, 300, 3, GDT_Byte, {6.7, 0.002, 0.0, 46.1, 0.0, -0.002}, 4326,
+                    [](int c, int r, int b) { return testPattern(c, r, b); });
+        fs::resize_file(bad, fs::file_size(bad) / 3);
+    }
+    SECTION("missing") { bad = dir.file("broken.tif"); }
+    const auto r = runTerracast("render " + quote(samplePath()) +
+                                " --no-cache --size 64x36 "
+                                "--imagery " +
+                                quote(bad) + " -o " + quote(out.string()));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 1);
+    REQUIRE(countOf(r.output, "terracast: error:") == 1);
+    REQUIRE(r.output.find("broken.tif") != std::string::npos);
+    REQUIRE_FALSE(fs::exists(out));
+}

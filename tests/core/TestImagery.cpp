@@ -1,0 +1,177 @@
+#include <cmath>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include <terracast/core/Imagery.h>
+#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
+
+#include "core/TerrainFixtures.h"
+
+using namespace terracast;
+
+namespace {
+
+/// A width × height RGBA image whose sample (c, r) is `color(c, r)`.
+template <typename F>
+std::vector<std::uint8_t> makePixels(int width, int height, F&& color) {
+    std::vector<std::uint8_t> px(std::size_t(4 * width * height));
+    for (int r = 0; r < height; ++r)
+        for (int c = 0; c < width; ++c) {
+            const glm::u8vec4 v = color(c, r);
+            for (int k = 0; k < 4; ++k) px[std::size_t(4 * (r * width + c) + k)] = v[k];
+        }
+    return px;
+}
+
+// 10 m pixels, rows running south, sample (0, 0) at world (100, 200).
+const glm::dmat2 kXyFromSample(glm::dvec2(10.0, 0.0), glm::dvec2(0.0, -10.0));
+const glm::dvec2 kOffset(100.0, 200.0);
+
+glm::dvec2 worldOf(double c, double r) { return kXyFromSample * glm::dvec2(c, r) + kOffset; }
+
+}  // namespace
+
+TEST_CASE("Imagery: bilinear returns the samples at their centres and is exact on affine colours",
+          "[imagery]") {
+    // R and G are affine in (c, r): bilinear interpolation must reproduce them exactly.
+    const auto px = makePixels(6, 5, [](int c, int r) {
+        return glm::u8vec4(std::uint8_t(10 + 30 * c), std::uint8_t(200 - 40 * r),
+                           std::uint8_t((c * 7 + r * 13) % 256), 255);
+    });
+    const ImageryLayer layer(6, 5, px.data(), kXyFromSample, kOffset);
+    for (int r = 0; r < 5; ++r)
+        for (int c = 0; c < 6; ++c) {
+            const auto s = layer.bilinear(worldOf(c, r));
+            REQUIRE(s);
+            REQUIRE(s->x * 255.0f == Approx(10 + 30 * c).margin(1e-3));
+            REQUIRE(s->z * 255.0f == Approx((c * 7 + r * 13) % 256).margin(1e-3));
+            REQUIRE(s->w == Approx(1.0f));
+        }
+    for (double c : {0.25, 1.5, 3.8, 4.99})
+        for (double r : {0.1, 2.5, 3.75}) {
+            const auto s = layer.bilinear(worldOf(c, r));
+            REQUIRE(s);
+            REQUIRE(s->x * 255.0f == Approx(10 + 30 * c).margin(1e-3));
+            REQUIRE(s->y * 255.0f == Approx(200 - 40 * r).margin(1e-3));
+        }
+}
+
+TEST_CASE("Imagery: transparent samples do not bleed, and outside the image there is none",
+          "[imagery]") {
+    // Left column transparent red, the rest opaque blue.
+    const auto px = makePixels(4, 3, [](int c, int) {
+        return c == 0 ? glm::u8vec4(255, 0, 0, 0) : glm::u8vec4(0, 0, 255, 255);
+    });
+    const ImageryLayer layer(4, 3, px.data(), kXyFromSample, kOffset);
+    REQUIRE_FALSE(layer.bilinear(worldOf(0.0, 1.0)));  // alpha 0 exactly on the sample
+    const auto between = layer.bilinear(worldOf(0.25, 1.0));
+    REQUIRE(between);
+    REQUIRE(between->x == 0.0f);  // no red from the transparent sample
+    REQUIRE(between->z == Approx(1.0f));
+    REQUIRE(between->w == Approx(0.25f));
+    // Outside the samples the image fades out over half a pixel, then ends.
+    const auto edge = layer.bilinear(worldOf(3.5, 1.0));
+    REQUIRE(edge);
+    REQUIRE(edge->w == Approx(0.5f));
+    REQUIRE_FALSE(layer.bilinear(worldOf(4.0, 1.0)));
+    REQUIRE_FALSE(layer.bilinear(worldOf(2.0, -1.0)));
+    REQUIRE_FALSE(ImageryLayer().bilinear(worldOf(1, 1)));
+}
+
+TEST_CASE("Imagery: later layers lie on top; where none covers, alpha is 0", "[imagery]") {
+    const auto red = makePixels(4, 4, [](int, int) { return glm::u8vec4(255, 0, 0, 255); });
+    const auto halfGreen = makePixels(2, 2, [](int, int) { return glm::u8vec4(0, 255, 0, 128); });
+    const ImageryLayer below(4, 4, red.data(), kXyFromSample, kOffset);
+    const ImageryLayer above(2, 2, halfGreen.data(), kXyFromSample, kOffset);
+    const glm::vec4 both = compositeImagery({below, above}, worldOf(0.5, 0.5));
+    REQUIRE(both.w == Approx(1.0f));
+    REQUIRE(both.y == Approx(128.0f / 255.0f).margin(1e-3));
+    REQUIRE(both.x == Approx(1.0f - 128.0f / 255.0f).margin(1e-3));
+    const glm::vec4 onlyBelow = compositeImagery({below, above}, worldOf(3.0, 3.0));
+    REQUIRE(onlyBelow.x == Approx(1.0f));
+    REQUIRE(compositeImagery({below, above}, worldOf(20.0, 20.0)).w == 0.0f);
+    REQUIRE(compositeImagery({}, worldOf(1.0, 1.0)).w == 0.0f);
+}
+
+TEST_CASE("castOrtho: straight-down rays hit every sample that lies on the surface", "[imagery]") {
+    const auto owned = test::makeRandomTerrain(41, 37, 11, 0.08, 2, 25.0);
+    const Terrain terrain = owned.terrain();
+    const HeightField& hf = terrain.heights;
+    const HitBuffer hits = castOrtho(terrain, hf.width(), hf.height(),
+                                     [](int x, int y) { return glm::dvec2(double(x), double(y)); });
+    auto completeCell = [&](int i, int j) {
+        if (i < 0 || j < 0 || i >= hf.cellsX() || j >= hf.cellsY()) return false;
+        return !std::isnan(hf.at(i, j)) && !std::isnan(hf.at(i + 1, j)) &&
+               !std::isnan(hf.at(i, j + 1)) && !std::isnan(hf.at(i + 1, j + 1));
+    };
+    int onSurface = 0, holes = 0;
+    for (int j = 0; j < hf.height(); ++j)
+        for (int i = 0; i < hf.width(); ++i) {
+            const bool expected = completeCell(i, j) || completeCell(i - 1, j) ||
+                                  completeCell(i, j - 1) || completeCell(i - 1, j - 1);
+            const Hit& hit = hits.hits[std::size_t(j * hf.width() + i)];
+            INFO("sample " << i << ", " << j);
+            REQUIRE(hit.valid() == expected);
+            (expected ? onSurface : holes)++;
+            if (!expected) continue;
+            const glm::dvec3 g = hitPointGrid(orthoRay(terrain, {double(i), double(j)}), hit);
+            REQUIRE(g.z == Approx(hf.at(i, j)).margin(1e-3));
+        }
+    REQUIRE(onSurface > 0);
+    REQUIRE(holes > 0);  // the fixture's holes make the neighbour fallback matter
+}
+
+TEST_CASE("Shading: imagery replaces the tint where it covers; --shade-imagery 0 keeps its colours",
+          "[imagery]") {
+    const auto owned = test::makeRandomTerrain(33, 33, 3, 0.0, 2, 25.0);
+    const Terrain terrain = owned.terrain();
+    const int n = 33;
+    // Imagery over the western half only: 12.5 m pixels, sample (0, 0) at sample (0, 0).
+    const int iw = 33, ih = 65;
+    const auto px = makePixels(iw, ih, [](int c, int r) {
+        return glm::u8vec4(std::uint8_t(c * 7), std::uint8_t(r * 3), std::uint8_t(90 + (c ^ r)),
+                           255);
+    });
+    const glm::dvec2 origin(terrain.frame.worldFromGrid({0.0, 0.0, 0.0}));
+    const ImageryLayer layer(iw, ih, px.data(),
+                             glm::dmat2(glm::dvec2(12.5, 0.0), glm::dvec2(0.0, -12.5)), origin);
+    const HitBuffer hits =
+        castOrtho(terrain, n, n, [](int x, int y) { return glm::dvec2(x + 0.3, y + 0.6); });
+    const PixelRays rays{[&](int x, int y) {
+                             return orthoRay(terrain, {x + 0.3, y + 0.6});
+                         },
+                         [](int, int) { return glm::dvec3(0, 0, -1); }};
+    ShadingOptions options;
+    options.minHeight = -1000;
+    options.maxHeight = 2000;
+    options.imagery = {layer};
+    options.imageryShade = 0.0;
+    const RgbImage raw = shadeHits(terrain, rays, hits, options);
+    options.imageryShade = 1.0;
+    const RgbImage shaded = shadeHits(terrain, rays, hits, options);
+    options.imagery.clear();
+    const RgbImage tint = shadeHits(terrain, rays, hits, options);
+    int covered = 0, darker = 0;
+    for (int y = 0; y < n - 1; ++y)
+        for (int x = 0; x < n - 1; ++x) {
+            const std::size_t p = std::size_t(y * n + x);
+            const glm::dvec2 w = glm::dvec2(terrain.frame.worldFromGrid({x + 0.3, y + 0.6, 0.0}));
+            const auto sample = layer.bilinear(w);
+            if (x + 0.3 < 16.0) {  // inside the imagery, away from its edge
+                REQUIRE(sample);
+                ++covered;
+                for (int k = 0; k < 3; ++k)
+                    REQUIRE(int(raw.rgb[3 * p + std::size_t(k)]) ==
+                            int(std::lround((*sample)[k] * 255.0f)));
+                if (shaded.rgb[3 * p] < raw.rgb[3 * p]) ++darker;
+            } else if (x + 0.3 > 17.0) {  // beyond it: the tint
+                REQUIRE_FALSE(sample);
+                for (int k = 0; k < 3; ++k)
+                    REQUIRE(raw.rgb[3 * p + std::size_t(k)] == tint.rgb[3 * p + std::size_t(k)]);
+            }
+        }
+    REQUIRE(covered > 100);
+    REQUIRE(darker > covered / 2);  // hillshade (0.3 .. 1) darkens nearly every pixel
+}

@@ -1,0 +1,328 @@
+#include <filesystem>
+#include <fstream>
+
+#include <catch2/catch.hpp>
+
+#include <terracast/core/Shading.h>
+#include <terracast/io/Dataset.h>
+#include <terracast/io/ImageryLoader.h>
+
+#include "TestData.h"
+#include "io/ImageryTestSupport.h"
+#include "io/IoTestSupport.h"
+
+using namespace terracast;
+using namespace terracast::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// A geographic DEM (EPSG:4326): 61 x 51 samples of 0.002 degrees from lon 10.0,
+/// lat 45.1 (pixel edges), smooth hills.
+std::string writeGeographicDem(const TempDir& dir) {
+    const std::string path = dir.file("dem4326.tif");
+    const int w = 61, h = 51;
+    std::vector<float> v(std::size_t(w * h));
+    for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i)
+            v[std::size_t(j * w + i)] = float(300.0 + 80.0 * std::sin(i / 7.0) * std::cos(j / 5.0));
+    const double gt[6] = {10.0, 0.002, 0.0, 45.1, 0.0, -0.002};
+    writeGeoTiff(path, w, h, v, 4326, gt);
+    return path;
+}
+
+io::Dataset openDem(const std::string& path, const TempDir& cache) {
+    io::OpenOptions options;
+    options.cacheDir = cache.path();
+    options.showProgress = false;
+    auto ds = io::Dataset::open({path}, options);
+    REQUIRE(ds);
+    return std::move(ds).value();
+}
+
+io::ImageryOptions quietOptions(Warnings& warnings) {
+    io::ImageryOptions options;
+    options.showProgress = false;
+    options.warn = warnings.sink();
+    return options;
+}
+
+/// World position and lon/lat of DEM sample (i, j).
+struct SamplePoint {
+    glm::dvec2 world;
+    double lon, lat;
+};
+SamplePoint samplePoint(const io::Dataset& dem, double i, double j) {
+    const glm::dvec3 w = dem.gridFrame(1.0).worldFromGrid({i, j, 0.0});
+    const glm::dvec3 ll = dem.geo().lonLatHeightFromWorld(w);
+    return {glm::dvec2(w.x, w.y), ll.x, ll.y};
+}
+
+/// Compares the layers' colours with the reference at a grid of DEM positions;
+/// returns how many were compared (all within `tolerance` levels).
+int compareWithReference(const io::Dataset& dem, const io::Imagery& imagery,
+                         const ReferenceSampler& ref, const std::array<int, 3>& bands,
+                         double tolerance,
+                         const std::function<double(int, double)>& expected = nullptr) {
+    int compared = 0;
+    for (double j = 0.0; j <= 50.0; j += 1.7)
+        for (double i = 0.0; i <= 60.0; i += 1.3) {
+            const SamplePoint p = samplePoint(dem, i, j);
+            std::array<double, 3> want{};
+            bool inside = true;
+            for (int k = 0; k < 3; ++k) {
+                const auto v = ref.bilinearLonLat(bands[std::size_t(k)], p.lon, p.lat);
+                if (!v)
+                    inside = false;
+                else
+                    want[std::size_t(k)] = expected ? expected(k, *v) : *v;
+            }
+            if (!inside) continue;
+            const glm::vec4 got = compositeImagery(imagery.layers(), p.world);
+            INFO("DEM position " << i << ", " << j << " lon " << p.lon << " lat " << p.lat);
+            REQUIRE(got.w == Approx(1.0f));
+            for (int k = 0; k < 3; ++k)
+                REQUIRE(std::abs(got[k] * 255.0 - want[std::size_t(k)]) <= tolerance);
+            ++compared;
+        }
+    return compared;
+}
+
+}  // namespace
+
+TEST_CASE("ImageryLoader: imagery in another CRS is warped onto the DEM where it lies",
+          "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    // Web Mercator, 100 m pixels, covering the DEM (lon 10.0..10.12, lat 45.0..45.1).
+    const std::string img = dir.file("mercator.tif");
+    writeRaster(img, 200, 220, 3, GDT_Byte, {1110000.0, 100.0, 0.0, 5640000.0, 0.0, -100.0}, 3857,
+                [](int c, int r, int b) { return testPattern(c, r, b); });
+    Warnings warnings;
+    auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(imagery);
+    REQUIRE(imagery->layers().size() == 1);
+    const io::ImagerySourceInfo& info = imagery->sources().front();
+    REQUIRE(info.overlaps);
+    // Its own resolution (100 m of Mercator is ~70.7 m on the ground at 45 deg, about
+    // 0.00090 deg of longitude and 0.00064 of latitude; square pixels of equal area),
+    // not the DEM's 0.002 deg.
+    REQUIRE(info.geoTransform[1] == Approx(std::sqrt(0.000898 * 0.000636)).epsilon(0.05));
+    const ReferenceSampler ref(img);
+    REQUIRE(compareWithReference(dem, imagery.value(), ref, {1, 2, 3}, 4.0) > 1000);
+}
+
+TEST_CASE("ImageryLoader: same-CRS imagery is copied pixel for pixel at its resolution",
+          "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    const std::string img = dir.file("fine.tif");
+    writeRaster(img, 300, 260, 3, GDT_Byte, {9.99, 0.0005, 0.0, 45.11, 0.0, -0.0005}, 4326,
+                [](int c, int r, int b) { return testPattern(c, r, b); });
+    Warnings warnings;
+    auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(imagery);
+    const auto& gt = imagery->sources().front().geoTransform;
+    REQUIRE(gt[1] == 0.0005);
+    // The warped grid is the source's own: its origin lies on the source's pixel edges.
+    const double offset = (gt[0] - 9.99) / 0.0005;
+    REQUIRE(std::abs(offset - std::round(offset)) < 1e-6);
+    const ReferenceSampler ref(img);
+    REQUIRE(compareWithReference(dem, imagery.value(), ref, {1, 2, 3}, 1.0) > 1000);
+}
+
+TEST_CASE("ImageryLoader: partial, missing and later imagery", "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    // Covers the western half of the DEM (lon 10.00..10.06), pure red.
+    const std::string west = dir.file("west.tif");
+    writeRaster(west, 60, 120, 3, GDT_Byte, {9.99, 0.001, 0.0, 45.11, 0.0, -0.001}, 4326,
+                [](int, int, int b) { return b == 0 ? 255.0 : 0.0; });
+    // Far away: Greece.
+    const std::string away = dir.file("away.tif");
+    writeRaster(away, 50, 50, 3, GDT_Byte, {21.0, 0.01, 0.0, 39.0, 0.0, -0.01}, 4326,
+                [](int, int, int) { return 100.0; });
+    Warnings warnings;
+    SECTION("partly covering: colour in the west, nothing in the east") {
+        auto imagery = io::Imagery::load({west}, dem, quietOptions(warnings));
+        REQUIRE(imagery);
+        REQUIRE(warnings.lines.empty());
+        for (double j : {0.0, 20.0, 50.0}) {
+            const auto inWest = compositeImagery(imagery->layers(), samplePoint(dem, 5.0, j).world);
+            REQUIRE(inWest.w == Approx(1.0f));
+            REQUIRE(inWest.x == Approx(1.0f));
+            REQUIRE(compositeImagery(imagery->layers(), samplePoint(dem, 40.0, j).world).w == 0.0f);
+        }
+    }
+    SECTION("not covering: one warning naming the file, no layer") {
+        auto imagery = io::Imagery::load({away}, dem, quietOptions(warnings));
+        REQUIRE(imagery);
+        REQUIRE(imagery->layers().empty());
+        REQUIRE(warnings.lines.size() == 1);
+        REQUIRE(warnings.contains("away.tif does not overlap the DEM"));
+    }
+    SECTION("later files lie on top") {
+        const std::string blue = dir.file("blue.tif");
+        writeRaster(blue, 200, 200, 3, GDT_Byte, {9.9, 0.002, 0.0, 45.2, 0.0, -0.002}, 4326,
+                    [](int, int, int b) { return b == 2 ? 255.0 : 0.0; });
+        auto redOnTop = io::Imagery::load({blue, away, west}, dem, quietOptions(warnings));
+        REQUIRE(redOnTop);
+        REQUIRE(redOnTop->layers().size() == 2);
+        const glm::dvec2 p = samplePoint(dem, 10.0, 10.0).world;
+        REQUIRE(compositeImagery(redOnTop->layers(), p).x == Approx(1.0f));
+        auto blueOnTop = io::Imagery::load({west, blue}, dem, quietOptions(warnings));
+        REQUIRE(blueOnTop);
+        REQUIRE(compositeImagery(blueOnTop->layers(), p).z == Approx(1.0f));
+    }
+}
+
+TEST_CASE("ImageryLoader: a paletted image shows its palette's colours", "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    const std::string img = dir.file("palette.tif");
+    GDALColorTableH table = GDALCreateColorTable(GPI_RGB);
+    const GDALColorEntry colors[4] = {
+        {200, 30, 40, 255}, {20, 180, 60, 255}, {10, 20, 230, 255}, {250, 240, 10, 255}};
+    for (int k = 0; k < 4; ++k) GDALSetColorEntry(table, k, &colors[k]);
+    auto index = [](int c, int r) { return ((c / 10) + (r / 10)) % 4; };
+    writeRaster(
+        img, 140, 120, 1, GDT_Byte, {9.99, 0.001, 0.0, 45.11, 0.0, -0.001}, 4326,
+        [&](int c, int r, int) { return double(index(c, r)); }, std::nullopt, table);
+    GDALDestroyColorTable(table);
+    Warnings warnings;
+    auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(imagery);
+    REQUIRE(imagery->layers().size() == 1);
+    const ReferenceSampler ref(img);
+    int checked = 0;
+    for (double j = 0.0; j <= 50.0; j += 2.3)
+        for (double i = 0.0; i <= 60.0; i += 1.9) {
+            const SamplePoint p = samplePoint(dem, i, j);
+            const auto px = ref.pixelOf(p.lon, p.lat);
+            const int c = int(px[0]), r = int(px[1]);
+            // Away from the blocks' edges the colour is the palette entry itself.
+            if (std::abs(std::fmod(px[0], 10.0) - 5.0) > 3.5 ||
+                std::abs(std::fmod(px[1], 10.0) - 5.0) > 3.5)
+                continue;
+            const GDALColorEntry& e = colors[index(c, r)];
+            const glm::vec4 got = compositeImagery(imagery->layers(), p.world);
+            REQUIRE(std::lround(got.x * 255) == e.c1);
+            REQUIRE(std::lround(got.y * 255) == e.c2);
+            REQUIRE(std::lround(got.z * 255) == e.c3);
+            ++checked;
+        }
+    REQUIRE(checked > 50);
+}
+
+TEST_CASE("ImageryLoader: 16-bit multi-band imagery gets --bands and a 2-98 % stretch",
+          "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    const std::string img = dir.file("uint16x4.tif");
+    const int w = 140, h = 120;
+    // Band b: 1000 + 12 * pattern (1000..4060), with bright outliers (1.2 %) the stretch
+    // ignores, in columns west of the DEM (so no compared position interpolates them).
+    auto value = [](int c, int r, int b) {
+        if (c < 5 && r % 3 == 0) return 60000.0;
+        return 1000.0 + 12.0 * testPattern(c, r, b) + 100.0 * b;
+    };
+    writeRaster(img, w, h, 4, GDT_UInt16, {9.99, 0.001, 0.0, 45.11, 0.0, -0.001}, 4326, value);
+    // The exact 2nd and 98th percentiles of each band (independent of GDAL's histogram).
+    std::array<std::array<double, 2>, 4> range{};
+    for (int b = 0; b < 4; ++b) {
+        std::vector<double> v;
+        for (int r = 0; r < h; ++r)
+            for (int c = 0; c < w; ++c) v.push_back(value(c, r, b));
+        std::sort(v.begin(), v.end());
+        range[std::size_t(b)] = {v[std::size_t(0.02 * double(v.size()))],
+                                 v[std::size_t(0.98 * double(v.size()))]};
+    }
+    Warnings warnings;
+    io::ImageryOptions options = quietOptions(warnings);
+    options.bands = {3, 2, 1};
+    auto imagery = io::Imagery::load({img}, dem, options);
+    REQUIRE(imagery);
+    const ReferenceSampler ref(img);
+    const std::array<int, 3> bands{3, 2, 1};
+    INFO(imagery->sources().front().description << "; exact band 3 " << range[2][0] << ".."
+                                                << range[2][1]);
+    // Expected: the reference bilinear value through the exact percentile stretch (the
+    // tolerance covers the histogram's bucket width and the stretch-then-interpolate order).
+    const int compared =
+        compareWithReference(dem, imagery.value(), ref, bands, 4.0, [&](int k, double v) {
+            const auto& rg = range[std::size_t(bands[std::size_t(k)] - 1)];
+            return std::clamp(255.0 * (v - rg[0]) / (rg[1] - rg[0]), 0.0, 255.0);
+        });
+    REQUIRE(compared > 500);
+    REQUIRE(imagery->sources().front().description.find("stretched") != std::string::npos);
+
+    SECTION("bad --bands name the file") {
+        options.bands = {5, 2, 1};
+        auto bad = io::Imagery::load({img}, dem, options);
+        REQUIRE_FALSE(bad);
+        REQUIRE(bad.error().find("uint16x4.tif") != std::string::npos);
+        REQUIRE(bad.error().find("4 bands") != std::string::npos);
+    }
+}
+
+TEST_CASE(
+    "ImageryLoader: the warped imagery is cached beside the DEM's cache and rebuilt "
+    "when it does not check out",
+    "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    const std::string img = dir.file("rgb.tif");
+    writeRaster(img, 200, 220, 3, GDT_Byte, {1110000.0, 100.0, 0.0, 5640000.0, 0.0, -100.0}, 3857,
+                [](int c, int r, int b) { return testPattern(c, r, b); });
+    Warnings warnings;
+    auto first = io::Imagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(first);
+    const io::ImagerySourceInfo a = first->sources().front();
+    REQUIRE_FALSE(a.cacheHit);
+    REQUIRE(fs::path(a.cachePath).parent_path() == fs::path(dem.info().cachePath).parent_path());
+    const std::size_t bytes = std::size_t(4 * a.width * a.height);
+    const std::vector<std::uint8_t> pixels(first->layers().front().data(),
+                                           first->layers().front().data() + bytes);
+    auto second = io::Imagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(second);
+    REQUIRE(second->sources().front().cacheHit);
+    REQUIRE(std::equal(pixels.begin(), pixels.end(), second->layers().front().data()));
+    second = io::Imagery();
+    first = io::Imagery();
+    {
+        std::fstream f(a.cachePath, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(30);
+        f.put('\x7f');
+    }
+    auto third = io::Imagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(third);
+    REQUIRE_FALSE(third->sources().front().cacheHit);
+    REQUIRE(std::equal(pixels.begin(), pixels.end(), third->layers().front().data()));
+}
+
+TEST_CASE("ImageryLoader: unreadable imagery is one error naming the file", "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    Warnings warnings;
+    SECTION("missing") {
+        auto r = io::Imagery::load({dir.file("nope.tif")}, dem, quietOptions(warnings));
+        REQUIRE_FALSE(r);
+        REQUIRE(r.error().find("nope.tif") != std::string::npos);
+    }
+    SECTION("not a raster") {
+        const std::string txt = dir.file("notes.tif");
+        std::ofstream(txt) << "not an image\n";
+        auto r = io::Imagery::load({txt}, dem, quietOptions(warnings));
+        REQUIRE_FALSE(r);
+        REQUIRE(r.error().find("notes.tif") != std::string::npos);
+    }
+    SECTION("truncated") {
+        const std::string img = dir.file("cut.tif");
+        writeRaster(img, 200, 220, 3, GDT_Byte, {9.99, 0.0005, 0.0, 45.11, 0.0, -0.0005}, 4326,
+                    [](int c, int r, int b) { return testPattern(c, r, b); });
+        fs::resize_file(img, fs::file_size(img) / 2);
+        auto r = io::Imagery::load({img}, dem, quietOptions(warnings));
+        REQUIRE_FALSE(r);
+        REQUIRE(r.error().find("cut.tif") != std::string::npos);
+    }
+}
