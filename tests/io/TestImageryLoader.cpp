@@ -326,3 +326,34 @@ TEST_CASE("ImageryLoader: unreadable imagery is one error naming the file", "[im
         REQUIRE(r.error().find("cut.tif") != std::string::npos);
     }
 }
+
+TEST_CASE("ImageryLoader: a PNG with a world file and no CRS is placed in the DEM's CRS",
+          "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    const std::string tif = dir.file("source.tif"), png = dir.file("photo.png");
+    writeRaster(tif, 150, 130, 3, GDT_Byte, {9.99, 0.001, 0.0, 45.11, 0.0, -0.001}, 0,
+                [](int c, int r, int b) { return testPattern(c, r, b); });
+    {
+        GDALDatasetH src = GDALOpen(tif.c_str(), GA_ReadOnly);
+        REQUIRE(src);
+        const char* const options[] = {"WORLDFILE=YES", nullptr};
+        GDALDatasetH out = GDALCreateCopy(GDALGetDriverByName("PNG"), png.c_str(), src, FALSE,
+                                          const_cast<char**>(options), nullptr, nullptr);
+        REQUIRE(out);
+        GDALClose(out);
+        GDALClose(src);
+    }
+    REQUIRE(fs::exists(dir.file("photo.wld")));
+    Warnings warnings;
+    auto imagery = io::Imagery::load({png}, dem, quietOptions(warnings));
+    REQUIRE(imagery);
+    REQUIRE(warnings.contains("photo.png has no CRS: assuming the DEM's (EPSG:4326)"));
+    REQUIRE(imagery->layers().size() == 1);
+    // The reference reads the same pixels from the GeoTIFF, placed in EPSG:4326.
+    const std::string placed = dir.file("placed.tif");
+    writeRaster(placed, 150, 130, 3, GDT_Byte, {9.99, 0.001, 0.0, 45.11, 0.0, -0.001}, 4326,
+                [](int c, int r, int b) { return testPattern(c, r, b); });
+    const ReferenceSampler ref(placed);
+    REQUIRE(compareWithReference(dem, imagery.value(), ref, {1, 2, 3}, 1.0) > 1000);
+}

@@ -1,0 +1,290 @@
+// terracast ortho: the GeoTIFF opened with GDAL, compared with the DEM's grid, the
+// imagery sampled by GDAL at each pixel's place, and the perspective render.
+#include <cmath>
+#include <filesystem>
+
+#include <gdal.h>
+#include <ogr_spatialref.h>
+#include <catch2/catch.hpp>
+
+#include <terracast/io/Dataset.h>
+
+#include "CliSupport.h"
+#include "app/ImageSupport.h"
+#include "io/ImageryTestSupport.h"
+#include "io/IoTestSupport.h"
+
+using namespace terracast;
+using namespace terracast::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// An ortho GeoTIFF read back with GDAL.
+struct OrthoMap {
+    int width = 0, height = 0, bands = 0;
+    std::array<double, 6> gt{};
+    std::string wkt;
+    std::vector<std::uint8_t> rgba;  ///< pixel-interleaved
+    bool alphaBand = false;
+    const std::uint8_t* at(int x, int y) const {
+        return rgba.data() + 4 * (std::size_t(y) * std::size_t(width) + std::size_t(x));
+    }
+};
+
+OrthoMap readOrtho(const std::string& path) {
+    io::ensureGdalRegistered();
+    GDALDatasetH ds = GDALOpen(path.c_str(), GA_ReadOnly);
+    REQUIRE(ds);
+    OrthoMap m;
+    m.width = GDALGetRasterXSize(ds);
+    m.height = GDALGetRasterYSize(ds);
+    m.bands = GDALGetRasterCount(ds);
+    REQUIRE(m.bands == 4);
+    REQUIRE(GDALGetGeoTransform(ds, m.gt.data()) == CE_None);
+    m.wkt = GDALGetProjectionRef(ds);
+    m.alphaBand = GDALGetRasterColorInterpretation(GDALGetRasterBand(ds, 4)) == GCI_AlphaBand;
+    m.rgba.resize(std::size_t(4 * m.width * m.height));
+    REQUIRE(GDALDatasetRasterIO(ds, GF_Read, 0, 0, m.width, m.height, m.rgba.data(), m.width,
+                                m.height, GDT_Byte, 4, nullptr, 4, 4 * m.width, 1) == CE_None);
+    GDALClose(ds);
+    return m;
+}
+
+struct DemFile {
+    int width = 0, height = 0;
+    std::array<double, 6> gt{};
+    std::string wkt;
+};
+
+DemFile readDem(const std::string& path) {
+    io::ensureGdalRegistered();
+    GDALDatasetH ds = GDALOpen(path.c_str(), GA_ReadOnly);
+    REQUIRE(ds);
+    DemFile d;
+    d.width = GDALGetRasterXSize(ds);
+    d.height = GDALGetRasterYSize(ds);
+    REQUIRE(GDALGetGeoTransform(ds, d.gt.data()) == CE_None);
+    d.wkt = GDALGetProjectionRef(ds);
+    GDALClose(ds);
+    return d;
+}
+
+bool sameCrs(const std::string& a, const std::string& b) {
+    OGRSpatialReference sa, sb;
+    REQUIRE(sa.importFromWkt(a.c_str()) == OGRERR_NONE);
+    REQUIRE(sb.importFromWkt(b.c_str()) == OGRERR_NONE);
+    return sa.IsSame(&sb) != 0;
+}
+
+}  // namespace
+
+TEST_CASE("ortho: the default grid is the DEM's; with shading off a pixel is the imagery there",
+          "[cli][ortho]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
+    if (dem.empty() || landsat.empty()) return;
+    TempDir dir;
+    const auto tif = dir.file("map.tif");
+    const auto r = runTerracast("ortho " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                                " --imagery " + quote(landsat) +
+                                " --bands 3,2,1 --shade-imagery 0 --shadows -o " + quote(tif));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const OrthoMap map = readOrtho(tif);
+    const DemFile d = readDem(dem);
+    REQUIRE(map.width == d.width);
+    REQUIRE(map.height == d.height);
+    REQUIRE(map.gt == d.gt);
+    REQUIRE(sameCrs(map.wkt, d.wkt));
+    REQUIRE(map.alphaBand);
+    const ReferenceSampler ref(landsat);
+    int compared = 0, maxDiff = 0;
+    for (int j = 0; j < map.height; ++j)
+        for (int i = 0; i < map.width; ++i) {
+            REQUIRE(int(map.at(i, j)[3]) == 255);  // the Olinda DEM has no holes
+            // Sample (i, j) of the DEM: the centre of GDAL pixel (i + 0.5, j + 0.5).
+            const double x = d.gt[0] + (i + 0.5) * d.gt[1], y = d.gt[3] + (j + 0.5) * d.gt[5];
+            const int bands[3] = {3, 2, 1};
+            for (int k = 0; k < 3; ++k) {
+                const auto want = ref.bilinearFrom(d.wkt, bands[k], x, y);
+                if (!want) break;
+                const int diff = std::abs(int(map.at(i, j)[k]) - int(std::lround(*want)));
+                INFO("pixel " << i << ", " << j);
+                REQUIRE(diff <= 2);
+                maxDiff = std::max(maxDiff, diff);
+                compared += k == 2;
+            }
+        }
+    REQUIRE(compared > 111 * 111 * 9 / 10);
+    WARN("ortho vs GDAL-sampled imagery: " << compared << " pixels, max difference " << maxDiff);
+}
+
+TEST_CASE("ortho: colours equal the perspective render's at the same place", "[cli][ortho]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    if (dem.empty()) return;
+    TempDir dir;
+    const std::string cache = " --cache-dir " + quote(dir.file("cache"));
+    const auto tif = dir.file("map.tif"), png = dir.file("view.png"), exr = dir.file("d.exr");
+    REQUIRE(runTerracast("ortho " + quote(dem) + cache + " --exaggeration 3 -o " + quote(tif))
+                .exitCode == 0);
+    const auto r = runTerracast("render " + quote(dem) + cache +
+                                " --exaggeration 3 --haze 0 --size 640x400 --look-at -8.0,-34.87 "
+                                "--range 8000 --pitch -60 -o " +
+                                quote(png) + " --depth " + quote(exr));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const OrthoMap map = readOrtho(tif);
+    const Image8 img = readImage8(png);
+    const std::vector<float> depth = readDepth(exr, img.width, img.height);
+    TempDir cacheDir;
+    io::OpenOptions options;
+    options.cacheDir = cacheDir.path();
+    auto dataset = io::Dataset::open({dem}, options);
+    REQUIRE(dataset);
+    const Camera camera = cameraFromPose(dataset->geo(), parsePose(img.camera), 3.0, img.fovDeg,
+                                         img.width, img.height);
+    const GridFrame frame = dataset->gridFrame(3.0);
+    int compared = 0, maxDiff = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const float t = depth[std::size_t(y * img.width + x)];
+            if (!std::isfinite(t)) continue;
+            const WorldRay ray = camera.primaryRay(x, y);
+            const glm::dvec3 g = frame.gridFromWorld(ray.origin + double(t) * ray.dir);
+            const int i = int(std::lround(g.x)), j = int(std::lround(g.y));
+            const double u = g.x - i, v = g.y - j;
+            // Near sample (i, j), inside the triangle the ortho ray there hits (cell (i, j),
+            // the u >= v half), so both shade the same triangle at nearly the same height.
+            if (!(v >= 0.0 && u >= v && u < 0.03)) continue;
+            if (i < 0 || j < 0 || i >= map.width - 1 || j >= map.height - 1) continue;
+            for (int k = 0; k < 3; ++k) {
+                const int diff = std::abs(int(map.at(i, j)[k]) - int(img.at(x, y)[k]));
+                INFO("render pixel " << x << ", " << y << " near sample " << i << ", " << j);
+                REQUIRE(diff <= 3);
+                maxDiff = std::max(maxDiff, diff);
+            }
+            ++compared;
+        }
+    REQUIRE(compared > 50);
+    WARN("ortho vs render: " << compared << " pixels, max difference " << maxDiff);
+}
+
+TEST_CASE("ortho: alpha is 0 off the DEM's surface: outside it and in its holes", "[cli][ortho]") {
+    TempDir dir;
+    // A geographic DEM with a nodata block in the middle.
+    const int w = 40, h = 30;
+    std::vector<float> v(std::size_t(w * h));
+    for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i)
+            v[std::size_t(j * w + i)] = (i >= 10 && i < 15 && j >= 8 && j < 12)
+                                            ? -9999.0f
+                                            : float(100.0 + 30.0 * std::sin(i / 4.0 + j / 6.0));
+    const double gt[6] = {10.0, 0.001, 0.0, 45.0, 0.0, -0.001};
+    const double nodata = -9999.0;
+    const auto dem = dir.file("holes.tif");
+    writeGeoTiff(dem, w, h, v, 4326, gt, &nodata);
+    const auto tif = dir.file("map.tif");
+    // One pixel of margin on every side: the extent grows by a DEM pixel.
+    const auto r = runTerracast("ortho " + quote(dem) +
+                                " --no-cache --extent 9.999,44.969,10.041,45.001 -o " + quote(tif));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const OrthoMap map = readOrtho(tif);
+    REQUIRE(map.width == w + 2);
+    REQUIRE(map.height == h + 2);
+    REQUIRE(map.gt[0] == Approx(9.999));
+    REQUIRE(map.gt[1] == Approx(0.001));
+    auto valid = [&](int i, int j) {
+        return i >= 0 && j >= 0 && i < w && j < h && v[std::size_t(j * w + i)] != -9999.0f;
+    };
+    auto completeCell = [&](int i, int j) {
+        return valid(i, j) && valid(i + 1, j) && valid(i, j + 1) && valid(i + 1, j + 1);
+    };
+    for (int y = 0; y < map.height; ++y)
+        for (int x = 0; x < map.width; ++x) {
+            const int i = x - 1, j = y - 1;  // the DEM sample under this pixel's centre
+            const bool onSurface = completeCell(i, j) || completeCell(i - 1, j) ||
+                                   completeCell(i, j - 1) || completeCell(i - 1, j - 1);
+            INFO("pixel " << x << ", " << y);
+            REQUIRE(int(map.at(x, y)[3]) == (onSurface ? 255 : 0));
+            if (!onSurface) REQUIRE(int(map.at(x, y)[0]) == 0);
+        }
+}
+
+TEST_CASE("ortho: --t_srs and --resolution set the grid; colours follow the imagery there",
+          "[cli][ortho]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
+    if (dem.empty() || landsat.empty()) return;
+    TempDir dir;
+    const auto tif = dir.file("map4326.tif");
+    const auto r = runTerracast("ortho " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                                " --imagery " + quote(landsat) +
+                                " --bands 3,2,1 --shade-imagery 0 --t_srs EPSG:4326 "
+                                "--resolution 0.0005 -o " +
+                                quote(tif));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const OrthoMap map = readOrtho(tif);
+    OGRSpatialReference wgs84;
+    wgs84.importFromEPSG(4326);
+    OGRSpatialReference out;
+    REQUIRE(out.importFromWkt(map.wkt.c_str()) == OGRERR_NONE);
+    REQUIRE(out.IsSame(&wgs84));
+    REQUIRE(map.gt[1] == 0.0005);
+    REQUIRE(map.gt[5] == -0.0005);
+    // The DEM spans about 0.09 degrees each way.
+    REQUIRE(map.width == Approx(0.0905 / 0.0005).margin(3));
+    const ReferenceSampler ref(landsat);
+    int compared = 0, transparent = 0;
+    for (int y = 0; y < map.height; ++y)
+        for (int x = 0; x < map.width; ++x) {
+            if (map.at(x, y)[3] == 0) {
+                ++transparent;  // corners of the lon/lat box outside the UTM grid
+                continue;
+            }
+            const double lon = map.gt[0] + (x + 0.5) * map.gt[1];
+            const double lat = map.gt[3] + (y + 0.5) * map.gt[5];
+            const int bands[3] = {3, 2, 1};
+            for (int k = 0; k < 3; ++k) {
+                const auto want = ref.bilinearLonLat(bands[k], lon, lat);
+                if (!want) break;
+                INFO("pixel " << x << ", " << y);
+                REQUIRE(std::abs(int(map.at(x, y)[k]) - int(std::lround(*want))) <= 2);
+                compared += k == 2;
+            }
+        }
+    REQUIRE(compared > map.width * map.height * 8 / 10);
+    REQUIRE(transparent > 0);
+}
+
+TEST_CASE("ortho: bad arguments are one error line and no file", "[cli][ortho]") {
+    TempDir dir;
+    const fs::path out = dir.path() / "map.tif";
+    const std::string base = "ortho " + quote(samplePath()) + " --no-cache ";
+    std::string args, needle;
+    SECTION("not a GeoTIFF name") {
+        args = base + "-o " + quote(dir.file("map.png"));
+        needle = "GeoTIFF";
+    }
+    SECTION("unknown CRS") {
+        args = base + "--t_srs EPSG:999999 -o " + quote(out.string());
+        needle = "--t_srs";
+    }
+    SECTION("empty extent") {
+        args = base + "--extent 5,5,4,6 -o " + quote(out.string());
+        needle = "--extent";
+    }
+    SECTION("absurd resolution") {
+        args = base + "--resolution 0.00001 -o " + quote(out.string());
+        needle = "65536";
+    }
+    const auto r = runTerracast(args);
+    INFO(r.output);
+    REQUIRE(r.exitCode == 1);
+    REQUIRE(r.output.find(needle) != std::string::npos);
+    REQUIRE_FALSE(fs::exists(out));
+    for (const auto& e : fs::directory_iterator(dir.path()))
+        REQUIRE(e.path().string().find(".tmp.") == std::string::npos);
+}
