@@ -459,7 +459,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
     srcSrs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
     const char* const sameOptions[] = {"IGNORE_DATA_AXIS_TO_SRS_AXIS_MAPPING=YES",
                                        "CRITERION=EQUIVALENT_EXCEPT_AXIS_ORDER_GEOGCRS", nullptr};
-    const bool sameCrs = srcSrs.IsSame(&demSrs, sameOptions) != 0;
+    bool sameCrs = srcSrs.IsSame(&demSrs, sameOptions) != 0;
     std::unique_ptr<OGRCoordinateTransformation> demToSrc, srcToDem;
     if (!sameCrs) {
         demToSrc.reset(OGRCreateCoordinateTransformation(&demSrs, &srcSrs));
@@ -468,6 +468,30 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
             return Status::failure(file + ": no transformation from its CRS (" + crsLabel(srcWkt) +
                                    ") to the DEM's (" + crsLabel(info.crsWkt) + ")" +
                                    errors.detail());
+        // Two spellings of one CRS (e.g. a BOUNDCRS with +towgs84=0 and its EPSG code)
+        // transform as the identity over the DEM: then copy pixels, do not resample.
+        const auto& e = info.extentCrs;
+        double xs[5] = {e[0], e[2], e[0], e[2], 0.5 * (e[0] + e[2])};
+        double ys[5] = {e[1], e[1], e[3], e[3], 0.5 * (e[1] + e[3])};
+        double tx[5], ty[5];
+        std::copy(xs, xs + 5, tx);
+        std::copy(ys, ys + 5, ty);
+        int ok[5] = {0, 0, 0, 0, 0};
+        bool identity = false;
+        {
+            GdalErrorCapture quiet;
+            identity = demToSrc->Transform(5, tx, ty, nullptr, ok) != 0;
+        }
+        const double tolerance = 1e-6 * std::min(info.pixelSizeX, info.pixelSizeY);
+        for (int k = 0; k < 5 && identity; ++k)
+            identity = ok[k] && std::abs(tx[k] - xs[k]) <= tolerance &&
+                       std::abs(ty[k] - ys[k]) <= tolerance;
+        if (identity) {
+            sameCrs = true;
+            srcWkt = info.crsWkt;
+            demToSrc.reset();
+            srcToDem.reset();
+        }
     }
 
     auto bands = chooseBands(ds, file, options.bands);
@@ -677,6 +701,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
         warpArgs.add("-r").add(grid.resampling).add("-et").add("0.02");
         if (srcAlpha) warpArgs.add("-srcalpha");
         warpArgs.add("-dstalpha").add("-wo").add("DST_ALPHA_MAX=255");
+        warpArgs.add("-wo").add("NUM_THREADS=ALL_CPUS");
         if (srcAlpha) {
             const GDALDataType at = GDALGetRasterDataType(
                 GDALGetRasterBand(selectedDs, GDALGetRasterCount(selectedDs)));
@@ -696,7 +721,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
         const int inColour = outBands - 1;
 
         std::vector<std::uint8_t> rgba(4ull * std::size_t(grid.width) * std::size_t(grid.height));
-        constexpr int kStrip = 64;
+        constexpr int kStrip = 128;  // the warped VRT's block height: each block warped once
         std::vector<float> buf(std::size_t(grid.width) * kStrip * std::size_t(outBands));
         std::uint64_t covered = 0;
         Progress progress("terracast: warping " + file, options.showProgress);
