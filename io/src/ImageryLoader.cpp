@@ -615,7 +615,10 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
         grid.downsampled = true;
     }
     grid.gt = {e[0], resX * scale, 0.0, e[3], 0.0, -resY * scale};
-    grid.resampling = grid.downsampled ? "average" : (sameCrs && northUp ? "near" : "bilinear");
+    // Cubic keeps the image's own detail through the warp, so that sampling it bilinearly
+    // afterwards comes closest to sampling the source bilinearly (on Landsat in EPSG:4326
+    // over a UTM DEM: mean 0.66 levels off, against 0.90 for a bilinear warp).
+    grid.resampling = grid.downsampled ? "average" : (sameCrs && northUp ? "near" : "cubic");
     if (grid.downsampled)
         warn(file + ": warped at " + CPLSPrintf("%.6g", resX * scale) + " instead of its own " +
              CPLSPrintf("%.6g", resX) + " CRS units per pixel (at most " +

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include <gdal.h>
+#include <gdal_utils.h>
 #include <ogr_spatialref.h>
 #include <catch2/catch.hpp>
 
@@ -118,6 +119,65 @@ TEST_CASE("ortho: the default grid is the DEM's; with shading off a pixel is the
         }
     REQUIRE(compared > 111 * 111 * 9 / 10);
     WARN("ortho vs GDAL-sampled imagery: " << compared << " pixels, max difference " << maxDiff);
+}
+
+TEST_CASE(
+    "ortho: real imagery in another CRS (Landsat in EPSG:4326 over a UTM DEM) lands "
+    "where GDAL samples it",
+    "[cli][ortho][imagery]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
+    if (dem.empty() || landsat.empty()) return;
+    TempDir dir;
+    // Bands 3, 2, 1 of the Landsat scene, reprojected to lon/lat by GDAL.
+    const std::string img = dir.file("l7_4326.tif");
+    {
+        io::ensureGdalRegistered();
+        GDALDatasetH src = GDALOpen(landsat.c_str(), GA_ReadOnly);
+        REQUIRE(src);
+        const char* const tArgs[] = {"-of", "VRT", "-b", "3", "-b", "2", "-b", "1", nullptr};
+        GDALTranslateOptions* t = GDALTranslateOptionsNew(const_cast<char**>(tArgs), nullptr);
+        GDALDatasetH rgb = GDALTranslate("", src, t, nullptr);
+        GDALTranslateOptionsFree(t);
+        REQUIRE(rgb);
+        const char* const wArgs[] = {"-t_srs", "EPSG:4326", "-r", "bilinear", nullptr};
+        GDALWarpAppOptions* w = GDALWarpAppOptionsNew(const_cast<char**>(wArgs), nullptr);
+        GDALDatasetH out = GDALWarp(img.c_str(), nullptr, 1, &rgb, w, nullptr);
+        GDALWarpAppOptionsFree(w);
+        REQUIRE(out);
+        GDALClose(out);
+        GDALClose(rgb);
+        GDALClose(src);
+    }
+    const auto tif = dir.file("map.tif");
+    const auto r = runTerracast("ortho " + quote(dem) + " --no-cache --imagery " + quote(img) +
+                                " --shade-imagery 0 -o " + quote(tif));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const OrthoMap map = readOrtho(tif);
+    const DemFile d = readDem(dem);
+    const ReferenceSampler ref(img);
+    // Warped once more to the DEM's CRS at its own resolution, then sampled: a few
+    // levels off a direct bilinear sample at sharp edges, well under one on average.
+    double sum = 0;
+    int n = 0, far = 0;
+    for (int j = 0; j < map.height; ++j)
+        for (int i = 0; i < map.width; ++i) {
+            const double x = d.gt[0] + (i + 0.5) * d.gt[1], y = d.gt[3] + (j + 0.5) * d.gt[5];
+            for (int k = 0; k < 3; ++k) {
+                const auto want = ref.bilinearFrom(d.wkt, k + 1, x, y);
+                if (!want) break;
+                const int diff = std::abs(int(map.at(i, j)[k]) - int(std::lround(*want)));
+                sum += diff;
+                ++n;
+                far += diff > 8;
+            }
+        }
+    REQUIRE(n > 3 * 111 * 111 * 9 / 10);
+    REQUIRE(sum / n < 1.0);
+    REQUIRE(far < n / 100);
+    WARN("reprojected imagery vs GDAL: mean " << sum / n << " levels, " << far << " of " << n
+                                              << " samples more than 8 off");
 }
 
 TEST_CASE("ortho: colours equal the perspective render's at the same place", "[cli][ortho]") {
