@@ -59,6 +59,12 @@ std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFo
     if (doc.is_discarded()) throw UserError{path + ": not valid JSON"};
     const json* list = &doc;
     if (doc.is_object() && doc.contains("cameras")) list = &doc["cameras"];
+    // One camera object (e.g. a view.camera.json of render --georef) is a path of one.
+    json single;
+    if (doc.is_object() && !doc.contains("cameras")) {
+        single = json::array({doc});
+        list = &single;
+    }
     if (!list->is_array())
         throw UserError{path + ": expected a JSON list of cameras or {\"cameras\": [...]}"};
     if (list->empty()) throw UserError{path + ": the camera list is empty"};

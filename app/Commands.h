@@ -9,5 +9,6 @@ void addInfoCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
+void addPickCommand(CLI::App& app);
 
 }  // namespace terracast::app

@@ -196,6 +196,12 @@ constexpr double kMaxHeightMeters = 1e8;
 
 Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
                      int width, int height) {
+    const GeodeticPose pose = resolvePose(dataset, spec, exaggeration, width, height);
+    return cameraFromPose(dataset.geo(), pose, exaggeration, spec.fovDeg, width, height);
+}
+
+GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+                         int width, int height) {
     const double fovDeg = spec.fovDeg;
     if (!(fovDeg >= 0.1 && fovDeg <= 170.0))
         throw UserError{"--fov " + std::to_string(fovDeg) + ": must be in 0.1..170 degrees"};
@@ -268,7 +274,7 @@ Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double 
         throw UserError{"camera at " + std::to_string(pose.heightMeters) +
                         " m is below the terrain (" + std::to_string(*ground) + " m) at lat " +
                         std::to_string(pose.latDeg) + ", lon " + std::to_string(pose.lonDeg)};
-    return cam;
+    return pose;
 }
 
 }  // namespace terracast::app

@@ -44,10 +44,17 @@ struct CameraSpec {
 Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
                      int width, int height);
 
+/// The geodetic pose resolveCamera turns into its camera (with cameraFromPose and
+/// spec.fovDeg), validated the same way: what camera files record, so that a view
+/// can be reproduced exactly. Throws UserError.
+GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+                         int width, int height);
+
 /// Half the diagonal of the dataset's footprint in the world frame (metres).
 double datasetRadiusMeters(const io::Dataset& dataset);
 
-/// Reads a camera path file: a JSON list of cameras (or {"cameras": [...]}) in the
+/// Reads a camera path file: a JSON list of cameras (or {"cameras": [...]}, or one
+/// camera object such as a view.camera.json) in the
 /// --camera form {"lat", "lon", "height", "heading", "pitch", "roll", "fov"} or the
 /// orbit form {"look_at": {"lat", "lon", "height"?}, "range", "heading", "pitch", "fov"}.
 std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg);

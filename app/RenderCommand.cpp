@@ -1,13 +1,20 @@
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
 
+#include <terracast/core/Picking.h>
 #include <terracast/core/Renderer.h>
+#include <terracast/io/GeorefExport.h>
 #include <terracast/io/ImageOutput.h>
+#include <terracast/io/Kml.h>
 
+#include "CameraFile.h"
 #include "Commands.h"
 #include "FrameLoop.h"
 #include "Options.h"
@@ -30,6 +37,9 @@ struct RenderOptions {
     bool shadows = false;
     std::optional<double> hazeKm;  ///< default: max(250 km, 4 × the dataset's radius)
     bool stats = false;
+    bool georef = false;  ///< also <output>.georef.tif and <output>.camera.json
+    std::string kml;      ///< a KML PhotoOverlay of the view
+    CameraFileOption cameraFile;
 };
 
 ColorRamp loadRamp(const std::string& path, double minHeight, double maxHeight) {
@@ -101,7 +111,68 @@ void printFrameStats(std::size_t k, const FrameStats& s, double shadeMs) {
             : 0.0);
 }
 
-void run(const RenderOptions& o) {
+namespace fs = std::filesystem;
+
+/// The directory of `path` exists and is writable (checked before any work).
+void checkWritableBeside(const std::string& path, const std::string& what) {
+    const fs::path p(path);
+    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        throw UserError{path + ": directory " + dir.string() + " does not exist (" + what + ")"};
+    if (::access(dir.c_str(), W_OK) != 0)
+        throw UserError{path + ": directory " + dir.string() + " is not writable (" + what + ")"};
+}
+
+/// The camera record of a view, as the camera file, the image metadata and the
+/// georeferenced raster carry it.
+CameraRecord recordFor(const io::Dataset& dataset, const GeodeticPose& pose, const Camera& camera,
+                       double exaggeration, const std::string& image) {
+    CameraRecord r =
+        cameraRecord(dataset, pose, camera.fovYDeg, camera.width, camera.height, exaggeration);
+    r.image = fs::path(image).filename().string();
+    return r;
+}
+
+/// --georef and --kml outputs of a single view.
+void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& dataset,
+                               const Terrain& terrain, const Camera& camera,
+                               const GeodeticPose& pose, const HitBuffer& hits) {
+    const CameraRecord record = recordFor(dataset, pose, camera, o.view.exaggeration, o.output);
+    if (o.georef) {
+        const GeorefBands bands = georefBands(terrain, dataset.geo(), camera, hits);
+        const std::map<std::string, std::string> metadata{
+            {"CAMERA", cameraJson(record, -1)},
+            {"DEM_CRS", dataset.info().crsWkt},
+            {"ELEVATION",
+             "terrain surface height, not exaggerated, unit " + dataset.info().heightUnit},
+            {"DISTANCE", "metres from the camera to the point, heights not exaggerated"},
+            {"IMAGE", record.image}};
+        const fs::path tif = io::besideImage(o.output, ".georef.tif");
+        if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit); !ok)
+            throw UserError{ok.error()};
+        writeCameraFile(io::besideImage(o.output, ".camera.json").string(), record);
+    }
+    if (!o.kml.empty()) {
+        io::PhotoOverlay overlay;
+        overlay.name = record.image;
+        std::error_code ec;
+        const fs::path kmlDir = fs::absolute(fs::path(o.kml), ec).parent_path();
+        const fs::path rel = fs::absolute(o.output, ec).lexically_relative(kmlDir);
+        overlay.imageHref = rel.empty() ? fs::absolute(o.output, ec).string() : rel.string();
+        overlay.pose = pose;
+        overlay.fovYDeg = camera.fovYDeg;
+        overlay.width = camera.width;
+        overlay.height = camera.height;
+        // Google Earth draws the photo this far along the view: the centre's distance.
+        const auto centre =
+            pickImagePoint(terrain, dataset.geo(), camera, 0.5 * camera.width, 0.5 * camera.height);
+        if (centre) overlay.nearMeters = std::max(1.0, centre->distanceMeters);
+        if (auto ok = io::writePhotoOverlayKml(o.kml, overlay); !ok) throw UserError{ok.error()};
+    }
+}
+
+void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const Mode mode = parseMode(o.traversal);
     const BoxChoice boxes = parseBoxes(o.boxes);
     if (!(o.sunAltitude >= 0.0 && o.sunAltitude <= 90.0))
@@ -114,13 +185,20 @@ void run(const RenderOptions& o) {
             throw UserError{"--depth writes one view; it does not combine with --path"};
         if (auto ok = io::checkImagePath(o.depth); !ok) throw UserError{ok.error()};
     }
+    if (!o.path.empty() && (o.georef || !o.kml.empty() || fileSpec))
+        throw UserError{"--georef, --kml and --camera-file are for one view; not with --path"};
+    if (!o.kml.empty()) checkWritableBeside(o.kml, "--kml");
 
     const io::Dataset dataset = o.dataset.open();
     const io::DatasetInfo& info = dataset.info();
     const auto [width, height] = o.view.imageSize();
     std::vector<Camera> cameras;
+    std::optional<GeodeticPose> viewPose;  ///< the exact pose of a single view
     if (o.path.empty()) {
-        cameras.push_back(o.view.makeCamera(dataset));
+        const CameraSpec spec = fileSpec ? *fileSpec : o.view.spec();
+        viewPose = resolvePose(dataset, spec, o.view.exaggeration, width, height);
+        cameras.push_back(cameraFromPose(dataset.geo(), *viewPose, o.view.exaggeration, spec.fovDeg,
+                                         width, height));
     } else {
         const auto specs = readCameraPath(o.path, o.view.fovDeg);
         for (std::size_t k = 0; k < specs.size(); ++k) {
@@ -143,14 +221,24 @@ void run(const RenderOptions& o) {
                           const FrameStats& stats) {
         const auto shadeStart = std::chrono::steady_clock::now();
         const RgbImage image = shadeFrame(terrain, camera, hits, shadingFor(o, dataset, camera));
-        const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
+        const GeodeticPose pose =
+            viewPose ? *viewPose : poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
+        const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
+        // The camera as JSON (the camera file's form) in the text metadata every format
+        // keeps (ImageDescription) and in terracast:camera (PNG text chunk, EXR
+        // attribute); GPS position and view direction as EXIF GPS tags (JPEG).
+        const std::string cameraText =
+            cameraJson(recordFor(dataset, pose, camera, o.view.exaggeration, out), -1);
         const std::map<std::string, std::string> metadata{
-            {"ImageDescription", "terracast render of " + info.sources.front()},
-            {"terracast:camera", poseString(pose)},
+            {"ImageDescription", cameraText},
+            {"terracast:camera", cameraText},
             {"terracast:fov", std::to_string(camera.fovYDeg)},
             {"terracast:traversal", toString(loop.mode())}};
-        const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
-        if (auto ok = io::writeRgbImage(out, image, metadata); !ok) throw UserError{ok.error()};
+        const io::ImageGeotag geotag{pose.latDeg, pose.lonDeg, pose.heightMeters, pose.headingDeg};
+        if (auto ok = io::writeRgbImage(out, image, metadata, geotag); !ok)
+            throw UserError{ok.error()};
+        if (viewPose && (o.georef || !o.kml.empty()))
+            writeGeoreferencedOutputs(o, dataset, terrain, camera, pose, hits);
         if (!o.depth.empty())
             if (auto ok =
                     io::writeFloatImage(o.depth, hits.width, hits.height, hits.distance(), "Z");
@@ -214,7 +302,16 @@ void addRenderCommand(CLI::App& app) {
                     "aerial perspective distance in km (0: off; default: max(250, 4 x the "
                     "dataset's radius))");
     cmd->add_flag("--stats", o->stats, "print timings and traversal counters");
-    cmd->callback([o] { run(*o); });
+    cmd->add_flag("--georef", o->georef,
+                  "also write OUTPUT.georef.tif (per pixel: longitude, latitude, elevation, "
+                  "distance; Float64, NaN for sky) and OUTPUT.camera.json");
+    cmd->add_option("--kml", o->kml, "also write a KML PhotoOverlay of the view (Google Earth)");
+    o->cameraFile.add(*cmd);
+    cmd->callback([o, cmd] {
+        RenderOptions options = *o;
+        const auto fileSpec = options.cameraFile.apply(*cmd, options.view);
+        run(options, fileSpec);
+    });
 }
 
 }  // namespace terracast::app

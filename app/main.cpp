@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
     terracast::app::addRenderCommand(app);
     terracast::app::addSynthCommand(app);
     terracast::app::addBenchCommand(app);
+    terracast::app::addPickCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -7,6 +7,7 @@ add_library(terracast_core STATIC
   src/RayCaster.cpp
   src/Renderer.cpp
   src/Shading.cpp
+  src/Picking.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <array>
+#include <cmath>
+
 #include <OpenImageIO/imageio.h>
 
 namespace terracast::io {
@@ -68,6 +71,38 @@ Status writeRgbImage(const fs::path& path, const RgbImage& image,
     OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
     for (const auto& [key, value] : metadata) spec.attribute(key, value);
     spec.attribute("Software", "terracast");
+    return writeWith(path, spec, image.rgb.data(), OIIO::TypeDesc::UINT8);
+}
+
+namespace {
+/// Degrees, minutes, seconds of |deg| (EXIF GPS rational triples).
+std::array<float, 3> dms(double deg) {
+    deg = std::abs(deg);
+    const double d = std::floor(deg), m = std::floor((deg - d) * 60.0);
+    const double sec = ((deg - d) * 60.0 - m) * 60.0;
+    return {float(d), float(m), float(sec)};
+}
+}  // namespace
+
+Status writeRgbImage(const fs::path& path, const RgbImage& image,
+                     const std::map<std::string, std::string>& metadata,
+                     const ImageGeotag& geotag) {
+    OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
+    for (const auto& [key, value] : metadata) spec.attribute(key, value);
+    spec.attribute("Software", "terracast");
+    const OIIO::TypeDesc triple(OIIO::TypeDesc::FLOAT, 3);
+    const auto lat = dms(geotag.latDeg), lon = dms(geotag.lonDeg);
+    spec.attribute("GPS:LatitudeRef", geotag.latDeg < 0 ? "S" : "N");
+    spec.attribute("GPS:Latitude", triple, lat.data());
+    spec.attribute("GPS:LongitudeRef", geotag.lonDeg < 0 ? "W" : "E");
+    spec.attribute("GPS:Longitude", triple, lon.data());
+    spec.attribute("GPS:AltitudeRef", geotag.altitudeMeters < 0 ? 1 : 0);
+    spec.attribute("GPS:Altitude", float(std::abs(geotag.altitudeMeters)));
+    double heading = std::fmod(geotag.headingDeg, 360.0);
+    if (heading < 0) heading += 360.0;
+    spec.attribute("GPS:ImgDirectionRef", "T");
+    spec.attribute("GPS:ImgDirection", float(heading));
+    spec.attribute("GPS:MapDatum", "WGS-84");
     return writeWith(path, spec, image.rgb.data(), OIIO::TypeDesc::UINT8);
 }
 

@@ -20,6 +20,12 @@ class GeoReference {
     /// True when positions are real geography; false for a DEM without CRS, where
     /// "longitude/latitude" are world x/y in pixel units.
     virtual bool isGeographic() const { return true; }
+    /// World x, y (metres) → coordinates in the DEM's own CRS (x = easting or
+    /// longitude, in CRS units). Default: the x, y of lonLatHeightFromWorld.
+    virtual glm::dvec2 crsFromWorld(glm::dvec2 worldXY) const {
+        const glm::dvec3 p = lonLatHeightFromWorld(glm::dvec3(worldXY, 0.0));
+        return {p.x, p.y};
+    }
 };
 
 /// A GeoReference for tests and DEMs without CRS: world x = lon · metersPerUnitX,

@@ -61,7 +61,7 @@ class GdalGeoReference final : public GeoReference {
 
     /// CRS coordinates (CRS units, x = easting or longitude) ↔ world metres.
     glm::dvec2 worldFromCrs(glm::dvec2 crs) const;
-    glm::dvec2 crsFromWorld(glm::dvec2 world) const;
+    glm::dvec2 crsFromWorld(glm::dvec2 world) const override;
     /// WGS84 (lonDeg, latDeg) ↔ CRS coordinates; NaN where PROJ cannot transform.
     /// Without CRS both are the identity on world coordinates.
     glm::dvec2 crsFromLonLat(glm::dvec2 lonLatDeg) const;

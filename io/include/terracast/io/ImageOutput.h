@@ -20,6 +20,21 @@ Status checkImagePath(const std::filesystem::path& path);
 Status writeRgbImage(const std::filesystem::path& path, const RgbImage& image,
                      const std::map<std::string, std::string>& metadata = {});
 
+/// Where an image was taken from, for the EXIF GPS tags of formats that carry them
+/// (JPEG; OpenImageIO 2.4 writes no GPS tags to PNG or TIFF).
+struct ImageGeotag {
+    double latDeg = 0;
+    double lonDeg = 0;
+    double altitudeMeters = 0;  ///< the DEM's height reference
+    double headingDeg = 0;      ///< view direction, clockwise from true north
+};
+
+/// writeRgbImage with the GPS position and view direction as EXIF GPS tags
+/// (GPS:Latitude/Longitude/Altitude/ImgDirection with their Ref tags) where the
+/// format has them.
+Status writeRgbImage(const std::filesystem::path& path, const RgbImage& image,
+                     const std::map<std::string, std::string>& metadata, const ImageGeotag& geotag);
+
 /// Writes one float channel per pixel (row-major, width × height), e.g. the ray
 /// distance in metres with +inf for sky, typically as OpenEXR.
 Status writeFloatImage(const std::filesystem::path& path, int width, int height,

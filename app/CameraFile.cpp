@@ -1,0 +1,146 @@
+#include "CameraFile.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+namespace terracast::app {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+CameraRecord cameraRecord(const io::Dataset& dataset, const GeodeticPose& pose, double fovDeg,
+                          int width, int height, double exaggeration) {
+    const io::DatasetInfo& info = dataset.info();
+    CameraRecord r;
+    r.pose = pose;
+    r.fovDeg = fovDeg;
+    r.width = width;
+    r.height = height;
+    r.exaggeration = exaggeration;
+    for (const std::string& s : info.sources) {
+        std::error_code ec;
+        const fs::path abs = fs::absolute(s, ec);
+        r.datasets.push_back(ec ? s : abs.lexically_normal().string());
+    }
+    r.crsName = info.crsName;
+    r.epsg = info.epsg;
+    r.crsWkt = info.crsWkt;
+    r.heightUnit = info.heightUnit;
+    return r;
+}
+
+std::string cameraJson(const CameraRecord& r, int indent) {
+    // nlohmann writes doubles in the shortest form that reads back to the same bits.
+    json j = json::object();
+    j["lat"] = r.pose.latDeg;
+    j["lon"] = r.pose.lonDeg;
+    j["height"] = r.pose.heightMeters;
+    j["heading"] = r.pose.headingDeg;
+    j["pitch"] = r.pose.pitchDeg;
+    j["roll"] = r.pose.rollDeg;
+    j["fov"] = r.fovDeg;
+    j["size"] = {r.width, r.height};
+    j["exaggeration"] = r.exaggeration;
+    j["datasets"] = r.datasets;
+    json crs = json::object();
+    crs["name"] = r.crsName;
+    crs["epsg"] = r.epsg ? json(*r.epsg) : json(nullptr);
+    crs["wkt"] = r.crsWkt;
+    j["crs"] = crs;
+    j["height_unit"] = r.heightUnit;
+    if (!r.image.empty()) j["image"] = r.image;
+    return j.dump(indent);
+}
+
+void writeCameraFile(const std::string& path, const CameraRecord& record) {
+    const fs::path tmp = path + ".tmp." + std::to_string(::getpid());
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        out << cameraJson(record) << "\n";
+        out.close();
+        if (!out) {
+            std::error_code ec;
+            fs::remove(tmp, ec);
+            throw UserError{path + ": cannot write the camera file"};
+        }
+    }
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        throw UserError{path + ": cannot write the camera file: " + ec.message()};
+    }
+}
+
+namespace {
+
+double number(const json& j, const char* key, const std::string& where) {
+    if (!j.contains(key)) throw UserError{where + ": missing \"" + key + "\""};
+    if (!j[key].is_number()) throw UserError{where + ": \"" + key + "\" must be a number"};
+    return j[key].get<double>();
+}
+
+}  // namespace
+
+CameraRecord readCameraFile(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw UserError{path + ": cannot read camera file"};
+    const json j = json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded()) throw UserError{path + ": not valid JSON"};
+    if (!j.is_object() || j.contains("cameras"))
+        throw UserError{path + ": expected one camera object (a camera path goes to --path)"};
+    if (j.contains("look_at"))
+        throw UserError{path + ": --camera-file needs the geodetic form (lat, lon, height, ...)"};
+    CameraRecord r;
+    r.pose.latDeg = number(j, "lat", path);
+    r.pose.lonDeg = number(j, "lon", path);
+    r.pose.heightMeters = number(j, "height", path);
+    r.pose.headingDeg = j.contains("heading") ? number(j, "heading", path) : 0.0;
+    r.pose.pitchDeg = j.contains("pitch") ? number(j, "pitch", path) : 0.0;
+    r.pose.rollDeg = j.contains("roll") ? number(j, "roll", path) : 0.0;
+    r.fovDeg = j.contains("fov") ? number(j, "fov", path) : 45.0;
+    r.exaggeration = j.contains("exaggeration") ? number(j, "exaggeration", path) : 1.0;
+    if (j.contains("size")) {
+        const json& s = j["size"];
+        if (!s.is_array() || s.size() != 2 || !s[0].is_number_integer() ||
+            !s[1].is_number_integer())
+            throw UserError{path + ": \"size\" must be [WIDTH, HEIGHT] in pixels"};
+        r.width = s[0].get<int>();
+        r.height = s[1].get<int>();
+    }
+    if (j.contains("datasets") && j["datasets"].is_array())
+        for (const json& d : j["datasets"])
+            if (d.is_string()) r.datasets.push_back(d.get<std::string>());
+    if (j.contains("image") && j["image"].is_string()) r.image = j["image"].get<std::string>();
+    return r;
+}
+
+void CameraFileOption::add(CLI::App& cmd) {
+    cmd.add_option("--camera-file", path,
+                   "reproduce a view: a view.camera.json of render --georef (pose, fov, size, "
+                   "exaggeration; --fov/--size/--exaggeration override)");
+}
+
+std::optional<CameraSpec> CameraFileOption::apply(const CLI::App& cmd, ViewOptions& view) const {
+    if (path.empty()) return std::nullopt;
+    for (const char* other : {"--camera", "--look-at", "--range", "--heading", "--pitch"})
+        if (cmd.count(other) > 0)
+            throw UserError{std::string("--camera-file and ") + other +
+                            " both place the camera: give one"};
+    const CameraRecord r = readCameraFile(path);
+    if (cmd.count("--fov") == 0) view.fovDeg = r.fovDeg;
+    if (cmd.count("--exaggeration") == 0) view.exaggeration = r.exaggeration;
+    if (cmd.count("--size") == 0 && r.width > 0 && r.height > 0)
+        view.size = std::to_string(r.width) + "x" + std::to_string(r.height);
+    CameraSpec spec;
+    spec.pose = r.pose;
+    spec.fovDeg = view.fovDeg;
+    return spec;
+}
+
+}  // namespace terracast::app

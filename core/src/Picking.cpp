@@ -1,0 +1,100 @@
+#include <terracast/core/Picking.h>
+
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+
+#include <terracast/core/Check.h>
+
+namespace terracast {
+
+std::optional<SurfacePoint> surfacePoint(const Terrain& terrain, const GeoReference& geo,
+                                         const Camera& camera, double px, double py,
+                                         const Hit& hit) {
+    if (!hit.valid()) return std::nullopt;
+    const GridFrame& frame = terrain.frame;
+    const HeightField& hf = terrain.heights;
+    const int i = hit.i, j = hit.j;
+    TERRACAST_CHECK(i >= 0 && j >= 0 && i < hf.cellsX() && j < hf.cellsY());
+    const glm::dvec3 dir = glm::normalize(camera.dirThrough(px, py));
+    // The ray in grid space (distances stay world metres, see GridFrame).
+    const glm::dvec3 o = frame.gridFromWorld(camera.position);
+    const glm::dvec3 d = frame.gridDirFromWorld(dir);
+    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
+    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+    // The hit triangle is the plane z = h00 + a·u + b·v over local cell coordinates
+    // (u, v) = (x − i, y − j), as in intersectCell.
+    const double a = hit.triangle == 0 ? h10 - h00 : h11 - h01;
+    const double b = hit.triangle == 0 ? h11 - h10 : h01 - h00;
+    const double pu = o.x - double(i), pv = o.y - double(j);
+    const double denom = d.z - a * d.x - b * d.y;
+    const double t = denom != 0.0 ? (h00 + a * pu + b * pv - o.z) / denom : double(hit.t);
+    const double u = pu + t * d.x, v = pv + t * d.y;
+
+    SurfacePoint s;
+    s.cellI = i;
+    s.cellJ = j;
+    s.triangle = hit.triangle;
+    s.grid = glm::dvec2(double(i) + u, double(j) + v);
+    s.elevation = h00 + a * u + b * v;
+    const glm::dvec3 w = frame.worldFromGrid(glm::dvec3(s.grid, s.elevation));
+    s.world = glm::dvec3(w.x, w.y, s.elevation);
+    const glm::dvec3 lonLat = geo.lonLatHeightFromWorld(s.world);
+    s.lonDeg = lonLat.x;
+    s.latDeg = lonLat.y;
+    s.crs = geo.crsFromWorld(glm::dvec2(s.world));
+    glm::dvec3 eye = camera.position;
+    eye.z /= frame.exaggeration;
+    s.distanceMeters = glm::length(s.world - eye);
+    return s;
+}
+
+std::optional<SurfacePoint> pickImagePoint(const Terrain& terrain, const GeoReference& geo,
+                                           const Camera& camera, double px, double py,
+                                           Traversal traversal) {
+    // The arithmetic of Camera::primaryRay, so pixel centres match castFrame.
+    const WorldRay ray{camera.position, glm::normalize(camera.dirThrough(px, py))};
+    TraversalStats stats;
+    const Hit hit = castRay(terrain, gridRayFromWorld(terrain.frame, ray), traversal, 0.0f, stats);
+    return surfacePoint(terrain, geo, camera, px, py, hit);
+}
+
+std::optional<glm::dvec2> imagePointFromWorld(const Camera& camera, glm::dvec3 world) {
+    const glm::dvec3 v = world - camera.position;
+    const double z = glm::dot(v, camera.forward);
+    if (!(z > 0.0)) return std::nullopt;
+    const double tanY = camera.tanHalfFovY(), tanX = tanY * camera.aspect();
+    // Inverse of Camera::dirThrough (forward, right and up are orthonormal).
+    const double sx = glm::dot(v, camera.right) / z, sy = glm::dot(v, camera.up) / z;
+    return glm::dvec2((sx / tanX + 1.0) * 0.5 * double(camera.width),
+                      (1.0 - sy / tanY) * 0.5 * double(camera.height));
+}
+
+GeorefBands georefBands(const Terrain& terrain, const GeoReference& geo, const Camera& camera,
+                        const HitBuffer& hits) {
+    TERRACAST_CHECK_EQ(hits.width, camera.width);
+    TERRACAST_CHECK_EQ(hits.height, camera.height);
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    GeorefBands bands;
+    bands.width = hits.width;
+    bands.height = hits.height;
+    const std::size_t n = std::size_t(hits.width) * std::size_t(hits.height);
+    for (auto* band : {&bands.lonDeg, &bands.latDeg, &bands.elevation, &bands.distanceMeters})
+        band->assign(n, kNaN);
+    tbb::parallel_for(0, hits.height, [&](int y) {
+        for (int x = 0; x < hits.width; ++x) {
+            const std::size_t p = std::size_t(y) * std::size_t(hits.width) + std::size_t(x);
+            const auto s =
+                surfacePoint(terrain, geo, camera, double(x) + 0.5, double(y) + 0.5, hits.hits[p]);
+            if (!s) continue;
+            bands.lonDeg[p] = s->lonDeg;
+            bands.latDeg[p] = s->latDeg;
+            bands.elevation[p] = s->elevation;
+            bands.distanceMeters[p] = s->distanceMeters;
+        }
+    });
+    return bands;
+}
+
+}  // namespace terracast
