@@ -34,9 +34,9 @@ CameraRecord cameraRecord(const io::Dataset& dataset, const GeodeticPose& pose, 
     return r;
 }
 
-std::string cameraJson(const CameraRecord& r, int indent) {
+std::string cameraJson(const CameraRecord& r, int indent, bool withWkt) {
     // nlohmann writes doubles in the shortest form that reads back to the same bits.
-    json j = json::object();
+    nlohmann::ordered_json j = nlohmann::ordered_json::object();
     j["lat"] = r.pose.latDeg;
     j["lon"] = r.pose.lonDeg;
     j["height"] = r.pose.heightMeters;
@@ -47,10 +47,10 @@ std::string cameraJson(const CameraRecord& r, int indent) {
     j["size"] = {r.width, r.height};
     j["exaggeration"] = r.exaggeration;
     j["datasets"] = r.datasets;
-    json crs = json::object();
+    nlohmann::ordered_json crs = nlohmann::ordered_json::object();
     crs["name"] = r.crsName;
-    crs["epsg"] = r.epsg ? json(*r.epsg) : json(nullptr);
-    crs["wkt"] = r.crsWkt;
+    crs["epsg"] = r.epsg ? nlohmann::ordered_json(*r.epsg) : nlohmann::ordered_json(nullptr);
+    if (withWkt) crs["wkt"] = r.crsWkt;
     j["crs"] = crs;
     j["height_unit"] = r.heightUnit;
     if (!r.image.empty()) j["image"] = r.image;

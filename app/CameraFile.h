@@ -38,8 +38,8 @@ CameraRecord cameraRecord(const io::Dataset& dataset, const GeodeticPose& pose, 
 /// The JSON document: the --path camera form ("lat", "lon", "height", "heading",
 /// "pitch", "roll", "fov") plus "size" [W, H], "exaggeration", "datasets", "crs"
 /// {"name", "epsg", "wkt"}, "height_unit", "image". Numbers round-trip exactly.
-/// `indent` < 0: one line.
-std::string cameraJson(const CameraRecord& record, int indent = 2);
+/// `indent` < 0: one line; `withWkt` false leaves the CRS WKT out (image metadata).
+std::string cameraJson(const CameraRecord& record, int indent = 2, bool withWkt = true);
 
 /// Writes cameraJson to `path` (temporary name, then rename); throws UserError.
 void writeCameraFile(const std::string& path, const CameraRecord& record);

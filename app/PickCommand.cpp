@@ -40,8 +40,10 @@ PixelIndex parsePixel(const std::string& text, int width, int height) {
     return {int(v[0]), int(v[1])};
 }
 
-nlohmann::json toJson(const PixelIndex& p, const std::optional<SurfacePoint>& s) {
-    nlohmann::json j = nlohmann::json::object();
+using Json = nlohmann::ordered_json;  ///< keys in the order they are set
+
+Json toJson(const PixelIndex& p, const std::optional<SurfacePoint>& s) {
+    Json j = Json::object();
     j["pixel"] = {p.x, p.y};
     if (!s) {
         j["sky"] = true;
@@ -69,7 +71,7 @@ void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
         cameraFromPose(dataset.geo(), pose, o.view.exaggeration, spec.fovDeg, width, height);
     const Terrain terrain = dataset.terrain(o.view.exaggeration);
 
-    nlohmann::json out = nlohmann::json::array();
+    Json out = Json::array();
     if (usesGpu(mode)) {
         // The whole frame with GPU start points: the same hits as the CPU walks.
         FrameLoop loop(terrain, mode, BoxChoice{});

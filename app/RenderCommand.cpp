@@ -142,14 +142,16 @@ void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& datase
     if (o.georef) {
         const GeorefBands bands = georefBands(terrain, dataset.geo(), camera, hits);
         const std::map<std::string, std::string> metadata{
-            {"CAMERA", cameraJson(record, -1)},
+            {"CAMERA", cameraJson(record, -1, false)},
             {"DEM_CRS", dataset.info().crsWkt},
             {"ELEVATION",
              "terrain surface height, not exaggerated, unit " + dataset.info().heightUnit},
             {"DISTANCE", "metres from the camera to the point, heights not exaggerated"},
             {"IMAGE", record.image}};
         const fs::path tif = io::besideImage(o.output, ".georef.tif");
-        if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit); !ok)
+        if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit,
+                                            dataset.geo().isGeographic());
+            !ok)
             throw UserError{ok.error()};
         writeCameraFile(io::besideImage(o.output, ".camera.json").string(), record);
     }
@@ -228,7 +230,7 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
         // keeps (ImageDescription) and in terracast:camera (PNG text chunk, EXR
         // attribute); GPS position and view direction as EXIF GPS tags (JPEG).
         const std::string cameraText =
-            cameraJson(recordFor(dataset, pose, camera, o.view.exaggeration, out), -1);
+            cameraJson(recordFor(dataset, pose, camera, o.view.exaggeration, out), -1, false);
         const std::map<std::string, std::string> metadata{
             {"ImageDescription", cameraText},
             {"terracast:camera", cameraText},

@@ -40,7 +40,7 @@ std::string wgs84Wkt() {
 
 Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
                          const std::map<std::string, std::string>& metadata,
-                         const std::string& elevationUnit) {
+                         const std::string& elevationUnit, bool wgs84) {
     ensureGdalRegistered();
     GdalErrorCapture errors;
     const std::size_t n = std::size_t(bands.width) * std::size_t(bands.height);
@@ -71,9 +71,13 @@ Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
         driver->Create(tmp.c_str(), bands.width, bands.height, 4, GDT_Float64, options.List());
     if (!ds) return fail("cannot create it");
 
-    const std::string wkt = wgs84Wkt();
-    ds->SetMetadataItem("LONLAT_CRS", "EPSG:4326");
-    ds->SetMetadataItem("LONLAT_CRS_WKT", wkt.c_str());
+    if (wgs84) {
+        ds->SetMetadataItem("LONLAT_CRS", "EPSG:4326");
+        ds->SetMetadataItem("LONLAT_CRS_WKT", wgs84Wkt().c_str());
+        ds->SetMetadataItem("LONLAT_AXIS_ORDER", "band 1 longitude, band 2 latitude (GIS order)");
+    } else {
+        ds->SetMetadataItem("LONLAT_CRS", "none: the DEM has no CRS; bands 1-2 are world x/y");
+    }
     ds->SetMetadataItem(
         "PIXEL_CONVENTION",
         "pixel (x, y) from the top-left; its ray passes through (x + 0.5, y + 0.5)");
@@ -93,7 +97,7 @@ Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
         GDALRasterBand* band = ds->GetRasterBand(b + 1);
         band->SetDescription(specs[b].name);
         band->SetUnitType(specs[b].unit.c_str());
-        if (specs[b].crs) band->SetMetadataItem("CRS", specs[b].crs);
+        if (specs[b].crs && wgs84) band->SetMetadataItem("CRS", specs[b].crs);
         ok = band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN()) == CE_None &&
              band->RasterIO(GF_Write, 0, 0, bands.width, bands.height,
                             const_cast<double*>(specs[b].values->data()), bands.width, bands.height,

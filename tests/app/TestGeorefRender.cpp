@@ -449,3 +449,25 @@ TEST_CASE("render: --georef, --kml and --camera-file are for one view", "[cli][g
     REQUIRE(r.output.find("--path") != std::string::npos);
     REQUIRE_FALSE(fs::exists(dir.file("f_0.png")));
 }
+
+TEST_CASE("render --georef: a DEM without CRS says its bands 1-2 are not lon/lat",
+          "[cli][georef]") {
+    TempDir dir;
+    const auto dem = dir.file("nocrs.tif");
+    std::vector<float> values(64 * 64);
+    for (int j = 0; j < 64; ++j)
+        for (int i = 0; i < 64; ++i)
+            values[std::size_t(j * 64 + i)] = float(20.0 * std::sin(i * 0.2) * std::cos(j * 0.15));
+    writeGeoTiff(dem, 64, 64, values, 0, nullptr);
+    const auto png = dir.file("view.png");
+    const auto r =
+        runTerracast("render " + quote(dem) + " --no-cache --size 40x30 --georef -o " + quote(png));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    GDALDataset* ds =
+        static_cast<GDALDataset*>(GDALOpen(dir.file("view.georef.tif").c_str(), GA_ReadOnly));
+    REQUIRE(ds);
+    REQUIRE(std::string(ds->GetMetadataItem("LONLAT_CRS")).rfind("none", 0) == 0);
+    REQUIRE(ds->GetRasterBand(1)->GetMetadataItem("CRS") == nullptr);
+    GDALClose(ds);
+}

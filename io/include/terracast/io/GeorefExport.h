@@ -21,9 +21,11 @@ std::filesystem::path besideImage(const std::filesystem::path& image, const std:
 /// A perspective image has no geotransform, so the dataset has no CRS either
 /// (GDAL and QGIS would place pixel indices as degrees): EPSG:4326 is recorded in
 /// the metadata (LONLAT_CRS, and each band's own CRS item), with `metadata` (the
-/// camera). Written to a temporary name beside `path` and renamed.
+/// camera). `wgs84` false (a DEM without CRS): bands 1-2 hold world x/y in the
+/// DEM's pixel units, and the metadata says so instead. Written to a temporary name
+/// beside `path` and renamed.
 Status writeGeorefRaster(const std::filesystem::path& path, const GeorefBands& bands,
                          const std::map<std::string, std::string>& metadata,
-                         const std::string& elevationUnit = "m");
+                         const std::string& elevationUnit = "m", bool wgs84 = true);
 
 }  // namespace terracast::io
