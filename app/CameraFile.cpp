@@ -5,8 +5,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#include <terracast/io/ImageCamera.h>
 
 namespace terracast::app {
 
@@ -88,9 +91,21 @@ double number(const json& j, const char* key, const std::string& where) {
 }  // namespace
 
 CameraRecord readCameraFile(const std::string& path) {
-    std::ifstream in(path);
+    std::ifstream in(path, std::ios::binary);
     if (!in) throw UserError{path + ": cannot read camera file"};
-    const json j = json::parse(in, nullptr, /*allow_exceptions=*/false);
+    std::stringstream content;
+    content << in.rdbuf();
+    std::string text = content.str();
+    const auto start = text.find_first_not_of(" \t\r\n");
+    if (start == std::string::npos || (text[start] != '{' && text[start] != '[')) {
+        // Not JSON: an image terracast rendered carries its camera in its metadata.
+        auto fromImage = io::readImageCamera(path);
+        if (!fromImage)
+            throw UserError{path + ": neither a camera JSON file nor an image with a camera (" +
+                            fromImage.error() + ")"};
+        text = std::move(fromImage).value();
+    }
+    const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded()) throw UserError{path + ": not valid JSON"};
     if (!j.is_object() || j.contains("cameras"))
         throw UserError{path + ": expected one camera object (a camera path goes to --path)"};
@@ -122,8 +137,9 @@ CameraRecord readCameraFile(const std::string& path) {
 
 void CameraFileOption::add(CLI::App& cmd) {
     cmd.add_option("--camera-file", path,
-                   "reproduce a view: a view.camera.json of render --georef (pose, fov, size, "
-                   "exaggeration; --fov/--size/--exaggeration override)");
+                   "reproduce a view: a view.camera.json of render --georef, or an image "
+                   "terracast rendered (pose, fov, size, exaggeration; --fov/--size/"
+                   "--exaggeration override)");
 }
 
 std::optional<CameraSpec> CameraFileOption::apply(const CLI::App& cmd, ViewOptions& view) const {

@@ -44,7 +44,8 @@ std::string cameraJson(const CameraRecord& record, int indent = 2, bool withWkt 
 /// Writes cameraJson to `path` (temporary name, then rename); throws UserError.
 void writeCameraFile(const std::string& path, const CameraRecord& record);
 
-/// Reads a camera file; throws UserError naming the file and what is wrong.
+/// Reads a camera file, or the camera in the metadata of an image terracast
+/// rendered; throws UserError naming the file and what is wrong.
 CameraRecord readCameraFile(const std::string& path);
 
 /// The --camera-file option of render and pick.

@@ -29,7 +29,10 @@ std::optional<SurfacePoint> surfacePoint(const Terrain& terrain, const GeoRefere
     const double b = hit.triangle == 0 ? h11 - h10 : h01 - h00;
     const double pu = o.x - double(i), pv = o.y - double(j);
     const double denom = d.z - a * d.x - b * d.y;
-    const double t = denom != 0.0 ? (h00 + a * pu + b * pv - o.z) / denom : double(hit.t);
+    double t = denom != 0.0 ? (h00 + a * pu + b * pv - o.z) / denom : double(hit.t);
+    // A ray grazing the triangle's plane: the double intersection is ill-conditioned
+    // and may land far from the float hit; keep the hit the caster found.
+    if (!(std::abs(t - double(hit.t)) <= 1e-3 * (1.0 + double(hit.t)))) t = double(hit.t);
     const double u = pu + t * d.x, v = pv + t * d.y;
 
     SurfacePoint s;

@@ -340,6 +340,19 @@ TEST_CASE("render --camera-file: the view again, bit for bit", "[cli][georef]") 
     auto spec = OIIO::ImageInput::open(b);
     REQUIRE(spec->spec().width == 97);
     REQUIRE(spec->spec().height == 61);
+    // The image itself carries the camera (PNG text chunk; TIFF ImageDescription).
+    for (const char* ext : {"png", "tif"}) {
+        const auto image = dir.file(std::string("a2.") + ext);
+        r = runTerracast("render " + common + " --camera-file " + quote(camFile) + " -o " +
+                         quote(image));
+        REQUIRE(r.exitCode == 0);
+        const auto again = dir.file(std::string("from_") + ext + ".png");
+        r = runTerracast("render " + common + " --camera-file " + quote(image) + " -o " +
+                         quote(again));
+        INFO(ext << ": " << r.output);
+        REQUIRE(r.exitCode == 0);
+        REQUIRE(readPixels(a) == readPixels(again));
+    }
     // The camera file is also a one-camera --path.
     r = runTerracast("render " + common + " --size 97x61 --exaggeration 1.7 --path " +
                      quote(camFile) + " -o " + quote(dir.file("p_%d.png")));
@@ -356,6 +369,13 @@ TEST_CASE("render --camera-file: the view again, bit for bit", "[cli][georef]") 
         REQUIRE(ca[key] == cc[key]);
     REQUIRE(ca["crs"]["epsg"] == 32632);
     REQUIRE(ca["datasets"].size() == 1);
+    // Something else is one clear error.
+    const auto junk = dir.file("junk.txt");
+    std::ofstream(junk) << "not a camera\n";
+    r = runTerracast("render " + common + " --camera-file " + quote(junk) + " -o " +
+                     quote(dir.file("d.png")));
+    REQUIRE(r.exitCode == 1);
+    REQUIRE(r.output.find("neither a camera JSON file nor an image") != std::string::npos);
     // A camera file does not combine with another camera.
     r = runTerracast("render " + common + " --camera-file " + quote(camFile) +
                      " --camera 45.9,7.0,5000,0,-10 -o " + quote(dir.file("d.png")));
