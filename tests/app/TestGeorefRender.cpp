@@ -156,11 +156,24 @@ std::vector<unsigned char> readPixels(const std::string& path) {
     return px;
 }
 
-/// Renders `dem` with --georef and checks the raster against the DEM and the camera.
-void checkGeorefRaster(const std::string& dem, const std::string& cameraArgs) {
+/// Renders the DEM `files` form with --georef and checks the raster against the DEM
+/// (several files: GDAL's own VRT mosaic of them) and the camera.
+void checkGeorefRaster(const std::vector<std::string>& files, const std::string& cameraArgs) {
     TempDir dir;
+    std::string dem = files.front(), fileArgs;
+    for (const auto& f : files) fileArgs += quote(f) + " ";
+    if (files.size() > 1) {
+        dem = dir.file("mosaic.vrt");
+        std::vector<const char*> names;
+        for (const auto& f : files) names.push_back(f.c_str());
+        io::ensureGdalRegistered();
+        GDALDatasetH vrt =
+            GDALBuildVRT(dem.c_str(), int(names.size()), nullptr, names.data(), nullptr, nullptr);
+        REQUIRE(vrt);
+        GDALClose(vrt);
+    }
     const auto png = dir.file("view.png");
-    const auto r = runTerracast("render " + quote(dem) + " --no-cache --size 120x80 " + cameraArgs +
+    const auto r = runTerracast("render " + fileArgs + "--no-cache --size 120x80 " + cameraArgs +
                                 " --georef -o " + quote(png));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
@@ -173,7 +186,7 @@ void checkGeorefRaster(const std::string& dem, const std::string& cameraArgs) {
     const DemSampler sampler(dem);
     io::OpenOptions options;
     options.useCache = false;
-    auto dataset = io::Dataset::open({dem}, options);
+    auto dataset = io::Dataset::open(files, options);
     REQUIRE(dataset.ok());
     const double exaggeration = cam["exaggeration"].get<double>();
     const Camera camera = cameraFromPose(dataset->geo(), poseOf(cam), exaggeration,
@@ -219,32 +232,46 @@ TEST_CASE("render --georef: elevation is the DEM at the lon/lat; lon/lat project
           "[cli][georef]") {
     TempDir dir;
     SECTION("the sample (UTM 32N)") {
-        checkGeorefRaster(samplePath(),
+        checkGeorefRaster({samplePath()},
                           "--look-at 45.85,7.0 --range 15000 --heading 30 --pitch -15");
     }
     SECTION("the sample exaggerated 2x") {
         checkGeorefRaster(
-            samplePath(),
+            {samplePath()},
             "--look-at 45.9,7.0 --range 12000 --heading 200 --pitch -15 --exaggeration 2");
     }
     SECTION("the sample warped to EPSG:4326") {
         const auto geographic = dir.file("alpine_4326.tif");
         warp(samplePath(), geographic, {"-t_srs", "EPSG:4326"});
-        checkGeorefRaster(geographic, "--look-at 45.85,7.0 --range 15000 --heading 30 --pitch -15");
+        checkGeorefRaster({geographic},
+                          "--look-at 45.85,7.0 --range 15000 --heading 30 --pitch -15");
     }
     SECTION("Mount Fuji, SRTM 90 m (geographic)") {
         const auto fuji = dataFile("dem/geographic/mt_fuji_90m.tif");
         if (fuji.empty()) return;
-        checkGeorefRaster(fuji,
+        checkGeorefRaster({fuji},
                           "--look-at 35.3606,138.7274 --range 40000 --heading 20 "
                           "--pitch -10");
+    }
+    SECTION("two SRTM tiles of the Alps as one mosaic") {
+        const auto west = dataFile("hgt/alps/N45E006.hgt");
+        const auto east = dataFile("hgt/alps/N45E007.hgt");
+        if (west.empty() || east.empty()) return;
+        checkGeorefRaster({west, east},
+                          "--look-at 45.83,6.98 --range 30000 --heading 100 "
+                          "--pitch -12");
+    }
+    SECTION("SRTM around Mount Washington (N44W072)") {
+        const auto hgt = dataFile("hgt/single/N44W072.hgt");
+        if (hgt.empty()) return;
+        checkGeorefRaster({hgt}, "--look-at 44.27,-71.30 --range 25000 --heading 330 --pitch -15");
     }
     SECTION("Mount Fuji warped to UTM 54N") {
         const auto fuji = dataFile("dem/geographic/mt_fuji_90m.tif");
         if (fuji.empty()) return;
         const auto utm = dir.file("fuji_utm54.tif");
         warp(fuji, utm, {"-t_srs", "EPSG:32654", "-tr", "90", "90"});
-        checkGeorefRaster(utm,
+        checkGeorefRaster({utm},
                           "--look-at 35.3606,138.7274 --range 40000 --heading 20 "
                           "--pitch -10");
     }
