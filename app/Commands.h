@@ -10,5 +10,6 @@ void addRenderCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
 void addOrthoCommand(CLI::App& app);
+void addPickCommand(CLI::App& app);
 
 }  // namespace terracast::app

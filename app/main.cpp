@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
     terracast::app::addSynthCommand(app);
     terracast::app::addBenchCommand(app);
     terracast::app::addOrthoCommand(app);
+    terracast::app::addPickCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
