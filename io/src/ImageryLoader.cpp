@@ -416,6 +416,124 @@ ImageryLayer imageryLayerFor(int width, int height, const std::uint8_t* rgba,
 
 namespace {
 
+/// What loadOne decided for a source: its bands, CRS and warped grid.
+struct SourcePlan {
+    BandChoice bands;
+    bool expand = false;  ///< a paletted band, expanded to RGBA
+    int colourBands = 3;  ///< 1 (grey) or 3
+    std::string srcWkt;   ///< the source's CRS (the DEM's when it has none)
+    TargetGrid grid;
+    std::array<double, 4> extent{};  ///< the warped grid's xmin, ymin, xmax, ymax (DEM CRS)
+};
+
+/// Selects (or expands) the source's bands in a /vsimem/ VRT, warps it to `plan`'s
+/// grid in the DEM's CRS, and reads it as RGBA8 (stretching bands wider than 8 bits).
+/// `covered` counts samples with alpha > 0; `description` gets the stretch ranges.
+Status warpToRgba(GDALDatasetH ds, const std::string& file, const SourcePlan& plan,
+                  const std::string& demWkt, const ImageryOptions& options,
+                  std::vector<std::uint8_t>& rgba, std::uint64_t& covered,
+                  std::string& description) {
+    GdalErrorCapture errors;
+    // Select (or expand) the bands: a VRT the warper reads.
+    MemFiles mem;
+    Args select;
+    select.add("-of").add("VRT");
+    for (int b : plan.bands.bands) select.add("-b").add(std::to_string(b));
+    if (plan.expand) select.add("-expand").add("rgba");
+    if (!plan.expand && plan.bands.alpha)
+        select.add("-colorinterp_" + std::to_string(plan.bands.bands.size())).add("alpha");
+    GDALTranslateOptions* tOptions = GDALTranslateOptionsNew(select.get(), nullptr);
+    int usageError = 0;
+    mem.names.push_back(memName("select"));
+    GdalDatasetPtr selected(GDALTranslate(mem.names.back().c_str(), ds, tOptions, &usageError));
+    GDALTranslateOptionsFree(tOptions);
+    if (!selected) return Status::failure(file + ": cannot read its bands" + errors.detail());
+    GDALFlushCache(static_cast<GDALDatasetH>(selected.get()));
+    auto* selectedDs = static_cast<GDALDatasetH>(selected.get());
+    // Percentiles of the selected bands: a plain read, no .aux.xml beside the source.
+    std::vector<Stretch> stretches(3);
+    for (int k = 0; k < plan.colourBands && !plan.expand; ++k) {
+        GDALRasterBandH band = GDALGetRasterBand(selectedDs, k + 1);
+        if (GDALGetRasterDataType(band) == GDT_Byte) continue;
+        stretches[std::size_t(k)] =
+            percentileStretch(band, options.stretchLowPercent, options.stretchHighPercent);
+        description += CPLSPrintf("; band %d: %g..%g", plan.bands.bands[std::size_t(k)],
+                                  stretches[std::size_t(k)].lo, stretches[std::size_t(k)].hi);
+    }
+    const bool srcAlpha = plan.expand || plan.bands.alpha;
+
+    Args warpArgs;
+    warpArgs.add("-of").add("VRT").add("-t_srs").add(demWkt).add("-s_srs").add(plan.srcWkt);
+    warpArgs.add("-te")
+        .add(plan.extent[0])
+        .add(plan.extent[1])
+        .add(plan.extent[2])
+        .add(plan.extent[3]);
+    warpArgs.add("-ts").add(std::to_string(plan.grid.width)).add(std::to_string(plan.grid.height));
+    warpArgs.add("-r").add(plan.grid.resampling).add("-et").add("0.02");
+    if (srcAlpha) warpArgs.add("-srcalpha");
+    warpArgs.add("-dstalpha").add("-wo").add("DST_ALPHA_MAX=255");
+    warpArgs.add("-wo").add("NUM_THREADS=ALL_CPUS");
+    if (srcAlpha) {
+        const GDALDataType at =
+            GDALGetRasterDataType(GDALGetRasterBand(selectedDs, GDALGetRasterCount(selectedDs)));
+        if (at == GDT_UInt16 || at == GDT_Int16) warpArgs.add("-wo").add("SRC_ALPHA_MAX=65535");
+    }
+    GDALWarpAppOptions* wOptions = GDALWarpAppOptionsNew(warpArgs.get(), nullptr);
+    if (!wOptions) return Status::failure(file + ": cannot warp it" + errors.detail());
+    mem.names.push_back(memName("warped"));
+    GdalDatasetPtr warped(
+        GDALWarp(mem.names.back().c_str(), nullptr, 1, &selectedDs, wOptions, &usageError));
+    GDALWarpAppOptionsFree(wOptions);
+    if (!warped)
+        return Status::failure(file + ": cannot warp it to the DEM's CRS (" + crsLabel(demWkt) +
+                               ")" + errors.detail());
+    auto* wds = static_cast<GDALDatasetH>(warped.get());
+    const int outBands = GDALGetRasterCount(wds);  // colour bands + alpha
+    const int inColour = outBands - 1;
+
+    rgba.assign(4ull * std::size_t(plan.grid.width) * std::size_t(plan.grid.height), 0);
+    constexpr int kStrip = 128;  // the warped VRT's block height: each block warped once
+    std::vector<float> buf(std::size_t(plan.grid.width) * kStrip * std::size_t(outBands));
+    covered = 0;
+    Progress progress("terracast: warping " + file, options.showProgress);
+    for (int row0 = 0; row0 < plan.grid.height; row0 += kStrip) {
+        const int rows = std::min(kStrip, plan.grid.height - row0);
+        const int pixelSpace = int(sizeof(float)) * outBands;
+        if (GDALDatasetRasterIO(wds, GF_Read, 0, row0, plan.grid.width, rows, buf.data(),
+                                plan.grid.width, rows, GDT_Float32, outBands, nullptr, pixelSpace,
+                                pixelSpace * plan.grid.width, int(sizeof(float))) != CE_None)
+            return Status::failure(file + ": reading it failed" +
+                                   (errors.lastError().empty()
+                                        ? std::string(" (file truncated or corrupt?)")
+                                        : errors.detail()));
+        for (int r = 0; r < rows; ++r)
+            for (int c = 0; c < plan.grid.width; ++c) {
+                const float* v =
+                    buf.data() + (std::size_t(r) * std::size_t(plan.grid.width) + std::size_t(c)) *
+                                     std::size_t(outBands);
+                std::uint8_t* out =
+                    rgba.data() +
+                    4 * (std::size_t(row0 + r) * std::size_t(plan.grid.width) + std::size_t(c));
+                const std::uint8_t a = toByte(double(v[outBands - 1]));
+                out[3] = a;
+                if (a == 0) {
+                    out[0] = out[1] = out[2] = 0;
+                    continue;
+                }
+                ++covered;
+                for (int k = 0; k < 3; ++k) {
+                    const int b = inColour >= 3 ? k : 0;
+                    const Stretch& s = stretches[std::size_t(b)];
+                    const double x = double(v[b]);
+                    out[k] = s.identity ? toByte(x) : toByte(255.0 * (x - s.lo) / (s.hi - s.lo));
+                }
+            }
+        progress.update(double(row0 + rows) / double(plan.grid.height));
+    }
+    return success();
+}
+
 ImagerySourceInfo skippedSource(const std::string& file) {
     ImagerySourceInfo info;
     info.file = file;
@@ -667,102 +785,19 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
         source.cachePath = cachePath->string();
         source.cacheHit = true;
     } else {
-        // Select (or expand) the bands: a VRT the warper reads.
-        MemFiles mem;
-        Args select;
-        select.add("-of").add("VRT");
-        for (int b : bands->bands) select.add("-b").add(std::to_string(b));
-        if (expand) select.add("-expand").add("rgba");
-        if (!expand && bands->alpha)
-            select.add("-colorinterp_" + std::to_string(bands->bands.size())).add("alpha");
-        GDALTranslateOptions* tOptions = GDALTranslateOptionsNew(select.get(), nullptr);
-        int usageError = 0;
-        mem.names.push_back(memName("select"));
-        GdalDatasetPtr selected(GDALTranslate(mem.names.back().c_str(), ds, tOptions, &usageError));
-        GDALTranslateOptionsFree(tOptions);
-        if (!selected) return Status::failure(file + ": cannot read its bands" + errors.detail());
-        GDALFlushCache(static_cast<GDALDatasetH>(selected.get()));
-        auto* selectedDs = static_cast<GDALDatasetH>(selected.get());
-        // Statistics of the selection VRT (in /vsimem/): nothing is written beside the
-        // source, as GDAL's .aux.xml would be.
-        std::vector<Stretch> stretches(3);
-        for (int k = 0; k < colourBands && !expand; ++k) {
-            GDALRasterBandH band = GDALGetRasterBand(selectedDs, k + 1);
-            if (GDALGetRasterDataType(band) == GDT_Byte) continue;
-            stretches[std::size_t(k)] =
-                percentileStretch(band, options.stretchLowPercent, options.stretchHighPercent);
-            source.description +=
-                CPLSPrintf("; band %d: %g..%g", bands->bands[std::size_t(k)],
-                           stretches[std::size_t(k)].lo, stretches[std::size_t(k)].hi);
-        }
-        const bool srcAlpha = expand || bands->alpha;
-
-        Args warpArgs;
-        warpArgs.add("-of").add("VRT").add("-t_srs").add(info.crsWkt).add("-s_srs").add(srcWkt);
-        warpArgs.add("-te").add(e[0]).add(e[1]).add(e[2]).add(e[3]);
-        warpArgs.add("-ts").add(std::to_string(grid.width)).add(std::to_string(grid.height));
-        warpArgs.add("-r").add(grid.resampling).add("-et").add("0.02");
-        if (srcAlpha) warpArgs.add("-srcalpha");
-        warpArgs.add("-dstalpha").add("-wo").add("DST_ALPHA_MAX=255");
-        warpArgs.add("-wo").add("NUM_THREADS=ALL_CPUS");
-        if (srcAlpha) {
-            const GDALDataType at = GDALGetRasterDataType(
-                GDALGetRasterBand(selectedDs, GDALGetRasterCount(selectedDs)));
-            if (at == GDT_UInt16 || at == GDT_Int16) warpArgs.add("-wo").add("SRC_ALPHA_MAX=65535");
-        }
-        GDALWarpAppOptions* wOptions = GDALWarpAppOptionsNew(warpArgs.get(), nullptr);
-        if (!wOptions) return Status::failure(file + ": cannot warp it" + errors.detail());
-        mem.names.push_back(memName("warped"));
-        GdalDatasetPtr warped(
-            GDALWarp(mem.names.back().c_str(), nullptr, 1, &selectedDs, wOptions, &usageError));
-        GDALWarpAppOptionsFree(wOptions);
-        if (!warped)
-            return Status::failure(file + ": cannot warp it to the DEM's CRS (" +
-                                   crsLabel(info.crsWkt) + ")" + errors.detail());
-        auto* wds = static_cast<GDALDatasetH>(warped.get());
-        const int outBands = GDALGetRasterCount(wds);  // colour bands + alpha
-        const int inColour = outBands - 1;
-
-        std::vector<std::uint8_t> rgba(4ull * std::size_t(grid.width) * std::size_t(grid.height));
-        constexpr int kStrip = 128;  // the warped VRT's block height: each block warped once
-        std::vector<float> buf(std::size_t(grid.width) * kStrip * std::size_t(outBands));
+        std::vector<std::uint8_t> rgba;
         std::uint64_t covered = 0;
-        Progress progress("terracast: warping " + file, options.showProgress);
-        for (int row0 = 0; row0 < grid.height; row0 += kStrip) {
-            const int rows = std::min(kStrip, grid.height - row0);
-            const int pixelSpace = int(sizeof(float)) * outBands;
-            if (GDALDatasetRasterIO(wds, GF_Read, 0, row0, grid.width, rows, buf.data(), grid.width,
-                                    rows, GDT_Float32, outBands, nullptr, pixelSpace,
-                                    pixelSpace * grid.width, int(sizeof(float))) != CE_None)
-                return Status::failure(file + ": reading it failed" +
-                                       (errors.lastError().empty()
-                                            ? std::string(" (file truncated or corrupt?)")
-                                            : errors.detail()));
-            for (int r = 0; r < rows; ++r)
-                for (int c = 0; c < grid.width; ++c) {
-                    const float* v =
-                        buf.data() + (std::size_t(r) * std::size_t(grid.width) + std::size_t(c)) *
-                                         std::size_t(outBands);
-                    std::uint8_t* out =
-                        rgba.data() +
-                        4 * (std::size_t(row0 + r) * std::size_t(grid.width) + std::size_t(c));
-                    const std::uint8_t a = toByte(double(v[outBands - 1]));
-                    out[3] = a;
-                    if (a == 0) {
-                        out[0] = out[1] = out[2] = 0;
-                        continue;
-                    }
-                    ++covered;
-                    for (int k = 0; k < 3; ++k) {
-                        const int b = inColour >= 3 ? k : 0;
-                        const Stretch& s = stretches[std::size_t(b)];
-                        const double x = double(v[b]);
-                        out[k] =
-                            s.identity ? toByte(x) : toByte(255.0 * (x - s.lo) / (s.hi - s.lo));
-                    }
-                }
-            progress.update(double(row0 + rows) / double(grid.height));
-        }
+        SourcePlan plan;
+        plan.bands = bands.value();
+        plan.expand = expand;
+        plan.colourBands = colourBands;
+        plan.srcWkt = srcWkt;
+        plan.grid = grid;
+        plan.extent = e;
+        if (auto ok =
+                warpToRgba(ds, file, plan, info.crsWkt, options, rgba, covered, source.description);
+            !ok)
+            return ok;
         if (covered == 0) return skipNoOverlap();
         if (cachePath) {
             std::string why;
