@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
 #include <catch2/catch.hpp>
 
 #include <terracast/core/Camera.h>
@@ -15,7 +16,7 @@ namespace terracast::test {
 struct Image8 {
     int width = 0, height = 0, channels = 0;
     std::vector<unsigned char> pixels;
-    std::string camera;  ///< terracast:camera, "lat,lon,height,heading,pitch,roll"
+    std::string camera;  ///< terracast:camera: the camera file's JSON
     double fovDeg = 0;
     const unsigned char* at(int x, int y) const {
         return pixels.data() +
@@ -49,10 +50,17 @@ inline std::vector<float> readDepth(const std::string& path, int width, int heig
     return d;
 }
 
+/// The pose in an image's terracast:camera metadata (the camera file's JSON form).
 inline GeodeticPose parsePose(const std::string& text) {
+    const auto j = nlohmann::json::parse(text, nullptr, false);
+    REQUIRE(j.is_object());
     GeodeticPose p;
-    REQUIRE(std::sscanf(text.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &p.latDeg, &p.lonDeg,
-                        &p.heightMeters, &p.headingDeg, &p.pitchDeg, &p.rollDeg) == 6);
+    p.latDeg = j.at("lat").get<double>();
+    p.lonDeg = j.at("lon").get<double>();
+    p.heightMeters = j.at("height").get<double>();
+    p.headingDeg = j.at("heading").get<double>();
+    p.pitchDeg = j.at("pitch").get<double>();
+    p.rollDeg = j.value("roll", 0.0);
     return p;
 }
 
