@@ -1,3 +1,4 @@
+#include <filesystem>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -53,9 +54,17 @@ CameraSpec parseEntry(const json& e, double defaultFov, const std::string& where
 }  // namespace
 
 std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw UserError{path + ": is a directory, not a camera path file"};
     std::ifstream in(path);
     if (!in) throw UserError{path + ": cannot read camera path file"};
-    const json doc = json::parse(in, nullptr, /*allow_exceptions=*/false);
+    json doc;
+    try {
+        doc = json::parse(in, nullptr, /*allow_exceptions=*/false);
+    } catch (const std::exception& e) {  // I/O errors of the stream
+        throw UserError{path + ": cannot read camera path file (" + e.what() + ")"};
+    }
     if (doc.is_discarded()) throw UserError{path + ": not valid JSON"};
     const json* list = &doc;
     if (doc.is_object() && doc.contains("cameras")) list = &doc["cameras"];

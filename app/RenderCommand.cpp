@@ -1,5 +1,7 @@
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -33,6 +35,9 @@ struct RenderOptions {
 };
 
 ColorRamp loadRamp(const std::string& path, double minHeight, double maxHeight) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw UserError{path + ": is a directory, not a colour ramp"};
     std::ifstream in(path);
     if (!in) throw UserError{path + ": cannot read colour ramp"};
     std::stringstream text;
@@ -106,6 +111,9 @@ void run(const RenderOptions& o) {
     const BoxChoice boxes = parseBoxes(o.boxes);
     if (!(o.sunAltitude >= 0.0 && o.sunAltitude <= 90.0))
         throw UserError{"--sun-altitude must be in 0..90 degrees"};
+    if (!std::isfinite(o.sunAzimuth)) throw UserError{"--sun-azimuth must be a finite number"};
+    if (o.hazeKm && !(*o.hazeKm >= 0.0 && *o.hazeKm < 1e9))
+        throw UserError{"--haze must be a distance in km, 0 (off) or more"};
     if (!o.path.empty()) checkFramePattern(o.output);
     const std::string firstOutput = o.path.empty() ? o.output : framePath(o.output, 0);
     if (auto ok = io::checkImagePath(firstOutput); !ok) throw UserError{ok.error()};

@@ -1,4 +1,5 @@
 // terracast: GIS terrain visualization by GPU-assisted CPU ray casting.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
@@ -8,6 +9,9 @@
 #include "Options.h"
 
 int main(int argc, char** argv) {
+    // Past a file size limit (ulimit -f) writes must fail with EFBIG, which the cache
+    // and image writers report, instead of SIGXFSZ killing the process mid-write.
+    std::signal(SIGXFSZ, SIG_IGN);
     CLI::App app{"terracast: explore real elevation data with an exact terrain ray caster"};
     app.require_subcommand(1);
     terracast::app::addInfoCommand(app);

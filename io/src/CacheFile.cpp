@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -30,6 +31,25 @@ std::uint64_t alignUp(std::uint64_t v) {
 }
 
 std::string errnoText() { return std::strerror(errno); }
+
+/// Whether process `pid` may still be writing: it exists and is not a zombie (a
+/// writer killed with SIGKILL and not yet reaped by its parent writes no more).
+bool processAlive(pid_t pid) {
+    if (::kill(pid, 0) != 0) return errno != ESRCH;  // EPERM: alive, someone else's
+    char path[64];
+    std::snprintf(path, sizeof path, "/proc/%d/stat", int(pid));
+    FILE* f = std::fopen(path, "r");
+    if (!f) return true;
+    char state = 0;
+    // "pid (comm) state ...": comm may hold spaces and parentheses; the state
+    // follows the last ')'.
+    char line[512];
+    const std::size_t n = std::fread(line, 1, sizeof line - 1, f);
+    std::fclose(f);
+    line[n] = 0;
+    if (const char* close = std::strrchr(line, ')'); close && close[1] == ' ') state = close[2];
+    return state != 'Z' && state != 'X';
+}
 
 /// Appends fixed-width little-endian fields (the host is little-endian: x86-64, arm64).
 class ByteWriter {
@@ -265,6 +285,24 @@ MinMaxPyramid CacheFile::pyramid() const {
 
 // ---- CacheWriter ----------------------------------------------------------------
 
+int removeStaleTemporaries(const std::filesystem::path& path) {
+    const std::string prefix = path.filename().string() + ".tmp.";
+    std::error_code ec;
+    int removed = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(path.parent_path(), ec)) {
+        const std::string name = entry.path().filename().string();
+        if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+        const std::string digits = name.substr(prefix.size());
+        if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+            continue;
+        const auto pid = pid_t(std::stol(digits));
+        if (pid <= 0 || pid == ::getpid()) continue;
+        if (processAlive(pid)) continue;
+        if (::unlink(entry.path().c_str()) == 0) ++removed;
+    }
+    return removed;
+}
+
 Result<CacheWriter> CacheWriter::create(const std::filesystem::path& path,
                                         const CacheMetadata& meta) {
     using R = Result<CacheWriter>;
@@ -274,6 +312,7 @@ Result<CacheWriter> CacheWriter::create(const std::filesystem::path& path,
     w._tempPath += ".tmp." + std::to_string(::getpid());
     w._layout = CacheLayout::make(meta);
     const std::string temp = w._tempPath.string();
+    removeStaleTemporaries(path);
 
     w._fd = ::open(temp.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (w._fd < 0) return R::failure(temp + ": cannot create: " + errnoText());

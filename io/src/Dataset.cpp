@@ -80,15 +80,20 @@ std::optional<fs::path> usableCacheDir(const OpenOptions& options,
     return dir;
 }
 
+/// Heights beyond this (DEM unit) are fill values such as ±1e30 or −3.4e38, not
+/// terrain: they become holes. Camera heights have the same bound.
+constexpr float kMaxPlausibleHeight = 1e8f;
+
 struct SampleStats {
     std::uint64_t valid = 0;
+    std::uint64_t implausible = 0;  ///< finite samples beyond kMaxPlausibleHeight
     double min = std::numeric_limits<double>::infinity();
     double max = -std::numeric_limits<double>::infinity();
 };
 
 /// Streams band 1 of the mosaic, one tile row (32 raster rows) at a time, into
 /// `tiled` (HeightField's layout, tiledSampleCount floats; padding becomes NaN).
-/// Nodata values and non-finite samples become NaN.
+/// Nodata values, non-finite and implausible samples become NaN.
 Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool showProgress) {
     using R = Result<SampleStats>;
     GdalErrorCapture errors;
@@ -119,6 +124,9 @@ Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool sh
                     v = rows[std::size_t(r) * std::size_t(w) + std::size_t(i)];
                     if (!std::isfinite(v) || (hasNodata && v == nodata)) {
                         v = kNaNf;
+                    } else if (std::abs(v) > kMaxPlausibleHeight) {
+                        v = kNaNf;
+                        ++stats.implausible;
                     } else {
                         ++stats.valid;
                         stats.min = std::min(stats.min, double(v));
@@ -130,8 +138,17 @@ Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool sh
         }
         progress.update(double(row0 + count) / double(h));
     }
-    if (stats.valid == 0) return R::failure(mosaic.name + ": every sample is nodata");
+    if (stats.valid == 0)
+        return R::failure(mosaic.name + ": every sample is nodata" +
+                          (stats.implausible ? " or an implausible height (|h| > 1e8)" : ""));
     return R(stats);
+}
+
+void warnImplausible(const Mosaic& mosaic, const SampleStats& stats,
+                     const std::function<void(const std::string&)>& warn) {
+    if (stats.implausible)
+        warn(mosaic.name + ": " + std::to_string(stats.implausible) +
+             " samples with implausible heights (|h| > 1e8, fill values?) are treated as holes");
 }
 
 CacheMetadata metadataFor(const Mosaic& mosaic, const SourceFingerprint& fp, int pyramidTileLog2) {
@@ -229,6 +246,9 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
         return R(Dataset(std::move(impl)));
     };
 
+    // Writers killed before their commit leave `<cache>.tmp.<pid>` files: remove them.
+    if (cachePath) removeStaleTemporaries(*cachePath);
+
     // 1. An existing cache that checks out.
     std::error_code ec;
     if (cachePath && fs::exists(*cachePath, ec)) {
@@ -283,6 +303,7 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
         } else {
             auto stats = readTiledSamples(mosaic, writer->samples(), options.showProgress);
             if (!stats) return R::failure(stats.error());  // the writer removes its temp file
+            warnImplausible(mosaic, stats.value(), warn);
             meta.validCount = stats->valid;
             meta.minHeight = stats->min;
             meta.maxHeight = stats->max;
@@ -310,6 +331,7 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
     impl->samples.assign(layout.sampleCount, kNaNf);
     auto stats = readTiledSamples(mosaic, impl->samples.data(), options.showProgress);
     if (!stats) return R::failure(stats.error());
+    warnImplausible(mosaic, stats.value(), warn);
     meta.validCount = stats->valid;
     meta.minHeight = stats->min;
     meta.maxHeight = stats->max;

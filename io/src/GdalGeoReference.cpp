@@ -87,6 +87,18 @@ Result<std::shared_ptr<GdalGeoReference>> GdalGeoReference::create(const std::st
         // Degrees per CRS unit (1 unless the CRS counts in grads or radians).
         const double degPerUnit = crs->GetAngularUnits(nullptr) * 180.0 / kPi;
         const double lat0Deg = geo->_origin.y * degPerUnit;
+        geo->_unitsPerTurn = 360.0 / degPerUnit;
+        // A latitude past a pole is a wrong geotransform, not a place on Earth
+        // (one pixel of slack for grids whose pixel centres sit on the pole).
+        const double slackDeg = (std::abs(gt[4]) + std::abs(gt[5])) * degPerUnit + 1e-9;
+        for (const double px : {0.0, double(width)})
+            for (const double py : {0.0, double(height)}) {
+                const double latDeg = (gt[3] + gt[4] * px + gt[5] * py) * degPerUnit;
+                if (!(std::abs(latDeg) <= 90.0 + slackDeg))
+                    return R::failure(name + ": its grid reaches latitude " +
+                                      std::to_string(latDeg) +
+                                      ", beyond the poles (is the geotransform right?)");
+            }
         const auto& ellipsoid = GeographicLib::Ellipsoid::WGS84();
         const double perDeg = kPi / 180.0;
         geo->_scale =
@@ -119,11 +131,16 @@ glm::dvec2 GdalGeoReference::crsFromWorld(glm::dvec2 world) const {
 
 glm::dvec2 GdalGeoReference::crsFromLonLat(glm::dvec2 lonLat) const {
     if (!_hasCrs) return crsFromWorld(lonLat);
-    if (!_toCrs) return lonLat;
     double x = lonLat.x, y = lonLat.y;
-    std::lock_guard lock(_mutex);
-    GdalErrorCapture quiet;
-    if (!_toCrs->Transform(1, &x, &y)) return glm::dvec2(kNaN);
+    if (_toCrs) {
+        std::lock_guard lock(_mutex);
+        GdalErrorCapture quiet;
+        if (!_toCrs->Transform(1, &x, &y)) return glm::dvec2(kNaN);
+    }
+    // Longitudes near the DEM's: a DEM across the antimeridian (lon 179.5 .. 180.8)
+    // is one grid, and lon -179.9 lies inside it.
+    if (_unitsPerTurn > 0 && std::isfinite(x))
+        x += _unitsPerTurn * std::round((_origin.x - x) / _unitsPerTurn);
     return {x, y};
 }
 

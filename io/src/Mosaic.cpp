@@ -75,8 +75,11 @@ struct Source {
 Result<Source> openSource(const std::string& file) {
     using R = Result<Source>;
     std::error_code ec;
-    if (!std::filesystem::exists(file, ec)) return R::failure(file + ": no such file");
-    if (std::filesystem::is_directory(file, ec))
+    VSIStatBufL vst{};
+    const bool inMemory = file.rfind("/vsimem/", 0) == 0;  // GDAL's in-memory files
+    if (inMemory ? VSIStatL(file.c_str(), &vst) != 0 : !std::filesystem::exists(file, ec))
+        return R::failure(file + ": no such file");
+    if (!inMemory && std::filesystem::is_directory(file, ec))
         return R::failure(file + ": is a directory; pass the DEM files it holds");
     GdalErrorCapture errors;
     Source s;

@@ -149,3 +149,34 @@ TEST_CASE("GeoReference: Olinda's BOUNDCRS is identified and its extent matches 
     CHECK(ds.info().extentLonLat[2] == Approx(-34.826).margin(2e-3));
     CHECK(ds.info().extentLonLat[3] == Approx(-7.950).margin(2e-3));
 }
+
+namespace {
+const char* const kWgs84Wkt =
+    "GEOGCS[\"WGS 84\",DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],"
+    "PRIMEM[\"Greenwich\",0],UNIT[\"degree\",0.0174532925199433]]";
+}  // namespace
+
+TEST_CASE("GeoReference: a geographic DEM across the antimeridian is one grid") {
+    // lon 179.5 .. 180.78: lon -179.9 (= 180.1) lies inside it, not 360 degrees away.
+    const std::array<double, 6> gt{179.5, 0.02, 0, -16.0, 0, -0.02};
+    auto geo = GdalGeoReference::create("fiji.tif", kWgs84Wkt, gt, 64, 48);
+    REQUIRE(geo.ok());
+    const glm::dvec3 east = geo.value()->worldFromLonLatHeight({180.1, -16.4, 0});
+    const glm::dvec3 west = geo.value()->worldFromLonLatHeight({-179.9, -16.4, 0});
+    CHECK(west.x == Approx(east.x).margin(1e-6));
+    CHECK(west.y == Approx(east.y).margin(1e-6));
+    CHECK(std::abs(east.x) < 100e3);  // near the grid's centre (lon 180.14)
+    const glm::dvec3 back = geo.value()->lonLatHeightFromWorld(west);
+    CHECK(back.x == Approx(180.1));
+}
+
+TEST_CASE("GeoReference: a geographic grid past a pole is an error naming the file") {
+    const std::array<double, 6> gt{0, 0.1, 0, 95, 0, -0.1};  // lat 95 .. 90.2
+    auto geo = GdalGeoReference::create("beyond.tif", kWgs84Wkt, gt, 64, 48);
+    REQUIRE_FALSE(geo.ok());
+    CHECK(geo.error().find("beyond.tif") != std::string::npos);
+    CHECK(geo.error().find("beyond the poles") != std::string::npos);
+    // Up to the pole itself is fine.
+    const std::array<double, 6> polar{-180, 5.625, 0, 90, 0, -0.25};
+    CHECK(GdalGeoReference::create("pole.tif", kWgs84Wkt, polar, 64, 48).ok() == true);
+}

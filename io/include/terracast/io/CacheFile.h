@@ -94,6 +94,11 @@ class CacheFile {
     std::size_t _bytes = 0;
 };
 
+/// Removes the temporary files `<path>.tmp.<pid>` that writers killed before their
+/// commit (kill -9, power loss) left beside `path`: those whose process no longer
+/// exists. Returns how many it removed; errors are ignored (the files are harmless).
+int removeStaleTemporaries(const std::filesystem::path& path);
+
 /// Writes a cache file: a temporary `<path>.tmp.<pid>` beside it, mapped read-write,
 /// filled by the caller, then committed (header, fsync, rename). A writer destroyed
 /// without commit removes its temporary file. Move-only.

@@ -86,6 +86,9 @@ class GdalGeoReference final : public GeoReference {
     std::array<double, 6> _gt{};
     glm::dvec2 _origin{0.0};
     glm::dvec2 _scale{1.0};
+    /// Geographic CRS: CRS units in a full turn of longitude (360 for degrees);
+    /// longitudes are unwrapped to within half a turn of the origin's.
+    double _unitsPerTurn = 0;
     std::unique_ptr<OGRSpatialReference> _crs;
     std::unique_ptr<OGRSpatialReference> _wgs84;
     std::unique_ptr<OGRCoordinateTransformation> _toCrs;    ///< null: identity
