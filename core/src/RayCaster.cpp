@@ -99,6 +99,12 @@ bool setup(const Terrain& terrain, const GridRay& ray, float tStart, RayState& s
     const HeightField& hf = terrain.heights;
     const MinMax root = terrain.pyramid.root();
     if (root.empty()) return false;
+    // A ray with a NaN or infinite component (a degenerate camera or grid frame)
+    // hits nothing; the walks below assume finite cell coordinates.
+    if (!std::isfinite(ray.origin.x) || !std::isfinite(ray.origin.y) ||
+        !std::isfinite(ray.origin.z) || !std::isfinite(ray.dir.x) || !std::isfinite(ray.dir.y) ||
+        !std::isfinite(ray.dir.z) || std::isnan(tStart))
+        return false;
     s.ray = ray;
     s.ax = makeAxis(ray.origin.x, ray.dir.x, hf.cellsX());
     s.ay = makeAxis(ray.origin.y, ray.dir.y, hf.cellsY());

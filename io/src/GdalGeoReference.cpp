@@ -67,6 +67,13 @@ Result<std::shared_ptr<GdalGeoReference>> GdalGeoReference::create(const std::st
     using R = Result<std::shared_ptr<GdalGeoReference>>;
     ensureGdalRegistered();
     GdalErrorCapture errors;
+    // A non-finite or singular geotransform has no world frame (a corrupt header).
+    const double det = gt[1] * gt[5] - gt[2] * gt[4];
+    for (double g : gt)
+        if (!std::isfinite(g))
+            return R::failure(name + ": its geotransform holds a non-finite number (corrupt?)");
+    if (!(std::abs(det) > 0.0) || !std::isfinite(det))
+        return R::failure(name + ": its geotransform is degenerate (zero pixel size)");
     std::shared_ptr<GdalGeoReference> geo(new GdalGeoReference());
     geo->_gt = gt;
     geo->_origin = glm::dvec2(gt[0] + gt[1] * 0.5 * width + gt[2] * 0.5 * height,

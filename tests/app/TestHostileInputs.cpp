@@ -625,13 +625,17 @@ TEST_CASE("hostile: the cache under stress", "[cli][hostile][cache]") {
             if (!sawTemp) std::this_thread::sleep_for(std::chrono::milliseconds(2));
         }
         ::kill(child, SIGKILL);
+        // Reopen while the killed builder is still a zombie (not reaped yet), as
+        // after `kill -9` from a shell: its temporary file must go all the same.
+        siginfo_t killed{};
+        ::waitid(P_PID, id_t(child), &killed, WEXITED | WNOWAIT);
+        const auto r =
+            runBounded("info --json " + quote(dem) + " --cache-dir " + quote(cache.string()));
         int status = 0;
         ::waitpid(child, &status, 0);
         if (!sawTemp || !WIFSIGNALED(status)) {
             WARN("the builder finished before it could be killed; nothing to check");
         }
-        const auto r =
-            runBounded("info --json " + quote(dem) + " --cache-dir " + quote(cache.string()));
         INFO(r.output);
         REQUIRE(r.exitCode == 0);
         REQUIRE(r.output.find("\"width\": 3000") != std::string::npos);

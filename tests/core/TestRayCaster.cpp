@@ -1,3 +1,4 @@
+#include <limits>
 #include <random>
 
 #include <catch2/catch.hpp>
@@ -172,4 +173,24 @@ TEST_CASE("RayCaster: PrimaryGridRays equals gridRayFromWorld of Camera::primary
             REQUIRE(a.origin == b.origin);
             REQUIRE(a.dir == b.dir);
         }
+}
+
+TEST_CASE("RayCaster: a ray with NaN or infinite components hits nothing", "[raycaster]") {
+    // Found by fuzz_dem_loader: a GeoTIFF whose origin is NaN gave NaN rays, and the
+    // grid walk converted NaN to int (undefined behaviour).
+    const auto owned = test::makeRandomTerrain(17, 17, 3, 0.0, 2, 10.0);
+    const Terrain terrain = owned.terrain();
+    TraversalStats stats;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float inf = std::numeric_limits<float>::infinity();
+    for (const float bad : {nan, inf, -inf}) {
+        for (int component = 0; component < 6; ++component) {
+            GridRay ray;
+            ray.origin = glm::vec3(8.0f, 8.0f, 500.0f);
+            ray.dir = glm::vec3(0.1f, 0.2f, -1.0f);
+            (component < 3 ? ray.origin : ray.dir)[component % 3] = bad;
+            for (Traversal mode : {Traversal::Grid, Traversal::Pyramid})
+                CHECK_FALSE(castRay(terrain, ray, mode, 0.0f, stats).valid());
+        }
+    }
 }

@@ -8,6 +8,8 @@
 
 #include <gdal.h>
 #include <gdal_utils.h>
+#include <sys/stat.h>
+
 #include <catch2/catch.hpp>
 
 #include <TestData.h>
@@ -439,6 +441,16 @@ TEST_CASE("Dataset: bad inputs are errors that name the file") {
         std::ofstream(vrt) << "<VRTDataset rasterXSize=\"70000\" rasterYSize=\"70000\">"
                               "<VRTRasterBand dataType=\"Float32\" band=\"1\"/></VRTDataset>\n";
         expectError({vrt}, vrt, "too large");
+    }
+    SECTION("a GeoTIFF whose geotransform origin is NaN (found by fuzz_dem_loader)") {
+        const std::string tif =
+            sourceDir() + "/fuzz/corpus/fuzz_dem_loader/regression_nan_origin.tif";
+        expectError({tif}, tif, "geotransform holds a non-finite number");
+    }
+    SECTION("a named pipe") {
+        const std::string fifo = dir.file("pipe.tif");
+        REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+        expectError({fifo}, fifo, "not a regular file");
     }
     SECTION("a good file followed by a missing one") {
         const std::string good = dataFile("hgt/alps/N44E006.hgt");
