@@ -48,9 +48,11 @@ struct Axis {
     }
     /// The cell holding the ray at distance t, consistent with exitOf.
     int cellAt(float t, float position) const {
-        int c = int(std::floor(position));
+        // Clamped before the conversion: far off the grid a float exceeds int's range
+        // (found by fuzz_dem_loader). Inside the grid nothing changes.
+        const float p = std::floor(position);
+        int c = p < -1.0f ? -1 : (p > float(cells) ? cells : int(p));
         if (step == 0) return c;
-        c = std::clamp(c, -1, cells);
         if (step > 0) {
             while (c < cells && crossing(c + 1) <= t) ++c;
             while (c > -1 && crossing(c) > t) --c;

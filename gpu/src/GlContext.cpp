@@ -138,6 +138,9 @@ class EglContext final : public GlContext {
             eglMakeCurrent(_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(_display, _context);
         EglDisplayRefs::release(_display);
+        // Frees EGL's per-thread state of this thread (Mesa callocs it per thread and
+        // would otherwise leak it at exit: LeakSanitizer reports it).
+        eglReleaseThread();
     }
     Status makeCurrent() override {
         if (!eglMakeCurrent(_display, EGL_NO_SURFACE, EGL_NO_SURFACE, _context))
@@ -146,6 +149,7 @@ class EglContext final : public GlContext {
     }
     void releaseCurrent() override {
         eglMakeCurrent(_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        eglReleaseThread();  // this thread's EGL state (see ~EglContext)
     }
 
   private:
