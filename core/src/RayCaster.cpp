@@ -48,9 +48,11 @@ struct Axis {
     }
     /// The cell holding the ray at distance t, consistent with exitOf.
     int cellAt(float t, float position) const {
-        int c = int(std::floor(position));
+        // Clamped before the conversion: far off the grid a float exceeds int's range
+        // (found by fuzz_dem_loader). Inside the grid nothing changes.
+        const float p = std::floor(position);
+        int c = p < -1.0f ? -1 : (p > float(cells) ? cells : int(p));
         if (step == 0) return c;
-        c = std::clamp(c, -1, cells);
         if (step > 0) {
             while (c < cells && crossing(c + 1) <= t) ++c;
             while (c > -1 && crossing(c) > t) --c;
@@ -99,6 +101,12 @@ bool setup(const Terrain& terrain, const GridRay& ray, float tStart, RayState& s
     const HeightField& hf = terrain.heights;
     const MinMax root = terrain.pyramid.root();
     if (root.empty()) return false;
+    // A ray with a NaN or infinite component (a degenerate camera or grid frame)
+    // hits nothing; the walks below assume finite cell coordinates.
+    if (!std::isfinite(ray.origin.x) || !std::isfinite(ray.origin.y) ||
+        !std::isfinite(ray.origin.z) || !std::isfinite(ray.dir.x) || !std::isfinite(ray.dir.y) ||
+        !std::isfinite(ray.dir.z) || std::isnan(tStart))
+        return false;
     s.ray = ray;
     s.ax = makeAxis(ray.origin.x, ray.dir.x, hf.cellsX());
     s.ay = makeAxis(ray.origin.y, ray.dir.y, hf.cellsY());
