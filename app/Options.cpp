@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include <glm/gtc/constants.hpp>
@@ -319,6 +321,20 @@ GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, dou
                         " m is below the terrain (" + std::to_string(*ground) + " m) at lat " +
                         std::to_string(pose.latDeg) + ", lon " + std::to_string(pose.lonDeg)};
     return pose;
+}
+
+ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw UserError{path + ": is a directory, not a colour ramp"};
+    std::ifstream in(path);
+    if (!in) throw UserError{path + ": cannot read colour ramp"};
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string error;
+    auto ramp = ColorRamp::parse(text.str(), minHeight, maxHeight, error);
+    if (!ramp) throw UserError{path + ": " + error};
+    return *ramp;
 }
 
 }  // namespace terracast::app

@@ -103,4 +103,8 @@ void printImageryStats(const io::Imagery& imagery);
 std::vector<double> parseNumbers(const std::string& text, const std::string& option);
 void warn(const std::string& message);
 
+/// A --color-ramp file (gdaldem color-relief text) for heights in [minHeight, maxHeight];
+/// throws UserError naming the file.
+ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight);
+
 }  // namespace terracast::app

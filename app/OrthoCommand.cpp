@@ -37,17 +37,6 @@ struct OrthoOptions {
     bool stats = false;
 };
 
-ColorRamp readRamp(const std::string& path, double minHeight, double maxHeight) {
-    std::ifstream in(path);
-    if (!in) throw UserError{path + ": cannot read colour ramp"};
-    std::stringstream text;
-    text << in.rdbuf();
-    std::string error;
-    auto ramp = ColorRamp::parse(text.str(), minHeight, maxHeight, error);
-    if (!ramp) throw UserError{path + ": " + error};
-    return *ramp;
-}
-
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -87,7 +76,8 @@ void run(const OrthoOptions& o) {
     ShadingOptions shading;
     shading.minHeight = info.minHeight;
     shading.maxHeight = info.maxHeight;
-    if (!o.colorRamp.empty()) shading.ramp = readRamp(o.colorRamp, info.minHeight, info.maxHeight);
+    if (!o.colorRamp.empty())
+        shading.ramp = loadColorRamp(o.colorRamp, info.minHeight, info.maxHeight);
     shading.sunAzimuthDeg = o.sunAzimuth;
     shading.sunAltitudeDeg = o.sunAltitude;
     shading.shadows = o.shadows;

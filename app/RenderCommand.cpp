@@ -44,20 +44,6 @@ struct RenderOptions {
     CameraFileOption cameraFile;
 };
 
-ColorRamp loadRamp(const std::string& path, double minHeight, double maxHeight) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec))
-        throw UserError{path + ": is a directory, not a colour ramp"};
-    std::ifstream in(path);
-    if (!in) throw UserError{path + ": cannot read colour ramp"};
-    std::stringstream text;
-    text << in.rdbuf();
-    std::string error;
-    auto ramp = ColorRamp::parse(text.str(), minHeight, maxHeight, error);
-    if (!ramp) throw UserError{path + ": " + error};
-    return *ramp;
-}
-
 std::string poseString(const GeodeticPose& p) {
     char buf[256];
     std::snprintf(buf, sizeof buf, "%.8f,%.8f,%.3f,%.4f,%.4f,%.4f", p.latDeg, p.lonDeg,
@@ -89,7 +75,8 @@ ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
     ShadingOptions shading;
     shading.minHeight = info.minHeight;
     shading.maxHeight = info.maxHeight;
-    if (!o.colorRamp.empty()) shading.ramp = loadRamp(o.colorRamp, info.minHeight, info.maxHeight);
+    if (!o.colorRamp.empty())
+        shading.ramp = loadColorRamp(o.colorRamp, info.minHeight, info.maxHeight);
     shading.sunAzimuthDeg = o.sunAzimuth;
     shading.sunAltitudeDeg = o.sunAltitude;
     shading.shadows = o.shadows;
