@@ -138,8 +138,7 @@ class EglContext final : public GlContext {
             eglMakeCurrent(_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(_display, _context);
         EglDisplayRefs::release(_display);
-        // Frees EGL's per-thread state of this thread (Mesa callocs it per thread and
-        // would otherwise leak it at exit: LeakSanitizer reports it).
+        // Frees EGL's per-thread state of this thread (EGL 1.4 section 3.11).
         eglReleaseThread();
     }
     Status makeCurrent() override {
