@@ -132,6 +132,7 @@ struct BandChoice {
     std::vector<int> bands;  ///< 1-based
     bool palette = false;    ///< bands[0] is paletted: expand to RGBA
     bool alpha = false;      ///< the last band is alpha
+    std::string note;        ///< a guess the user should hear about, or empty
 };
 
 std::string joinBands(const std::vector<int>& bands) {
@@ -188,6 +189,9 @@ Result<BandChoice> chooseBands(GDALDatasetH ds, const std::string& file,
             c.bands = {1, 2, 3};
         } else {
             c.bands = {gray ? gray : 1};
+            if (count == 2 && !alpha)
+                c.note = file + ": 2 bands and no colour interpretation: showing band " +
+                         std::to_string(c.bands[0]) + " as grey (choose with --bands)";
         }
         if (alpha && std::find(c.bands.begin(), c.bands.end(), alpha) == c.bands.end()) {
             c.bands.push_back(alpha);
@@ -584,8 +588,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
         srcToDem.reset(OGRCreateCoordinateTransformation(&srcSrs, &demSrs));
         if (!demToSrc || !srcToDem)
             return Status::failure(file + ": no transformation from its CRS (" + crsLabel(srcWkt) +
-                                   ") to the DEM's (" + crsLabel(info.crsWkt) + ")" +
-                                   errors.detail());
+                                   ") to the DEM's (" + crsLabel(info.crsWkt) + ")");
         // Two spellings of one CRS (e.g. a BOUNDCRS with +towgs84=0 and its EPSG code)
         // transform as the identity over the DEM: then copy pixels, do not resample.
         const auto& e = info.extentCrs;
@@ -614,6 +617,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
 
     auto bands = chooseBands(ds, file, options.bands);
     if (!bands) return Status::failure(bands.error());
+    if (!bands->note.empty()) warn(bands->note);
 
     // Which part of the source lies over the DEM: the DEM's extent in the source's
     // pixel space (the DEM is local, so its transform is well-behaved), clipped.

@@ -327,6 +327,42 @@ TEST_CASE("ImageryLoader: unreadable imagery is one error naming the file", "[im
     }
 }
 
+TEST_CASE("ImageryLoader: two bands are shown as grey with a warning; an alien CRS is an error",
+          "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    Warnings warnings;
+    SECTION("2 bands, no colour interpretation: band 1 as grey, said once") {
+        const std::string img = dir.file("two.tif");
+        writeRaster(img, 200, 220, 2, GDT_Byte, {9.99, 0.0005, 0.0, 45.11, 0.0, -0.0005}, 4326,
+                    [](int, int, int b) { return b == 0 ? 200.0 : 50.0; });
+        auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+        REQUIRE(imagery);
+        REQUIRE(warnings.lines.size() == 1);
+        REQUIRE(warnings.contains("two.tif: 2 bands"));
+        const auto c = compositeImagery(imagery->layers(), samplePoint(dem, 20.0, 20.0).world);
+        REQUIRE(c.w == Approx(1.0f));
+        REQUIRE(c.x == Approx(200.0f / 255.0f));
+        REQUIRE(c.y == Approx(c.x));
+    }
+    SECTION("a CRS with no transformation to the DEM's (a Mars ellipsoid)") {
+        const std::string img = dir.file("mars.tif");
+        writeRaster(img, 50, 50, 3, GDT_Byte, {10.0, 0.001, 0.0, 45.1, 0.0, -0.001}, 0,
+                    [](int, int, int) { return 100.0; });
+        GDALDatasetH ds = GDALOpen(img.c_str(), GA_Update);
+        REQUIRE(ds);
+        OGRSpatialReference mars;
+        REQUIRE(mars.SetFromUserInput("+proj=longlat +a=3396190 +b=3376200 +no_defs") ==
+                OGRERR_NONE);
+        REQUIRE(GDALSetSpatialRef(ds, OGRSpatialReference::ToHandle(&mars)) == CE_None);
+        GDALClose(ds);
+        auto r = io::Imagery::load({img}, dem, quietOptions(warnings));
+        REQUIRE_FALSE(r);
+        REQUIRE(r.error().find("mars.tif: no transformation") != std::string::npos);
+        REQUIRE(r.error().size() < 300);  // one readable line, not GDAL's WKT dump
+    }
+}
+
 TEST_CASE("ImageryLoader: a PNG with a world file and no CRS is placed in the DEM's CRS",
           "[imagery]") {
     TempDir dir, cache;
