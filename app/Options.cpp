@@ -337,4 +337,16 @@ ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHei
     return *ramp;
 }
 
+ShadingOptions baseShading(const io::DatasetInfo& info, const std::string& colorRamp,
+                           double sunAzimuthDeg, double sunAltitudeDeg, bool shadows) {
+    ShadingOptions shading;
+    shading.minHeight = info.minHeight;
+    shading.maxHeight = info.maxHeight;
+    if (!colorRamp.empty()) shading.ramp = loadColorRamp(colorRamp, info.minHeight, info.maxHeight);
+    shading.sunAzimuthDeg = sunAzimuthDeg;
+    shading.sunAltitudeDeg = sunAltitudeDeg;
+    shading.shadows = shadows;
+    return shading;
+}
+
 }  // namespace terracast::app

@@ -107,4 +107,9 @@ void warn(const std::string& message);
 /// throws UserError naming the file.
 ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight);
 
+/// The shading render and ortho share: the dataset's height range, the built-in
+/// tint or a --color-ramp file, the sun, shadows. Throws UserError for a bad ramp.
+ShadingOptions baseShading(const io::DatasetInfo& info, const std::string& colorRamp,
+                           double sunAzimuthDeg, double sunAltitudeDeg, bool shadows);
+
 }  // namespace terracast::app

@@ -73,14 +73,7 @@ void run(const OrthoOptions& o) {
     if (o.stats) printImageryStats(imagery);
     const Terrain terrain = dataset.terrain(o.exaggeration);
 
-    ShadingOptions shading;
-    shading.minHeight = info.minHeight;
-    shading.maxHeight = info.maxHeight;
-    if (!o.colorRamp.empty())
-        shading.ramp = loadColorRamp(o.colorRamp, info.minHeight, info.maxHeight);
-    shading.sunAzimuthDeg = o.sunAzimuth;
-    shading.sunAltitudeDeg = o.sunAltitude;
-    shading.shadows = o.shadows;
+    ShadingOptions shading = baseShading(info, o.colorRamp, o.sunAzimuth, o.sunAltitude, o.shadows);
     shading.hazeMeters = 0;  // seen from straight above: no aerial perspective
     const GridFrame frame = terrain.frame;
     const glm::dvec3 centre = frame.worldFromGrid(

@@ -72,14 +72,7 @@ void checkFramePattern(const std::string& pattern) {
 ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
                           const io::Imagery& imagery, const Camera& camera) {
     const io::DatasetInfo& info = dataset.info();
-    ShadingOptions shading;
-    shading.minHeight = info.minHeight;
-    shading.maxHeight = info.maxHeight;
-    if (!o.colorRamp.empty())
-        shading.ramp = loadColorRamp(o.colorRamp, info.minHeight, info.maxHeight);
-    shading.sunAzimuthDeg = o.sunAzimuth;
-    shading.sunAltitudeDeg = o.sunAltitude;
-    shading.shadows = o.shadows;
+    ShadingOptions shading = baseShading(info, o.colorRamp, o.sunAzimuth, o.sunAltitude, o.shadows);
     shading.hazeMeters =
         o.hazeKm ? *o.hazeKm * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
     const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);

@@ -1,5 +1,7 @@
 #include <terracast/io/GeoTiffWriter.h>
 
+#include "IoSupport.h"
+
 #include <unistd.h>
 
 #include <cpl_string.h>
@@ -17,14 +19,7 @@ Status checkGeoTiffPath(const fs::path& path) {
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
     if (ext != ".tif" && ext != ".tiff")
         return Status::failure(path.string() + ": an ortho map is a GeoTIFF; name it .tif");
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        return Status::failure(path.string() + ": directory " + dir.string() + " does not exist");
-    if (fs::is_directory(path, ec)) return Status::failure(path.string() + ": is a directory");
-    if (::access(dir.c_str(), W_OK) != 0)
-        return Status::failure(path.string() + ": directory " + dir.string() + " is not writable");
-    return success();
+    return detail::checkWritableFile(path);
 }
 
 RgbaGeoTiffWriter::RgbaGeoTiffWriter(RgbaGeoTiffWriter&& o) noexcept

@@ -1,5 +1,7 @@
 #include <terracast/io/ImageOutput.h>
 
+#include "IoSupport.h"
+
 #include <unistd.h>
 
 #include <array>
@@ -56,14 +58,7 @@ Status checkImagePath(const fs::path& path) {
     if (!OIIO::ImageOutput::create(path.string()))
         return Status::failure(path.string() + ": '" + ext +
                                "' is not an image format terracast can write");
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        return Status::failure(path.string() + ": directory " + dir.string() + " does not exist");
-    if (fs::is_directory(path, ec)) return Status::failure(path.string() + ": is a directory");
-    if (::access(dir.c_str(), W_OK) != 0)
-        return Status::failure(path.string() + ": directory " + dir.string() + " is not writable");
-    return success();
+    return detail::checkWritableFile(path);
 }
 
 Status writeRgbImage(const fs::path& path, const RgbImage& image,

@@ -24,9 +24,11 @@
 #include <ogr_spatialref.h>
 
 #include <terracast/io/GdalError.h>
+
 #include <terracast/io/Mosaic.h>
 #include <terracast/io/Progress.h>
 #include <terracast/io/SourceFingerprint.h>
+#include "IoSupport.h"
 
 namespace terracast::io {
 
@@ -60,14 +62,7 @@ class Args {
     CPLStringList _list;
 };
 
-std::string toWkt(const OGRSpatialReference& srs) {
-    char* wkt = nullptr;
-    const char* const options[] = {"FORMAT=WKT2_2019", "MULTILINE=NO", nullptr};
-    srs.exportToWkt(&wkt, options);
-    std::string out = wkt ? wkt : "";
-    CPLFree(wkt);
-    return out;
-}
+using detail::toWkt;
 
 std::string memName(const char* what) {
     static std::atomic<unsigned> counter{0};

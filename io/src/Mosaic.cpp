@@ -14,7 +14,9 @@
 #include <ogr_spatialref.h>
 
 #include <terracast/io/GdalError.h>
+
 #include <terracast/io/GdalGeoReference.h>
+#include "IoSupport.h"
 
 namespace terracast::io {
 
@@ -39,14 +41,7 @@ bool endsWithNoCase(const std::string& s, const std::string& suffix) {
                       [](char a, char b) { return std::tolower(a) == std::tolower(b); });
 }
 
-std::string toWkt(const OGRSpatialReference& srs) {
-    char* wkt = nullptr;
-    const char* const options[] = {"FORMAT=WKT2_2019", "MULTILINE=NO", nullptr};
-    srs.exportToWkt(&wkt, options);
-    std::string out = wkt ? wkt : "";
-    CPLFree(wkt);
-    return out;
-}
+using detail::toWkt;
 
 /// A CPLStringList of options, for the gdal_utils option constructors.
 class Args {

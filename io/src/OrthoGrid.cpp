@@ -8,6 +8,8 @@
 
 #include <terracast/io/GdalError.h>
 
+#include "IoSupport.h"
+
 namespace terracast::io {
 
 namespace {
@@ -15,14 +17,7 @@ namespace {
 constexpr int kMaxSide = 65536;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string toWkt(const OGRSpatialReference& srs) {
-    char* wkt = nullptr;
-    const char* const options[] = {"FORMAT=WKT2_2019", "MULTILINE=NO", nullptr};
-    srs.exportToWkt(&wkt, options);
-    std::string out = wkt ? wkt : "";
-    CPLFree(wkt);
-    return out;
-}
+using detail::toWkt;
 
 bool sameCrs(const std::string& a, const std::string& b) {
     if (a == b) return true;
