@@ -337,14 +337,28 @@ ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHei
     return *ramp;
 }
 
-ShadingOptions baseShading(const io::DatasetInfo& info, const std::string& colorRamp,
-                           double sunAzimuthDeg, double sunAltitudeDeg, bool shadows) {
+void ShadingFlags::add(CLI::App& cmd) {
+    cmd.add_option("--color-ramp", colorRamp, "gdaldem color-relief text file");
+    cmd.add_option("--sun-azimuth", sunAzimuth, "degrees clockwise from north")
+        ->capture_default_str();
+    cmd.add_option("--sun-altitude", sunAltitude, "degrees above the horizon")
+        ->capture_default_str();
+    cmd.add_flag("--shadows", shadows, "cast shadows (secondary rays)");
+}
+
+void ShadingFlags::validate() const {
+    if (!(sunAltitude >= 0.0 && sunAltitude <= 90.0))
+        throw UserError{"--sun-altitude must be in 0..90 degrees"};
+    if (!std::isfinite(sunAzimuth)) throw UserError{"--sun-azimuth must be a finite number"};
+}
+
+ShadingOptions ShadingFlags::base(const io::DatasetInfo& info) const {
     ShadingOptions shading;
     shading.minHeight = info.minHeight;
     shading.maxHeight = info.maxHeight;
     if (!colorRamp.empty()) shading.ramp = loadColorRamp(colorRamp, info.minHeight, info.maxHeight);
-    shading.sunAzimuthDeg = sunAzimuthDeg;
-    shading.sunAltitudeDeg = sunAltitudeDeg;
+    shading.sunAzimuthDeg = sunAzimuth;
+    shading.sunAltitudeDeg = sunAltitude;
     shading.shadows = shadows;
     return shading;
 }

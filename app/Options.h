@@ -107,9 +107,19 @@ void warn(const std::string& message);
 /// throws UserError naming the file.
 ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight);
 
-/// The shading render and ortho share: the dataset's height range, the built-in
-/// tint or a --color-ramp file, the sun, shadows. Throws UserError for a bad ramp.
-ShadingOptions baseShading(const io::DatasetInfo& info, const std::string& colorRamp,
-                           double sunAzimuthDeg, double sunAltitudeDeg, bool shadows);
+/// --color-ramp / --sun-azimuth / --sun-altitude / --shadows, shared by render and ortho.
+struct ShadingFlags {
+    std::string colorRamp;  ///< gdaldem color-relief text file; empty: the built-in tint
+    double sunAzimuth = 315;
+    double sunAltitude = 45;
+    bool shadows = false;
+
+    void add(CLI::App& cmd);
+    /// Throws UserError for an altitude outside 0..90 degrees or a non-finite azimuth.
+    void validate() const;
+    /// The shading for the dataset: its height range, the tint or ramp, the sun,
+    /// shadows. Throws UserError for a bad ramp file.
+    ShadingOptions base(const io::DatasetInfo& info) const;
+};
 
 }  // namespace terracast::app

@@ -28,10 +28,7 @@ struct OrthoOptions {
     std::optional<double> resolution;
     std::string extent;
     std::string targetCrs;
-    std::string colorRamp;
-    double sunAzimuth = 315;
-    double sunAltitude = 45;
-    bool shadows = false;
+    ShadingFlags shading;
     double exaggeration = 1;
     std::string traversal = "pyramid";
     bool stats = false;
@@ -42,8 +39,7 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 }
 
 void run(const OrthoOptions& o) {
-    if (!(o.sunAltitude >= 0.0 && o.sunAltitude <= 90.0))
-        throw UserError{"--sun-altitude must be in 0..90 degrees"};
+    o.shading.validate();
     if (!(std::isfinite(o.exaggeration) && o.exaggeration > 0.0 && o.exaggeration <= 1000.0))
         throw UserError{"--exaggeration must be in (0, 1000]"};
     Traversal traversal = Traversal::Pyramid;
@@ -73,7 +69,7 @@ void run(const OrthoOptions& o) {
     if (o.stats) printImageryStats(imagery);
     const Terrain terrain = dataset.terrain(o.exaggeration);
 
-    ShadingOptions shading = baseShading(info, o.colorRamp, o.sunAzimuth, o.sunAltitude, o.shadows);
+    ShadingOptions shading = o.shading.base(info);
     shading.hazeMeters = 0;  // seen from straight above: no aerial perspective
     const GridFrame frame = terrain.frame;
     const glm::dvec3 centre = frame.worldFromGrid(
@@ -164,12 +160,7 @@ void addOrthoCommand(CLI::App& app) {
                     "xmin,ymin,xmax,ymax in the output CRS (default: the DEM's extent)");
     cmd->add_option("--t_srs", o->targetCrs,
                     "output CRS: EPSG:code, WKT or PROJ string (default: the DEM's)");
-    cmd->add_option("--color-ramp", o->colorRamp, "gdaldem color-relief text file");
-    cmd->add_option("--sun-azimuth", o->sunAzimuth, "degrees clockwise from north")
-        ->capture_default_str();
-    cmd->add_option("--sun-altitude", o->sunAltitude, "degrees above the horizon")
-        ->capture_default_str();
-    cmd->add_flag("--shadows", o->shadows, "cast shadows (secondary rays)");
+    o->shading.add(*cmd);
     cmd->add_option("--exaggeration", o->exaggeration, "vertical exaggeration (hillshade)")
         ->capture_default_str();
     cmd->add_option("--traversal", o->traversal, "grid | pyramid")->capture_default_str();

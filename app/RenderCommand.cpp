@@ -33,10 +33,7 @@ struct RenderOptions {
     std::string traversal = "raster+pyramid";
     std::string boxes = "auto";
     std::string path;
-    std::string colorRamp;
-    double sunAzimuth = 315;
-    double sunAltitude = 45;
-    bool shadows = false;
+    ShadingFlags shading;
     std::optional<double> hazeKm;  ///< default: max(250 km, 4 × the dataset's radius)
     bool stats = false;
     bool georef = false;  ///< also <output>.georef.tif and <output>.camera.json
@@ -72,7 +69,7 @@ void checkFramePattern(const std::string& pattern) {
 ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
                           const io::Imagery& imagery, const Camera& camera) {
     const io::DatasetInfo& info = dataset.info();
-    ShadingOptions shading = baseShading(info, o.colorRamp, o.sunAzimuth, o.sunAltitude, o.shadows);
+    ShadingOptions shading = o.shading.base(info);
     shading.hazeMeters =
         o.hazeKm ? *o.hazeKm * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
     const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
@@ -163,9 +160,7 @@ void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& datase
 void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const Mode mode = parseMode(o.traversal);
     const BoxChoice boxes = parseBoxes(o.boxes);
-    if (!(o.sunAltitude >= 0.0 && o.sunAltitude <= 90.0))
-        throw UserError{"--sun-altitude must be in 0..90 degrees"};
-    if (!std::isfinite(o.sunAzimuth)) throw UserError{"--sun-azimuth must be a finite number"};
+    o.shading.validate();
     if (o.hazeKm && !(*o.hazeKm >= 0.0 && *o.hazeKm < 1e9))
         throw UserError{"--haze must be a distance in km, 0 (off) or more"};
     if (!o.path.empty()) checkFramePattern(o.output);
@@ -287,12 +282,7 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--boxes", o->boxes, "GPU pass: pyramid level of the boxes, or auto")
         ->capture_default_str();
     cmd->add_option("--path", o->path, "camera path JSON: render every camera (-o frame_%04d.png)");
-    cmd->add_option("--color-ramp", o->colorRamp, "gdaldem color-relief text file");
-    cmd->add_option("--sun-azimuth", o->sunAzimuth, "degrees clockwise from north")
-        ->capture_default_str();
-    cmd->add_option("--sun-altitude", o->sunAltitude, "degrees above the horizon")
-        ->capture_default_str();
-    cmd->add_flag("--shadows", o->shadows, "cast shadows (secondary rays)");
+    o->shading.add(*cmd);
     cmd->add_option("--haze", o->hazeKm,
                     "aerial perspective distance in km (0: off; default: max(250, 4 x the "
                     "dataset's radius))");
