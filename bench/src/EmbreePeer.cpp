@@ -47,11 +47,11 @@ double estimatedEmbreeBytes(const Terrain& terrain, EmbreeGeometry geometry) {
     const double samples = double(terrain.heights.width()) * double(terrain.heights.height());
     const double triangles =
         2.0 * double(terrain.heights.cellsX()) * double(terrain.heights.cellsY());
-    // Vertices (12 B each) plus what Embree allocated per triangle on the Alps
-    // mosaic (3601², `terracast bench`): about 14 B for grids (their BVH), 48 B for
-    // a mesh (indices and BVH).
+    // Vertices (12 B each) plus what Embree allocated per triangle beyond them
+    // (`terracast bench`): about 9 B for grids (their BVH, 16384² synth), 48 B for a
+    // mesh (indices and BVH, Alps mosaic).
     if (geometry == EmbreeGeometry::Triangles) return samples * 12.0 + triangles * 48.0;
-    return samples * 12.0 + triangles * 14.0;
+    return samples * 12.0 + triangles * 9.0;
 }
 
 struct EmbreeScene::Impl {
@@ -98,16 +98,39 @@ Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
     const int cx = h.cellsX(), cy = h.cellsY();
     std::size_t gridPrimitives = 0, triangles = 0;
 
+    // One vertex buffer for every geometry of the scene, filled once. Embree splits a
+    // grid quad (v0 v1 v2 v3 = (x,y) (x+1,y) (x+1,y+1) (x,y+1)) along v1–v3;
+    // terracast's diagonal runs (i, j)–(i+1, j+1). Storing the columns mirrored
+    // (vertex column x = sample column w-1-i) maps one onto the other; the mesh's
+    // indices follow the same layout (Embree's triangles are two-sided).
+    auto vertexIndex = [w](int i, int j) {
+        return std::size_t(j) * std::size_t(w) + std::size_t(w - 1 - i);
+    };
+    const std::size_t vertexCount = std::size_t(w) * std::size_t(ht);
+    // +4 bytes: Embree reads the last vertex with a 16-byte load.
+    // Our reference to the buffer; each geometry it is attached to holds its own.
+    const std::unique_ptr<RTCBufferTy, decltype(&rtcReleaseBuffer)> vertices(
+        rtcNewBuffer(impl->device, vertexCount * sizeof(Vertex) + 4), &rtcReleaseBuffer);
+    auto* v = vertices ? static_cast<Vertex*>(rtcGetBufferData(vertices.get())) : nullptr;
+    if (!v) return Out::failure(impl->error.empty() ? "Embree: out of memory" : impl->error);
+    tbb::parallel_for(0, ht, [&](int j) {
+        for (int i = 0; i < w; ++i) v[vertexIndex(i, j)] = worldVertex(terrain, i, j);
+    });
+    auto attachVertices = [&](RTCGeometry g) {
+        rtcSetGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices.get(), 0,
+                             sizeof(Vertex), vertexCount);
+    };
+
     // Cells that are not covered by a grid primitive, as (i, j).
     std::vector<std::pair<int, int>> meshCells;
 
     if (geometry == EmbreeGeometry::Grid) {
-        // Embree splits a grid quad (v0 v1 v2 v3 = (x,y) (x+1,y) (x+1,y+1) (x,y+1))
-        // along v1–v3; terracast's diagonal runs (i, j)–(i+1, j+1). Storing the columns
-        // mirrored (vertex column x = sample column w-1-i) maps one onto the other.
         const int tilesX = (cx + kGridTile - 1) / kGridTile;
         const int tilesY = (cy + kGridTile - 1) / kGridTile;
         std::vector<unsigned char> tileFull(std::size_t(tilesX) * std::size_t(tilesY), 0);
+        auto tile = [&](int tx, int ty) -> unsigned char& {
+            return tileFull[std::size_t(ty) * std::size_t(tilesX) + std::size_t(tx)];
+        };
         tbb::parallel_for(0, tilesY, [&](int ty) {
             for (int tx = 0; tx < tilesX; ++tx) {
                 bool full = true;
@@ -116,12 +139,12 @@ Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
                 for (int j = ty * kGridTile; j <= j1 && full; ++j)
                     for (int i = tx * kGridTile; i <= i1 && full; ++i)
                         full = std::isfinite(h.at(i, j));
-                tileFull[std::size_t(ty) * std::size_t(tilesX) + std::size_t(tx)] = full;
+                tile(tx, ty) = full;
             }
         });
         for (int ty = 0; ty < tilesY; ++ty)
             for (int tx = 0; tx < tilesX; ++tx)
-                if (!tileFull[std::size_t(ty) * std::size_t(tilesX) + std::size_t(tx)])
+                if (!tile(tx, ty))
                     for (int j = ty * kGridTile; j < std::min((ty + 1) * kGridTile, cy); ++j)
                         for (int i = tx * kGridTile; i < std::min((tx + 1) * kGridTile, cx); ++i)
                             if (cellValid(h, i, j)) meshCells.emplace_back(i, j);
@@ -129,16 +152,7 @@ Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
 
         if (gridPrimitives > 0) {
             RTCGeometry g = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_GRID);
-            auto* v = static_cast<Vertex*>(
-                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                        sizeof(Vertex), std::size_t(w) * std::size_t(ht)));
-            if (!v)
-                return Out::failure(impl->error.empty() ? "Embree: out of memory" : impl->error);
-            tbb::parallel_for(0, ht, [&](int j) {
-                for (int i = 0; i < w; ++i)
-                    v[std::size_t(j) * std::size_t(w) + std::size_t(w - 1 - i)] =
-                        worldVertex(terrain, i, j);
-            });
+            attachVertices(g);
             auto* grids = static_cast<RTCGrid*>(rtcSetNewGeometryBuffer(
                 g, RTC_BUFFER_TYPE_GRID, 0, RTC_FORMAT_GRID, sizeof(RTCGrid), gridPrimitives));
             if (!grids)
@@ -146,13 +160,11 @@ Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
             std::size_t k = 0;
             for (int ty = 0; ty < tilesY; ++ty)
                 for (int tx = 0; tx < tilesX; ++tx) {
-                    if (!tileFull[std::size_t(ty) * std::size_t(tilesX) + std::size_t(tx)])
-                        continue;
+                    if (!tile(tx, ty)) continue;
                     const int i0 = tx * kGridTile, j0 = ty * kGridTile;
                     const int n = std::min(kGridTile, cx - i0), m = std::min(kGridTile, cy - j0);
                     // Vertex column 0 of this grid is sample column i0 + n.
-                    grids[k].startVertexID =
-                        unsigned(std::size_t(j0) * std::size_t(w) + std::size_t(w - 1 - (i0 + n)));
+                    grids[k].startVertexID = unsigned(vertexIndex(i0 + n, j0));
                     grids[k].stride = unsigned(w);
                     grids[k].width = static_cast<unsigned short>(n + 1);
                     grids[k].height = static_cast<unsigned short>(m + 1);
@@ -170,23 +182,14 @@ Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
 
     if (!meshCells.empty()) {
         RTCGeometry g = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        auto* v = static_cast<Vertex*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                               RTC_FORMAT_FLOAT3, sizeof(Vertex),
-                                                               std::size_t(w) * std::size_t(ht)));
+        attachVertices(g);
         auto* idx = static_cast<unsigned*>(
             rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                     3 * sizeof(unsigned), 2 * meshCells.size()));
-        if (!v || !idx)
-            return Out::failure(impl->error.empty() ? "Embree: out of memory" : impl->error);
-        tbb::parallel_for(0, ht, [&](int j) {
-            for (int i = 0; i < w; ++i)
-                v[std::size_t(j) * std::size_t(w) + std::size_t(i)] = worldVertex(terrain, i, j);
-        });
+        if (!idx) return Out::failure(impl->error.empty() ? "Embree: out of memory" : impl->error);
         tbb::parallel_for(std::size_t(0), meshCells.size(), [&](std::size_t c) {
             const auto [i, j] = meshCells[c];
-            auto at = [&](int di, int dj) {
-                return unsigned(std::size_t(j + dj) * std::size_t(w) + std::size_t(i + di));
-            };
+            auto at = [&](int di, int dj) { return unsigned(vertexIndex(i + di, j + dj)); };
             unsigned* t = idx + 6 * c;
             // Hit::triangle 0: samples 00, 10, 11; triangle 1: 00, 11, 01.
             t[0] = at(0, 0), t[1] = at(1, 0), t[2] = at(1, 1);
