@@ -14,10 +14,8 @@ double degrees(double rad) { return rad * 180.0 / glm::pi<double>(); }
 double Camera::tanHalfFovY() const { return std::tan(radians(fovYDeg) * 0.5); }
 
 glm::dvec3 Camera::dirThrough(double px, double py) const {
-    const double tanY = tanHalfFovY(), tanX = tanY * aspect();
-    const double sx = (2.0 * px / double(width) - 1.0) * tanX;
-    const double sy = (1.0 - 2.0 * py / double(height)) * tanY;
-    return forward + sx * right + sy * up;
+    const double tanY = tanHalfFovY();
+    return dirThrough(px, py, tanY * aspect(), tanY);
 }
 
 WorldRay Camera::primaryRay(int x, int y) const {

@@ -260,11 +260,7 @@ PrimaryGridRays::PrimaryGridRays(const Camera& camera, const GridFrame& frame)
       _frame(frame) {}
 
 glm::dvec3 PrimaryGridRays::worldDir(int x, int y) const {
-    // The arithmetic of Camera::dirThrough, with its constants hoisted.
-    const double px = double(x) + 0.5, py = double(y) + 0.5;
-    const double sx = (2.0 * px / double(_camera.width) - 1.0) * _tanX;
-    const double sy = (1.0 - 2.0 * py / double(_camera.height)) * _tanY;
-    return glm::normalize(_camera.forward + sx * _camera.right + sy * _camera.up);
+    return glm::normalize(_camera.dirThrough(double(x) + 0.5, double(y) + 0.5, _tanX, _tanY));
 }
 
 GridRay PrimaryGridRays::operator()(int x, int y) const {

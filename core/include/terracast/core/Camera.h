@@ -33,6 +33,13 @@ struct Camera {
     double aspect() const { return double(width) / double(height); }
     /// Unnormalised direction through image-plane point (px, py) in pixels.
     glm::dvec3 dirThrough(double px, double py) const;
+    /// dirThrough with the field-of-view tangents given (tanY = tanHalfFovY(),
+    /// tanX = tanY · aspect()), for loops over many pixels; the same arithmetic.
+    glm::dvec3 dirThrough(double px, double py, double tanX, double tanY) const {
+        const double sx = (2.0 * px / double(width) - 1.0) * tanX;
+        const double sy = (1.0 - 2.0 * py / double(height)) * tanY;
+        return forward + sx * right + sy * up;
+    }
     /// The primary ray of pixel (x, y), through its centre; unit direction.
     WorldRay primaryRay(int x, int y) const;
 };
