@@ -29,6 +29,10 @@ add_dependencies(terracast_tests terracast)
 terracast_configure_target(terracast_tests)
 
 include(Catch)
-catch_discover_tests(terracast_tests PROPERTIES
+# --warn NoTests: a ctest name that matches no case (CMake splits names at ";")
+# fails instead of passing with nothing run.
+catch_discover_tests(terracast_tests
+  EXTRA_ARGS --warn NoTests
+  PROPERTIES
   ENVIRONMENT "TERRACAST_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
   SKIP_RETURN_CODE 77)

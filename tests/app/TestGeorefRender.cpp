@@ -228,7 +228,7 @@ void checkGeorefRaster(const std::vector<std::string>& files, const std::string&
 
 }  // namespace
 
-TEST_CASE("render --georef: elevation is the DEM at the lon/lat; lon/lat project to the pixel",
+TEST_CASE("render --georef: elevation is the DEM at the lon/lat, lon/lat project to the pixel",
           "[cli][georef]") {
     TempDir dir;
     SECTION("the sample (UTM 32N)") {

@@ -80,7 +80,7 @@ bool sameCrs(const std::string& a, const std::string& b) {
 
 }  // namespace
 
-TEST_CASE("ortho: the default grid is the DEM's; with shading off a pixel is the imagery there",
+TEST_CASE("ortho: the default grid is the DEM's, with shading off a pixel is the imagery there",
           "[cli][ortho]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
@@ -272,7 +272,7 @@ TEST_CASE("ortho: alpha is 0 off the DEM's surface: outside it and in its holes"
         }
 }
 
-TEST_CASE("ortho: --t_srs and --resolution set the grid; colours follow the imagery there",
+TEST_CASE("ortho: --t_srs and --resolution set the grid, colours follow the imagery there",
           "[cli][ortho]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");

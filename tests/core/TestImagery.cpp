@@ -80,7 +80,7 @@ TEST_CASE("Imagery: transparent samples do not bleed, and outside the image ther
     REQUIRE_FALSE(ImageryLayer().bilinear(worldOf(1, 1)));
 }
 
-TEST_CASE("Imagery: later layers lie on top; where none covers, alpha is 0", "[imagery]") {
+TEST_CASE("Imagery: later layers lie on top, where none covers, alpha is 0", "[imagery]") {
     const auto red = makePixels(4, 4, [](int, int) { return glm::u8vec4(255, 0, 0, 255); });
     const auto halfGreen = makePixels(2, 2, [](int, int) { return glm::u8vec4(0, 255, 0, 128); });
     const ImageryLayer below(4, 4, red.data(), kXyFromSample, kOffset);
@@ -123,7 +123,7 @@ TEST_CASE("castOrtho: straight-down rays hit every sample that lies on the surfa
     REQUIRE(holes > 0);  // the fixture's holes make the neighbour fallback matter
 }
 
-TEST_CASE("Shading: imagery replaces the tint where it covers; --shade-imagery 0 keeps its colours",
+TEST_CASE("Shading: imagery replaces the tint where it covers, --shade-imagery 0 keeps its colours",
           "[imagery]") {
     const auto owned = test::makeRandomTerrain(33, 33, 3, 0.0, 2, 25.0);
     const Terrain terrain = owned.terrain();

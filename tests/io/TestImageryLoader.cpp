@@ -327,7 +327,7 @@ TEST_CASE("ImageryLoader: unreadable imagery is one error naming the file", "[im
     }
 }
 
-TEST_CASE("ImageryLoader: two bands are shown as grey with a warning; an alien CRS is an error",
+TEST_CASE("ImageryLoader: two bands are shown as grey with a warning, an alien CRS is an error",
           "[imagery]") {
     TempDir dir, cache;
     const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
