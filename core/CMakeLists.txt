@@ -1,4 +1,4 @@
-# terracast_core: height field, pyramid, camera, ray caster, shading, picking, coordinates.
+# terracast_core: height field, pyramid, camera, ray caster, shading, picking, measurement.
 # No GDAL, no GL, no files: testable anywhere.
 add_library(terracast_core STATIC
   src/HeightField.cpp
@@ -11,6 +11,7 @@ add_library(terracast_core STATIC
   src/Imagery.cpp
   src/Picking.cpp
   src/GeoCoordinates.cpp
+  src/Measurement.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

@@ -1,5 +1,6 @@
 #pragma once
-// Generated terrains for core tests: random heights with holes, owned in memory.
+// Generated terrains for core tests: random heights with holes, and planes, owned in
+// memory.
 
 #include <cmath>
 #include <random>
@@ -45,6 +46,22 @@ inline OwnedTerrain makeRandomTerrain(int width, int height, unsigned seed, doub
     }
     GridFrame frame;
     frame.xyFromGrid = glm::dmat2(cellMeters, 0.0, 0.0, -cellMeters);  // rows run south
+    frame.xyOffset = glm::dvec2(-0.5 * cellMeters * width, 0.5 * cellMeters * height);
+    OwnedPyramid pyramid(grid.view(), tileLog2);
+    return {std::move(grid), std::move(pyramid), frame};
+}
+
+/// The plane h(i, j) = h0 + riseI · i + riseJ · j (DEM unit per cell) on
+/// `cellMeters` cells, rows running south as in makeRandomTerrain: riseI > 0 rises to
+/// the east, riseJ > 0 to the south. Pick h0, riseI and riseJ so that every sample
+/// is a float exactly (e.g. multiples of 1/8 below 2^20) and the plane is exact.
+inline OwnedTerrain makePlaneTerrain(int width, int height, double h0, double riseI, double riseJ,
+                                     double cellMeters = 30.0, int tileLog2 = 2) {
+    HeightGrid grid(width, height);
+    for (int j = 0; j < height; ++j)
+        for (int i = 0; i < width; ++i) grid.set(i, j, float(h0 + riseI * i + riseJ * j));
+    GridFrame frame;
+    frame.xyFromGrid = glm::dmat2(cellMeters, 0.0, 0.0, -cellMeters);
     frame.xyOffset = glm::dvec2(-0.5 * cellMeters * width, 0.5 * cellMeters * height);
     OwnedPyramid pyramid(grid.view(), tileLog2);
     return {std::move(grid), std::move(pyramid), frame};
