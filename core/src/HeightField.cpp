@@ -1,10 +1,40 @@
 #include <terracast/core/HeightField.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <terracast/core/Check.h>
 
 namespace terracast {
+
+std::optional<double> surfaceHeight(const HeightField& hf, double gx, double gy) {
+    constexpr double kBorderSlack = 1e-6;  // cells
+    if (hf.width() < 2 || hf.height() < 2) return std::nullopt;
+    if (!(gx >= -kBorderSlack && gy >= -kBorderSlack && gx <= hf.cellsX() + kBorderSlack &&
+          gy <= hf.cellsY() + kBorderSlack))
+        return std::nullopt;
+    gx = std::clamp(gx, 0.0, double(hf.cellsX()));
+    gy = std::clamp(gy, 0.0, double(hf.cellsY()));
+    const int i0 = std::min(int(gx), hf.cellsX() - 1);
+    const int j0 = std::min(int(gy), hf.cellsY() - 1);
+    // A point on a cell edge belongs to every cell there (DESIGN.md): the first
+    // of them that is not a hole gives the height (they agree on the edge).
+    const int is[2] = {i0, gx == double(i0) ? i0 - 1 : i0};
+    const int js[2] = {j0, gy == double(j0) ? j0 - 1 : j0};
+    for (const int i : is)
+        for (const int j : js) {
+            if (i < 0 || j < 0) continue;
+            const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
+            const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+            if (std::isnan(h00) || std::isnan(h10) || std::isnan(h01) || std::isnan(h11))
+                continue;
+            const double u = gx - i, v = gy - j;
+            if (u >= v) return h00 + (h10 - h00) * u + (h11 - h10) * v;
+            return h00 + (h11 - h01) * u + (h01 - h00) * v;
+        }
+    return std::nullopt;
+}
 
 HeightGrid::HeightGrid(int width, int height)
     : _width(width),

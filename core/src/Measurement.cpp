@@ -40,33 +40,6 @@ TrianglePlane trianglePlane(const HeightField& hf, int i, int j, int triangle) {
     return {h00, h11 - h01, h01 - h00};
 }
 
-bool cellIsHole(const HeightField& hf, int i, int j) {
-    return std::isnan(hf.at(i, j)) || std::isnan(hf.at(i + 1, j)) || std::isnan(hf.at(i, j + 1)) ||
-           std::isnan(hf.at(i + 1, j + 1));
-}
-
-/// The surface height at grid point (x, y) (the formula of io's Dataset::heightAt),
-/// NaN in holes. A point on the edge of a cell takes its height from any neighbouring
-/// cell that is not a hole, so a profile reaches up to a hole's border.
-/// @attention (x, y) inside [0, cellsX] × [0, cellsY] (clamped otherwise).
-double surfaceHeight(const HeightField& hf, double x, double y) {
-    if (hf.cellsX() < 1 || hf.cellsY() < 1) return kNaN;
-    x = std::clamp(x, 0.0, double(hf.cellsX()));
-    y = std::clamp(y, 0.0, double(hf.cellsY()));
-    const int i0 = std::min(int(x), hf.cellsX() - 1);
-    const int j0 = std::min(int(y), hf.cellsY() - 1);
-    const int iCandidates[2] = {i0, x == double(i0) ? i0 - 1 : i0};
-    const int jCandidates[2] = {j0, y == double(j0) ? j0 - 1 : j0};
-    for (const int i : iCandidates)
-        for (const int j : jCandidates) {
-            if (i < 0 || j < 0 || cellIsHole(hf, i, j)) continue;
-            const double u = x - i, v = y - j;
-            const TrianglePlane p = trianglePlane(hf, i, j, u >= v ? 0 : 1);
-            return p.h00 + p.a * u + p.b * v;
-        }
-    return kNaN;
-}
-
 /// Geodesic distance on WGS84, metres (NaN for positions outside the globe).
 double geodesicMeters(double lat1, double lon1, double lat2, double lon2) {
     double s12 = kNaN;
@@ -203,7 +176,7 @@ std::vector<ProfileSample> elevationProfile(const Terrain& terrain, const GeoRef
 
     auto sampleAt = [&](glm::dvec2 g) {
         ProfileSample s;
-        s.elevation = surfaceHeight(hf, g.x, g.y);
+        s.elevation = surfaceHeight(hf, g.x, g.y).value_or(kNaN);
         const glm::dvec3 w = terrain.frame.worldFromGrid(glm::dvec3(g, 0.0));
         // GeoReference takes heights not exaggerated; only x, y matter here.
         const glm::dvec3 lonLat = geo.lonLatHeightFromWorld(

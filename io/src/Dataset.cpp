@@ -361,25 +361,8 @@ Terrain Dataset::terrain(double exaggeration) const {
 std::optional<double> Dataset::heightAt(double lonDeg, double latDeg) const {
     const glm::dvec3 world = _impl->geo->worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
     if (!std::isfinite(world.x) || !std::isfinite(world.y)) return std::nullopt;
-    glm::dvec3 g = gridFrame(1.0).gridFromWorld(world);
-    const HeightField& hf = _impl->heights;
-    // Points on the border may land a rounding error outside after the CRS round trip.
-    constexpr double kBorderSlack = 1e-6;  // cells
-    if (!(g.x >= -kBorderSlack && g.y >= -kBorderSlack && g.x <= hf.cellsX() + kBorderSlack &&
-          g.y <= hf.cellsY() + kBorderSlack))
-        return std::nullopt;
-    g.x = std::clamp(g.x, 0.0, double(hf.cellsX()));
-    g.y = std::clamp(g.y, 0.0, double(hf.cellsY()));
-    const int i = std::min(int(g.x), hf.cellsX() - 1);
-    const int j = std::min(int(g.y), hf.cellsY() - 1);
-    const double u = g.x - i, v = g.y - j;
-    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
-    if (std::isnan(h00) || std::isnan(h10) || std::isnan(h01) || std::isnan(h11))
-        return std::nullopt;
-    // Cells split along the diagonal from sample (i, j) to (i + 1, j + 1).
-    if (u >= v) return h00 + (h10 - h00) * u + (h11 - h10) * v;
-    return h00 + (h11 - h01) * u + (h01 - h00) * v;
+    const glm::dvec3 g = gridFrame(1.0).gridFromWorld(world);
+    return surfaceHeight(_impl->heights, g.x, g.y);
 }
 
 }  // namespace terracast::io

@@ -279,7 +279,7 @@ TEST_CASE("Measurement: the readout's sample is the nearest one, clamped to the 
     REQUIRE(std::isnan(surfaceReadout(owned.terrain(), geo, p).sampleHeight));
 }
 
-TEST_CASE("Measurement: segments equal GeographicLib's exact geodesic; slant is bounded",
+TEST_CASE("Measurement: segments equal GeographicLib's exact geodesic, slant is bounded",
           "[measurement]") {
     for (const auto& [p, q] : segmentCases()) {
         Measurement m;

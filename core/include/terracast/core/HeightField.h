@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -55,6 +56,14 @@ class HeightField {
     int _tilesX = 0;
     const float* _samples = nullptr;
 };
+
+/// Height of the terrain surface (DESIGN.md: two triangles per cell along the diagonal
+/// from sample (i, j) to (i + 1, j + 1)) at grid position `grid` (sample (i, j) at
+/// (i, j)), in the DEM unit, not exaggerated. nullopt outside the grid (beyond a
+/// 1e-6-cell slack for coordinate round trips, which is clamped onto the border),
+/// in a hole, or for a non-finite position. A point on a cell edge takes its height
+/// from any cell there that is not a hole, so heights reach up to a hole's border.
+std::optional<double> surfaceHeight(const HeightField& heights, double gridX, double gridY);
 
 /// A height field that owns its samples in memory (tests, --no-cache).
 class HeightGrid {
