@@ -1,4 +1,5 @@
-# terracast_core: height field, pyramid, camera, ray caster, shading, picking, measurement.
+# terracast_core: height field, pyramid, camera, camera controls, ray caster, shading,
+# picking, measurement.
 # No GDAL, no GL, no files: testable anywhere.
 add_library(terracast_core STATIC
   src/HeightField.cpp
@@ -10,6 +11,7 @@ add_library(terracast_core STATIC
   src/Shading.cpp
   src/Imagery.cpp
   src/Picking.cpp
+  src/CameraControls.cpp
   src/GeoCoordinates.cpp
   src/Measurement.cpp
 )
