@@ -101,21 +101,41 @@ HitBuffer FrameLoop::castOne(const Camera& camera, FrameStats* stats) {
 }
 
 void FrameLoop::run(const std::vector<Camera>& cameras, const Consumer& consume) {
+    std::size_t k = 0;
+    stream(
+        [&](bool) -> std::optional<Camera> {
+            if (k == cameras.size()) return std::nullopt;
+            return cameras[k++];
+        },
+        consume);
+}
+
+void FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
     CastOptions options;
     options.traversal =
         (_mode == Mode::Grid || _mode == Mode::Raster) ? Traversal::Grid : Traversal::Pyramid;
 #ifdef TERRACAST_HAVE_GPU
     gpu::StartPointPipeline* pipeline = _gpu ? _gpu->pipeline.get() : nullptr;
-    if (pipeline && !cameras.empty()) pipeline->request(0, cameras[0]);
 #endif
-    for (std::size_t k = 0; k < cameras.size(); ++k) {
+    auto request = [&](std::size_t k, const std::optional<Camera>& camera) {
+#ifdef TERRACAST_HAVE_GPU
+        if (pipeline && camera) pipeline->request(k, *camera);
+#else
+        (void)k;
+        (void)camera;
+#endif
+    };
+    std::optional<Camera> current = next(true);
+    request(0, current);
+    for (std::size_t k = 0; current; ++k) {
         const auto frameStart = std::chrono::steady_clock::now();
+        // Frame k+1's boxes go to the GL thread before frame k is cast.
+        std::optional<Camera> following = next(false);
+        request(k + 1, following);
         FrameStats stats;
         HitBuffer hits;
 #ifdef TERRACAST_HAVE_GPU
         if (pipeline) {
-            // Frame k+1's boxes go to the GL thread before frame k is cast.
-            if (k + 1 < cameras.size()) pipeline->request(k + 1, cameras[k + 1]);
             const auto waitStart = std::chrono::steady_clock::now();
             auto frame = pipeline->wait(k);
             stats.waitMs = msSince(waitStart);
@@ -124,17 +144,21 @@ void FrameLoop::run(const std::vector<Camera>& cameras, const Consumer& consume)
             stats.readbackMs = frame->stats.readbackMs;
             stats.boxes = frame->stats.boxesDrawn;
             options.startDistance = frame->startDistance;
-            hits = castFrame(_terrain, cameras[k], options, &stats.cast);
+            hits = castFrame(_terrain, *current, options, &stats.cast);
             options.startDistance = {};
         } else
 #endif
         {
-            hits = castFrame(_terrain, cameras[k], options, &stats.cast);
+            hits = castFrame(_terrain, *current, options, &stats.cast);
         }
         stats.castMs = stats.cast.castMs;
         stats.frameMs = msSince(frameStart);
-        consume(k, cameras[k], hits, stats);
-        stats.frameMs = msSince(frameStart);
+        consume(k, *current, hits, stats);
+        if (!following) {
+            following = next(true);
+            request(k + 1, following);
+        }
+        current = std::move(following);
     }
 }
 

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,14 @@ class FrameLoop {
         std::function<void(std::size_t index, const Camera&, const HitBuffer&, const FrameStats&)>;
     /// Casts every camera in order and hands each frame to `consume` (on this thread).
     void run(const std::vector<Camera>& cameras, const Consumer& consume);
+
+    /// The interactive form of run (the viewer): `next(wait)` gives the camera to cast
+    /// next. With wait false it must return at once (nullopt: none ready yet); with
+    /// wait true it may block until there is one (nullopt: stop). Whenever the next
+    /// camera is ready before frame k is cast, its GPU pass is requested first, so
+    /// the GL thread rasterizes frame k+1 while the CPU casts frame k.
+    using CameraSource = std::function<std::optional<Camera>(bool wait)>;
+    void stream(const CameraSource& next, const Consumer& consume);
 
     /// Casts one frame (no overlap).
     HitBuffer castOne(const Camera& camera, FrameStats* stats = nullptr);

@@ -363,4 +363,20 @@ ShadingOptions ShadingFlags::base(const io::DatasetInfo& info) const {
     return shading;
 }
 
+ShadingOptions viewShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
+                           const io::Imagery& imagery, const io::Dataset& dataset,
+                           const Camera& camera, double exaggeration,
+                           std::optional<double> hazeKm) {
+    ShadingOptions shading = flags.base(dataset.info());
+    shading.hazeMeters =
+        hazeKm ? *hazeKm * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
+    const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, exaggeration);
+    const LocalAxes axes =
+        localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
+    shading.north = axes.north;
+    shading.east = axes.east;
+    imageryOptions.apply(imagery, shading);
+    return shading;
+}
+
 }  // namespace terracast::app

@@ -122,4 +122,13 @@ struct ShadingFlags {
     ShadingOptions base(const io::DatasetInfo& info) const;
 };
 
+/// The shading of a perspective view of `dataset` from `camera`: `flags`' tint or
+/// ramp, sun and shadows; aerial perspective over `hazeKm` (default max(250 km,
+/// 4 × the dataset's radius); 0: none); true north and east at the camera; the
+/// imagery layers. Throws UserError for a bad ramp file.
+ShadingOptions viewShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
+                           const io::Imagery& imagery, const io::Dataset& dataset,
+                           const Camera& camera, double exaggeration,
+                           std::optional<double> hazeKm);
+
 }  // namespace terracast::app

@@ -11,7 +11,6 @@
 
 #include <terracast/core/Picking.h>
 #include <terracast/core/Renderer.h>
-#include <terracast/io/GeorefExport.h>
 #include <terracast/io/ImageOutput.h>
 #include <terracast/io/Kml.h>
 
@@ -19,6 +18,7 @@
 #include "Commands.h"
 #include "FrameLoop.h"
 #include "Options.h"
+#include "ViewExport.h"
 
 namespace terracast::app {
 
@@ -66,21 +66,6 @@ void checkFramePattern(const std::string& pattern) {
             "': with --path the output needs one frame number field, e.g. frame_%04d.png"};
 }
 
-ShadingOptions shadingFor(const RenderOptions& o, const io::Dataset& dataset,
-                          const io::Imagery& imagery, const Camera& camera) {
-    const io::DatasetInfo& info = dataset.info();
-    ShadingOptions shading = o.shading.base(info);
-    shading.hazeMeters =
-        o.hazeKm ? *o.hazeKm * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
-    const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
-    const LocalAxes axes =
-        localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
-    shading.north = axes.north;
-    shading.east = axes.east;
-    o.imagery.apply(imagery, shading);
-    return shading;
-}
-
 void printFrameStats(std::size_t k, const FrameStats& s, double shadeMs) {
     std::fprintf(
         stderr,
@@ -107,37 +92,13 @@ void checkWritableBeside(const std::string& path, const std::string& what) {
         throw UserError{path + ": directory " + dir.string() + " is not writable (" + what + ")"};
 }
 
-/// The camera record of a view, as the camera file, the image metadata and the
-/// georeferenced raster carry it.
-CameraRecord recordFor(const io::Dataset& dataset, const GeodeticPose& pose, const Camera& camera,
-                       double exaggeration, const std::string& image) {
-    CameraRecord r =
-        cameraRecord(dataset, pose, camera.fovYDeg, camera.width, camera.height, exaggeration);
-    r.image = fs::path(image).filename().string();
-    return r;
-}
-
 /// --georef and --kml outputs of a single view.
 void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& dataset,
                                const Terrain& terrain, const Camera& camera,
                                const GeodeticPose& pose, const HitBuffer& hits) {
-    const CameraRecord record = recordFor(dataset, pose, camera, o.view.exaggeration, o.output);
-    if (o.georef) {
-        const GeorefBands bands = georefBands(terrain, dataset.geo(), camera, hits);
-        const std::map<std::string, std::string> metadata{
-            {"CAMERA", cameraJson(record, -1, false)},
-            {"DEM_CRS", dataset.info().crsWkt},
-            {"ELEVATION",
-             "terrain surface height, not exaggerated, unit " + dataset.info().heightUnit},
-            {"DISTANCE", "metres from the camera to the point, heights not exaggerated"},
-            {"IMAGE", record.image}};
-        const fs::path tif = io::besideImage(o.output, ".georef.tif");
-        if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit,
-                                            dataset.geo().isGeographic());
-            !ok)
-            throw UserError{ok.error()};
-        writeCameraFile(io::besideImage(o.output, ".camera.json").string(), record);
-    }
+    const CameraRecord record = viewRecord(dataset, pose, camera, o.view.exaggeration, o.output);
+    if (o.georef)
+        writeViewGeoref(o.output, dataset, terrain, pose, camera, o.view.exaggeration, hits);
     if (!o.kml.empty()) {
         io::PhotoOverlay overlay;
         overlay.name = record.image;
@@ -209,23 +170,14 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
                           const FrameStats& stats) {
         const auto shadeStart = std::chrono::steady_clock::now();
         const RgbImage image =
-            shadeFrame(terrain, camera, hits, shadingFor(o, dataset, imagery, camera));
+            shadeFrame(terrain, camera, hits,
+                       viewShading(o.shading, o.imagery, imagery, dataset, camera,
+                                   o.view.exaggeration, o.hazeKm));
         const GeodeticPose pose =
             viewPose ? *viewPose : poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
         const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
-        // The camera as JSON (the camera file's form) in the text metadata every format
-        // keeps (ImageDescription) and in terracast:camera (PNG text chunk, EXR
-        // attribute); GPS position and view direction as EXIF GPS tags (JPEG).
-        const std::string cameraText =
-            cameraJson(recordFor(dataset, pose, camera, o.view.exaggeration, out), -1, false);
-        const std::map<std::string, std::string> metadata{
-            {"ImageDescription", cameraText},
-            {"terracast:camera", cameraText},
-            {"terracast:fov", std::to_string(camera.fovYDeg)},
-            {"terracast:traversal", toString(loop.mode())}};
-        const io::ImageGeotag geotag{pose.latDeg, pose.lonDeg, pose.heightMeters, pose.headingDeg};
-        if (auto ok = io::writeRgbImage(out, image, metadata, geotag); !ok)
-            throw UserError{ok.error()};
+        writeViewImage(out, dataset, pose, camera, o.view.exaggeration, image,
+                       toString(loop.mode()));
         if (viewPose && (o.georef || !o.kml.empty()))
             writeGeoreferencedOutputs(o, dataset, terrain, camera, pose, hits);
         if (!o.depth.empty())

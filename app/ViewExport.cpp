@@ -1,0 +1,58 @@
+#include "ViewExport.h"
+
+#include <filesystem>
+#include <map>
+
+#include <terracast/core/Picking.h>
+#include <terracast/io/GeorefExport.h>
+#include <terracast/io/ImageOutput.h>
+
+#include "Options.h"
+
+namespace terracast::app {
+
+namespace fs = std::filesystem;
+
+CameraRecord viewRecord(const io::Dataset& dataset, const GeodeticPose& pose, const Camera& camera,
+                        double exaggeration, const std::string& image) {
+    CameraRecord r =
+        cameraRecord(dataset, pose, camera.fovYDeg, camera.width, camera.height, exaggeration);
+    r.image = fs::path(image).filename().string();
+    return r;
+}
+
+void writeViewImage(const std::string& path, const io::Dataset& dataset, const GeodeticPose& pose,
+                    const Camera& camera, double exaggeration, const RgbImage& image,
+                    const std::string& traversal) {
+    const std::string cameraText =
+        cameraJson(viewRecord(dataset, pose, camera, exaggeration, path), -1, false);
+    const std::map<std::string, std::string> metadata{
+        {"ImageDescription", cameraText},
+        {"terracast:camera", cameraText},
+        {"terracast:fov", std::to_string(camera.fovYDeg)},
+        {"terracast:traversal", traversal}};
+    const io::ImageGeotag geotag{pose.latDeg, pose.lonDeg, pose.heightMeters, pose.headingDeg};
+    if (auto ok = io::writeRgbImage(path, image, metadata, geotag); !ok)
+        throw UserError{ok.error()};
+}
+
+void writeViewGeoref(const std::string& imagePath, const io::Dataset& dataset,
+                     const Terrain& terrain, const GeodeticPose& pose, const Camera& camera,
+                     double exaggeration, const HitBuffer& hits) {
+    const CameraRecord record = viewRecord(dataset, pose, camera, exaggeration, imagePath);
+    const GeorefBands bands = georefBands(terrain, dataset.geo(), camera, hits);
+    const std::map<std::string, std::string> metadata{
+        {"CAMERA", cameraJson(record, -1, false)},
+        {"DEM_CRS", dataset.info().crsWkt},
+        {"ELEVATION", "terrain surface height, not exaggerated, unit " + dataset.info().heightUnit},
+        {"DISTANCE", "metres from the camera to the point, heights not exaggerated"},
+        {"IMAGE", record.image}};
+    const fs::path tif = io::besideImage(imagePath, ".georef.tif");
+    if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit,
+                                        dataset.geo().isGeographic());
+        !ok)
+        throw UserError{ok.error()};
+    writeCameraFile(io::besideImage(imagePath, ".camera.json").string(), record);
+}
+
+}  // namespace terracast::app
