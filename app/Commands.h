@@ -11,5 +11,6 @@ void addSynthCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
 void addOrthoCommand(CLI::App& app);
 void addPickCommand(CLI::App& app);
+void addViewCommand(CLI::App& app);
 
 }  // namespace terracast::app

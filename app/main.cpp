@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
     terracast::app::addBenchCommand(app);
     terracast::app::addOrthoCommand(app);
     terracast::app::addPickCommand(app);
+#ifdef TERRACAST_HAVE_GPU
+    terracast::app::addViewCommand(app);
+#endif
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

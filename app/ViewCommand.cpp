@@ -1,0 +1,53 @@
+// terracast view: the interactive viewer.
+#include <memory>
+
+#include "CameraFile.h"
+#include "Commands.h"
+#include "Viewer.h"
+#include "ViewerScript.h"
+
+namespace terracast::app {
+
+void addViewCommand(CLI::App& app) {
+    auto* cmd = app.add_subcommand(
+        "view", "explore the dataset in a window: orbit, pan, zoom, fly, fly-to, measure by "
+                "clicking (F1 lists the controls)");
+    struct Options {
+        ViewerSetup setup;
+        std::string traversal = "raster+pyramid";
+        std::string boxes = "auto";
+        bool noVsync = false;
+        CameraFileOption cameraFile;
+    };
+    auto o = std::make_shared<Options>();
+    o->setup.view.size = "1280x720";
+    o->setup.dataset.add(*cmd);
+    o->setup.view.add(*cmd);
+    o->setup.imagery.add(*cmd);
+    o->setup.shading.add(*cmd);
+    cmd->add_option("--haze", o->setup.hazeKm,
+                    "aerial perspective distance in km (0: off; default: max(250, 4 x the "
+                    "dataset's radius))");
+    cmd->add_option("--traversal", o->traversal,
+                    "start mode: grid | pyramid | raster | raster+pyramid (changeable live)")
+        ->capture_default_str();
+    cmd->add_option("--boxes", o->boxes, "GPU pass: pyramid level of the boxes, or auto")
+        ->capture_default_str();
+    cmd->add_option("--script", o->setup.script,
+                    "replay input events from FILE (see README: Viewer scripts), then exit");
+    cmd->add_flag("--no-vsync", o->noVsync, "do not wait for the display's refresh");
+    o->cameraFile.add(*cmd);
+    cmd->callback([o, cmd] {
+        Options options = *o;
+        const auto fileSpec = options.cameraFile.apply(*cmd, options.setup.view);
+        options.setup.mode = parseMode(options.traversal);
+        options.setup.boxes = parseBoxes(options.boxes);
+        options.setup.vsync = !options.noVsync;
+        options.setup.shading.validate();
+        if (options.setup.hazeKm && !(*options.setup.hazeKm >= 0.0 && *options.setup.hazeKm < 1e9))
+            throw UserError{"--haze must be a distance in km, 0 (off) or more"};
+        runViewer(options.setup, fileSpec);
+    });
+}
+
+}  // namespace terracast::app

@@ -1,0 +1,31 @@
+#pragma once
+// `terracast view`: the interactive viewer (GLFW window, Dear ImGui HUD, geodetic
+// camera controls, measurement by clicking), drawing the frames the GPU/CPU
+// pipeline casts.
+
+#include <optional>
+#include <string>
+
+#include "FrameLoop.h"
+#include "Options.h"
+
+namespace terracast::app {
+
+/// Everything the viewer starts from (the command line of `terracast view`).
+struct ViewerSetup {
+    DatasetOptions dataset;
+    ViewOptions view;  ///< the start camera; --size is the window size
+    ImageryOptions imagery;
+    ShadingFlags shading;
+    std::optional<double> hazeKm;
+    Mode mode = Mode::RasterPyramid;
+    BoxChoice boxes;
+    std::string script;  ///< --script FILE: replay input, then exit
+    bool vsync = true;
+};
+
+/// Opens the window and runs until it is closed (or the script ends). Throws
+/// UserError for bad input, no display, a failing script step.
+void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSpec);
+
+}  // namespace terracast::app

@@ -1,0 +1,325 @@
+// terracast view, driven by --script under Xvfb: the controls move the camera as
+// they should, clicks measure what `terracast pick` and GeographicLib say, the
+// camera stays above the terrain, screenshots show something.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <GeographicLib/Geodesic.hpp>
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <terracast/core/GeoCoordinates.h>
+#include <terracast/io/Dataset.h>
+
+#include "CliSupport.h"
+#include "ImageSupport.h"
+#include "io/IoTestSupport.h"
+
+using namespace terracast;
+using namespace terracast::test;
+using Json = nlohmann::json;
+
+namespace {
+
+/// True when Xvfb is installed; otherwise false after a loud SKIPPED (ctest then
+/// lists the case as skipped).
+bool haveXvfb() {
+    if (std::system("command -v Xvfb >/dev/null 2>&1") == 0) return true;
+    ++skippedDataCount();
+    WARN("SKIPPED: Xvfb is not installed (scripts/setup installs xvfb)");
+    std::fprintf(stderr, "SKIPPED: Xvfb is not installed\n");
+    return false;
+}
+
+/// Runs `terracast view DEM --script SCRIPT` (script text given) on a private Xvfb
+/// server. Xvfb picks a free display itself (-displayfd), so parallel ctest
+/// processes never race for one.
+CommandResult runViewer(const TempDir& dir, const std::string& dem, const std::string& script,
+                        const std::string& extra = "") {
+    const std::string path = dir.file("view.script");
+    std::ofstream(path) << script;
+    const std::string display = dir.file("display");
+    const std::string cmd =
+        "Xvfb -displayfd 3 -screen 0 1600x1200x24 -nolisten tcp 3>" + quote(display) +
+        " >/dev/null 2>&1 & x=$!; "
+        "for i in $(seq 100); do [ -s " + quote(display) + " ] && break; sleep 0.1; done; "
+        "DISPLAY=:$(cat " + quote(display) + ") timeout 300 '" + terracastBinary() + "' view " +
+        quote(dem) + " --cache-dir " + quote(dir.file("cache")) + " --script " + quote(path) +
+        " " + extra + " 2>&1; rc=$?; kill $x; wait $x 2>/dev/null; exit $rc";
+    const std::string runner = dir.file("run.sh");
+    std::ofstream(runner) << cmd << "\n";
+    CommandResult r;
+    FILE* pipe = popen(("sh " + quote(runner)).c_str(), "r");
+    REQUIRE(pipe);
+    char buf[4096];
+    while (std::fgets(buf, sizeof buf, pipe)) r.output += buf;
+    const int status = pclose(pipe);
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return r;
+}
+
+Json readJson(const std::string& path) {
+    std::ifstream f(path);
+    REQUIRE(f);
+    return Json::parse(f);
+}
+
+/// `terracast pick` of one pixel with a camera file: its JSON object.
+Json pick(const std::string& dem, const TempDir& dir, const std::string& cameraFile, int x,
+          int y) {
+    const auto r = runTerracast("pick " + quote(dem) + " --cache-dir " +
+                                quote(dir.file("cache")) + " --camera-file " + quote(cameraFile) +
+                                " --pixel " + std::to_string(x) + "," + std::to_string(y));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const Json j = Json::parse(r.output.substr(r.output.find('[')));
+    REQUIRE(j.size() == 1);
+    return j[0];
+}
+
+double geodesic(const Json& a, const Json& b) {
+    double s12 = 0;
+    GeographicLib::Geodesic::WGS84().Inverse(a["lat"].get<double>(), a["lon"].get<double>(),
+                                             b["lat"].get<double>(), b["lon"].get<double>(), s12);
+    return s12;
+}
+
+io::Dataset openDataset(const std::string& dem, const TempDir& dir) {
+    io::OpenOptions options;
+    options.cacheDir = dir.file("cache");
+    options.showProgress = false;
+    auto d = io::Dataset::open({dem}, options);
+    REQUIRE(d);
+    return std::move(d).value();
+}
+
+}  // namespace
+
+TEST_CASE("viewer: clicks measure what pick, the DEM and GeographicLib say, orbit and zoom keep "
+          "their point",
+          "[cli][viewer]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const std::string dem = samplePath();
+    const auto f = [&](const char* name) { return dir.file(name); };
+    std::ostringstream script;
+    script << "size 960 540\n"
+           << "wait-refined\n"
+           << "save-camera " << f("cam0.json") << "\n"
+           << "click 400 300\n"
+           << "click 640 380\n"
+           << "save-measurements " << f("measure.json") << "\n"
+           << "save-profile " << f("profile.csv") << "\n"
+           << "drag left 480 270 576 270 8   # 96 px of 960: -18 degrees of heading\n"
+           << "wait-refined\n"
+           << "save-camera " << f("cam1.json") << "\n"
+           << "scroll 520 300 3\n"
+           << "wait-refined\n"
+           << "save-camera " << f("cam2.json") << "\n"
+           << "screenshot " << f("shot.png") << "\n";
+    const auto r = runViewer(dir, dem, script.str());
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+
+    SECTION("the clicked points are pick's, on the DEM, a GeographicLib geodesic apart") {
+        const Json m = readJson(f("measure.json"));
+        REQUIRE(m["points"].size() == 2);
+        const io::Dataset dataset = openDataset(dem, dir);
+        std::vector<Json> picked;
+        for (const Json& p : m["points"]) {
+            const int x = p["pixel"][0].get<int>(), y = p["pixel"][1].get<int>();
+            const Json q = pick(dem, dir, f("cam0.json"), x, y);
+            CHECK(p["lat"].get<double>() == q["lat"].get<double>());
+            CHECK(p["lon"].get<double>() == q["lon"].get<double>());
+            CHECK(p["elevation"].get<double>() == q["elevation"].get<double>());
+            const auto h = dataset.heightAt(p["lon"].get<double>(), p["lat"].get<double>());
+            REQUIRE(h);
+            CHECK(p["elevation"].get<double>() == Approx(*h).margin(1e-6));
+            // The readout's other forms name the same place.
+            const auto fromMgrs = parseCoordinate(p["mgrs"].get<std::string>());
+            REQUIRE(fromMgrs);
+            CHECK(fromMgrs->latDeg == Approx(p["lat"].get<double>()).margin(2e-5));
+            CHECK(fromMgrs->lonDeg == Approx(p["lon"].get<double>()).margin(2e-5));
+            picked.push_back(q);
+        }
+        CHECK(m["points"][0]["pixel"] == Json::array({400, 300}));
+        CHECK(m["points"][1]["pixel"] == Json::array({640, 380}));
+        const double s = geodesic(picked[0], picked[1]);
+        REQUIRE(m["segments"].size() == 1);
+        CHECK(m["segments"][0]["geodesic_m"].get<double>() == Approx(s).margin(1e-6));
+        CHECK(m["total_geodesic_m"].get<double>() == Approx(s).margin(1e-6));
+        CHECK(m["segments"][0]["height_difference"].get<double>() ==
+              Approx(picked[1]["elevation"].get<double>() - picked[0]["elevation"].get<double>())
+                  .margin(1e-9));
+        CHECK(m["segments"][0]["slant_m"].get<double>() >= s - 1.0);
+
+        // The profile runs from the first point to the second along the DEM.
+        std::ifstream csv(f("profile.csv"));
+        std::string line;
+        std::getline(csv, line);
+        CHECK(line == "distance_m,lon,lat,x,y,elevation");
+        std::vector<std::vector<double>> rows;
+        while (std::getline(csv, line)) {
+            std::vector<double> row;
+            std::stringstream cells(line);
+            for (std::string c; std::getline(cells, c, ',');) row.push_back(std::stod(c));
+            REQUIRE(row.size() == 6);
+            rows.push_back(row);
+        }
+        REQUIRE(rows.size() > 10);
+        CHECK(rows.front()[0] == 0.0);
+        CHECK(rows.front()[5] == Approx(picked[0]["elevation"].get<double>()).margin(1e-6));
+        CHECK(rows.back()[5] == Approx(picked[1]["elevation"].get<double>()).margin(1e-6));
+        CHECK(rows.back()[0] == Approx(s).epsilon(1e-4));
+        for (std::size_t k = 1; k < rows.size(); ++k) CHECK(rows[k][0] > rows[k - 1][0]);
+    }
+
+    SECTION("orbit turns the heading and keeps the pivot under the press point") {
+        const Json c0 = readJson(f("cam0.json")), c1 = readJson(f("cam1.json"));
+        const double turn = std::fmod(c1["heading"].get<double>() - c0["heading"].get<double>() +
+                                          540.0,
+                                      360.0) -
+                            180.0;
+        // The orbit turns about the map's vertical; true north turns a little with
+        // the camera's move (UTM grid convergence, ~0.01 degree per km here).
+        CHECK(turn == Approx(-18.0).margin(0.2));
+        CHECK(c1["pitch"].get<double>() == Approx(c0["pitch"].get<double>()).margin(1e-6));
+        const Json before = pick(dem, dir, f("cam0.json"), 480, 270);
+        const Json after = pick(dem, dir, f("cam1.json"), 480, 270);
+        CHECK(geodesic(before, after) < 0.5);
+    }
+
+    SECTION("zoom moves towards the point under the cursor, which stays there") {
+        const Json before = pick(dem, dir, f("cam1.json"), 520, 300);
+        const Json after = pick(dem, dir, f("cam2.json"), 520, 300);
+        CHECK(geodesic(before, after) < 0.5);
+        CHECK(after["distance"].get<double>() ==
+              Approx(std::pow(0.8, 3) * before["distance"].get<double>()).epsilon(1e-4));
+    }
+
+    SECTION("the screenshot shows the terrain and the HUD") {
+        const Image8 shot = readImage8(f("shot.png"));
+        CHECK(shot.width == 960);
+        CHECK(shot.height == 540);
+        std::set<int> colours;
+        for (int y = 0; y < shot.height; y += 3)
+            for (int x = 0; x < shot.width; x += 3) {
+                const unsigned char* p = shot.at(x, y);
+                colours.insert(p[0] << 16 | p[1] << 8 | p[2]);
+            }
+        CHECK(colours.size() > 2000);
+    }
+}
+
+TEST_CASE("viewer: a dive and zoom into the ground leave the camera above it", "[cli][viewer]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const std::string dem = samplePath();
+    const io::Dataset dataset = openDataset(dem, dir);
+    const auto& e = dataset.info().extentLonLat;
+    // 3 km above the middle of the DEM, looking north and down.
+    char camera[128];
+    std::snprintf(camera, sizeof camera, "--camera %.6f,%.6f,4000,0,-50", 0.5 * (e[1] + e[3]),
+                  0.5 * (e[0] + e[2]));
+    std::ostringstream script;
+    script << "size 640 360\n";
+    for (int k = 0; k < 15; ++k) script << "key Down\n";  // straight down (the limit)
+    script << "hold W 5\n";                                // falls towards the ground
+    for (int k = 0; k < 15; ++k) script << "key Up\n";    // 45 degrees down again
+    script << "hold W 5\nhold Q 3\nscroll 320 180 60\nhold D 1\nhold Q 2\n"
+           << "save-camera " << dir.file("dive.json") << "\n"
+           << "export " << dir.file("dive.png") << "\n";
+    const auto r = runViewer(dir, dem, script.str(), camera);
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const Json c = readJson(dir.file("dive.json"));
+    const auto ground = dataset.heightAt(c["lon"].get<double>(), c["lat"].get<double>());
+    REQUIRE(ground);
+    INFO("camera " << c["height"].get<double>() << " m over ground " << *ground << " m");
+    CHECK(c["height"].get<double>() >= *ground + 1.9);
+    CHECK(c["height"].get<double>() < *ground + 500.0);  // the dive did get close
+    // The snapshot is what render --georef writes.
+    CHECK(std::filesystem::exists(dir.file("dive.georef.tif")));
+    CHECK(std::filesystem::exists(dir.file("dive.camera.json")));
+    CHECK(readImage8(dir.file("dive.png")).width == 640);
+}
+
+TEST_CASE("viewer: fly-to goes to a typed coordinate, Home comes back", "[cli][viewer]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const std::string dem = samplePath();
+    const io::Dataset dataset = openDataset(dem, dir);
+    const auto& e = dataset.info().extentLonLat;
+    const double lat = e[1] + 0.3 * (e[3] - e[1]), lon = e[0] + 0.6 * (e[2] - e[0]);
+    const CoordinateText target = formatCoordinate(lat, lon);
+    std::ostringstream script;
+    script << "size 640 360\nwait-refined\nsave-camera " << dir.file("home.json") << "\n"
+           << "fly-to " << target.mgrs << "\nwait 4.5\nwait-refined\n"
+           << "save-camera " << dir.file("there.json") << "\n"
+           << "fly-to " << target.dms << "\nwait 4.5\n"
+           << "save-camera " << dir.file("there-dms.json") << "\n"
+           << "key Home\nwait-refined\nsave-camera " << dir.file("back.json") << "\n";
+    const auto r = runViewer(dir, dem, script.str());
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    // The view centre looks at the target (pixel 320,180 is half a pixel off centre).
+    const Json centre = pick(dem, dir, dir.file("there.json"), 320, 180);
+    const Json want = {{"lat", lat}, {"lon", lon}};
+    CHECK(geodesic(centre, want) < 0.01 * centre["distance"].get<double>());
+    // The same place written as DMS.
+    const Json dms = pick(dem, dir, dir.file("there-dms.json"), 320, 180);
+    CHECK(geodesic(dms, want) < 0.01 * dms["distance"].get<double>());
+    const Json home = readJson(dir.file("home.json")), back = readJson(dir.file("back.json"));
+    for (const char* k : {"lat", "lon", "height", "heading", "pitch"})
+        CHECK(back[k].get<double>() == home[k].get<double>());
+}
+
+TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear error",
+          "[cli][viewer]") {
+    TempDir dir;
+    const std::string dem = samplePath();
+    SECTION("a malformed line names the file and line, before any window opens") {
+        const std::string path = dir.file("bad.script");
+        std::ofstream(path) << "size 640 360\n# fine\ndrag up 1 2 3 4\n";
+        const auto r = runTerracast("view " + quote(dem) + " --cache-dir " +
+                                    quote(dir.file("cache")) + " --script " + quote(path),
+                                    "DISPLAY=");
+        INFO(r.output);
+        CHECK(r.exitCode == 1);
+        CHECK(r.output.find("bad.script:3: drag: expected left, right or middle") !=
+              std::string::npos);
+    }
+    SECTION("a missing script") {
+        const auto r = runTerracast("view " + quote(dem) + " --script " +
+                                    quote(dir.file("none.script")));
+        CHECK(r.exitCode == 1);
+        CHECK(r.output.find("none.script: no such file") != std::string::npos);
+    }
+    SECTION("no display: says how to run headless") {
+        const auto r = runTerracast("view " + quote(dem) + " --cache-dir " +
+                                    quote(dir.file("cache")),
+                                    "DISPLAY= WAYLAND_DISPLAY=");
+        INFO(r.output);
+        CHECK(r.exitCode == 1);
+        CHECK(r.output.find("xvfb-run") != std::string::npos);
+        CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+    }
+    SECTION("a fly-to off the dataset, an export into a missing directory") {
+        if (!haveXvfb()) return;
+        for (const std::string& bad : {std::string("fly-to 10 10\n"),
+                                       std::string("fly-to not a place\n"),
+                                       "export " + dir.file("no/such/dir/x.png") + "\n"}) {
+            const auto r = runViewer(dir, dem, "size 320 180\n" + bad);
+            INFO(r.output);
+            CHECK(r.exitCode == 1);
+            CHECK(r.output.find("view.script:2: ") != std::string::npos);
+            CHECK(!std::filesystem::exists(dir.file("no")));
+        }
+    }
+}
