@@ -41,14 +41,39 @@ glm::dvec3 worldOffset(const View& v, glm::dvec3 gridOffset) {
 /// Rounds a positive margin up so the float the shader sees is not smaller.
 float roundUp(double x) { return float(x * (1.0 + 1e-6)); }
 
+/// Cells per side of a box at `level` (log2): level 0 is the pyramid's tile, a
+/// negative level a square inside one (see BoxCut::finestLevel).
+int cellLog2(const Terrain& terrain, int level) { return terrain.pyramid.tileLog2() + level; }
+
+/// The height range of box (x, y) at `level`: the pyramid's node, or below level
+/// 0 the range of every valid sample the box's cells touch (border samples
+/// included, as the pyramid's boxes; empty if none is valid).
+MinMax boxRange(const Terrain& terrain, int level, int x, int y) {
+    if (level >= 0) return terrain.pyramid.node(level, x, y);
+    const HeightField& hf = terrain.heights;
+    const int shift = cellLog2(terrain, level);
+    const int i0 = x << shift, j0 = y << shift;
+    const int i1 = std::min((x + 1) << shift, hf.cellsX());
+    const int j1 = std::min((y + 1) << shift, hf.cellsY());
+    MinMax mm{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+    for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
+            const float h = hf.at(i, j);
+            if (std::isnan(h)) continue;
+            mm.min = std::min(mm.min, h);
+            mm.max = std::max(mm.max, h);
+        }
+    return mm;
+}
+
 NodeInfo describe(const Terrain& terrain, const View& v, int level, int x, int y) {
     NodeInfo n;
     n.level = level;
     n.x = x;
     n.y = y;
-    const MinMax& mm = terrain.pyramid.node(level, x, y);
+    const MinMax mm = boxRange(terrain, level, x, y);
     if (mm.empty()) return n;
-    const int shift = terrain.pyramid.layout().cellLog2(level);
+    const int shift = cellLog2(terrain, level);
     const double x0 = double(x << shift), y0 = double(y << shift);
     const double x1 = double(std::min((x + 1) << shift, v.cellsX));
     const double y1 = double(std::min((y + 1) << shift, v.cellsY));
@@ -100,7 +125,11 @@ NodeInfo describe(const Terrain& terrain, const View& v, int level, int x, int y
 template <typename F>
 void forEachChild(const Terrain& terrain, const NodeInfo& n, F&& f) {
     const int l = n.level - 1;
-    const int nx = terrain.pyramid.nodesX(l), ny = terrain.pyramid.nodesY(l);
+    const int size = 1 << cellLog2(terrain, l);
+    const int nx =
+        l >= 0 ? terrain.pyramid.nodesX(l) : (terrain.heights.cellsX() + size - 1) / size;
+    const int ny =
+        l >= 0 ? terrain.pyramid.nodesY(l) : (terrain.heights.cellsY() + size - 1) / size;
     for (int dy = 0; dy < 2; ++dy)
         for (int dx = 0; dx < 2; ++dx) {
             const int cx = 2 * n.x + dx, cy = 2 * n.y + dy;
@@ -152,7 +181,7 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
     out.gridPerWorld = glm::vec3(v.gridPerWorld);
     out.exaggeration = float(frame.exaggeration);
     out.levelsUsedMin = std::numeric_limits<int>::max();
-    out.levelsUsedMax = -1;
+    out.levelsUsedMax = std::numeric_limits<int>::min();
 
     auto emit = [&](const NodeInfo& n) {
         (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
@@ -160,10 +189,11 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
         out.levelsUsedMax = std::max(out.levelsUsedMax, n.level);
     };
     const int top = terrain.pyramid.topLevel();
+    const int finest = std::clamp(cut.finestLevel, -terrain.pyramid.tileLog2(), 0);
     const NodeInfo rootInfo = describe(terrain, v, top, 0, 0);
     if (rootInfo.drawable) {
         if (cut.mode == BoxCut::Mode::Fixed) {
-            const int target = std::clamp(cut.level, 0, top);
+            const int target = std::clamp(cut.level, -terrain.pyramid.tileLog2(), top);
             std::vector<NodeInfo> stack{rootInfo};
             while (!stack.empty()) {
                 const NodeInfo n = stack.back();
@@ -189,7 +219,7 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
             while (!open.empty()) {
                 const NodeInfo n = open.top();
                 open.pop();
-                if (n.level == 0 || !(n.pixels > cut.targetPixels)) {
+                if (n.level <= finest || !(n.pixels > cut.targetPixels)) {
                     emit(n);
                     ++done;
                     continue;
@@ -208,7 +238,7 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
             }
         }
     }
-    if (out.levelsUsedMax < 0) out.levelsUsedMin = out.levelsUsedMax = 0;
+    if (out.boxCount() == 0) out.levelsUsedMin = out.levelsUsedMax = 0;
     return out;
 }
 

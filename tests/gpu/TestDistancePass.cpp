@@ -236,9 +236,12 @@ void runCameras(const GpuTestTerrain& gen, unsigned seed, int count, Tally& tall
     for (int k = 0; k < count; ++k) {
         auto [cam, kind] = maker.make(k);
         BoxCut cut;
-        if (k % 5 == 4) {  // every fifth camera: a fixed level
+        if (k % 5 == 4) {  // every fifth camera: a fixed level, sub-tile levels included
+            const int finest = -terrain.pyramid.tileLog2();
             cut.mode = BoxCut::Mode::Fixed;
-            cut.level = (k / 5) % (terrain.pyramid.levelCount() + 1);
+            cut.level = finest + (k / 5) % (terrain.pyramid.levelCount() + 1 - finest);
+        } else if (k % 5 == 3) {  // the auto cut stopping at the pyramid's tiles
+            cut.finestLevel = 0;
         }
         pass.setCut(cut);
         const Traversal traversal = (k % 3 == 2) ? Traversal::Grid : Traversal::Pyramid;
@@ -367,7 +370,33 @@ TEST_CASE("BoxCut: fixed levels, the auto budget, and boxes around the camera") 
     autoCut.maxBoxes = 65536;
     const CutFrame big = buildCut(terrain, over, autoCut);
     CHECK(big.boxCount() >= small.boxCount());
-    CHECK(big.levelsUsedMin == 0);  // refined down to tiles near the camera
+    // Refined below the pyramid's tiles near the camera.
+    CHECK(big.levelsUsedMin < 0);
+    CHECK(big.levelsUsedMin >= -terrain.pyramid.tileLog2());
+    autoCut.finestLevel = 0;
+    CHECK(buildCut(terrain, over, autoCut).levelsUsedMin == 0);
+    for (int level = -terrain.pyramid.tileLog2(); level < 0; ++level) {
+        const CutFrame cut = buildCut(terrain, over, {BoxCut::Mode::Fixed, level, 0, 0});
+        CHECK(cut.levelsUsedMin == level);
+        CHECK(cut.levelsUsedMax == level);
+        // Each sub-tile box is that small and bounds every sample its cells touch.
+        const HeightField& hf = terrain.heights;
+        const int size = 1 << (terrain.pyramid.tileLog2() + level);
+        int tooBig = 0, outside = 0;
+        for (const BoxInstance& b : cut.rasterBoxes) {
+            const int x0 = int(b.gridXY.x), y0 = int(b.gridXY.y);
+            const int x1 = int(b.gridXY.z), y1 = int(b.gridXY.w);
+            tooBig += (x1 - x0 > size || y1 - y0 > size) ? 1 : 0;
+            for (int j = y0; j <= y1; ++j)
+                for (int i = x0; i <= x1; ++i) {
+                    const float h = hf.at(i, j);
+                    outside += (h < b.zRange.x || h > b.zRange.y) ? 1 : 0;  // NaN: false
+                }
+        }
+        CHECK(cut.rasterBoxes.size() > 0);
+        CHECK(tooBig == 0);
+        CHECK(outside == 0);
+    }
 
     // A camera inside the root box sees that box full screen; looking away from
     // the terrain culls everything.

@@ -38,9 +38,14 @@ namespace terracast::gpu {
 struct BoxCut {
     enum class Mode { Fixed, Auto };
     Mode mode = Mode::Auto;
-    int level = 0;             ///< Fixed: pyramid level drawn (clamped to [0, top])
+    int level = 0;             ///< Fixed: pyramid level drawn (clamped to [finest, top])
     int maxBoxes = 65536;      ///< Auto: stop refining before exceeding this many boxes
     double targetPixels = 24;  ///< Auto: refine boxes whose projected size exceeds this
+    /// Auto: the finest level refined to. Levels below 0 split a pyramid tile into
+    /// squares of T·2^level cells whose ranges come from the samples (clamped to
+    /// one cell): the CPU's leaf walk steps through every cell of a tile the ray
+    /// enters, so a start point inside the tile saves the cells before it.
+    int finestLevel = -4;
 };
 
 inline constexpr double kAbsMarginMeters = 1e-3;
