@@ -34,6 +34,7 @@ struct BenchOptions {
     std::string peers = "embree-grid,embree-triangles";
     double peerMemoryGiB = 0;  ///< 0: 60 % of physical memory
     bool json = false;
+    std::string dumpDir;  ///< --dump-frames: each camera and its start distances, for castcost
 };
 
 struct NamedCamera {
@@ -209,6 +210,32 @@ void runEmbreePeers(const BenchOptions& o, const Terrain& terrain,
 }
 #endif
 
+/// Writes DIR/<camera>.json (cache path, grid frame, camera) and, when `start` is
+/// not empty, DIR/<camera>.start.f32 (the start distances, row-major float32): what
+/// terracast_castcost needs to replay the frame's cast without GDAL or GL.
+void dumpFrame(const std::string& dir, const std::string& cachePath, const Terrain& terrain,
+               const NamedCamera& cam, std::span<const float> start) {
+    const Camera& c = cam.camera;
+    const GridFrame& f = terrain.frame;
+    auto v3 = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+    nlohmann::json j;
+    j["cache"] = cachePath;
+    j["frame"] = {{"xy_from_grid", {f.xyFromGrid[0][0], f.xyFromGrid[0][1], f.xyFromGrid[1][0],
+                                    f.xyFromGrid[1][1]}},
+                  {"xy_offset", {f.xyOffset.x, f.xyOffset.y}},
+                  {"exaggeration", f.exaggeration}};
+    j["camera"] = {{"position", v3(c.position)}, {"forward", v3(c.forward)},
+                   {"right", v3(c.right)},       {"up", v3(c.up)},
+                   {"fov_y_deg", c.fovYDeg},     {"width", c.width},
+                   {"height", c.height}};
+    const std::string base = dir + "/" + cam.name;
+    std::ofstream(base + ".json") << j.dump(2) << "\n";
+    if (!start.empty())
+        std::ofstream(base + ".start.f32", std::ios::binary)
+            .write(reinterpret_cast<const char*>(start.data()),
+                   std::streamsize(start.size() * sizeof(float)));
+}
+
 void run(const BenchOptions& o) {
     if (o.frames < 1 || o.frames > 1000) throw UserError{"--frames must be in 1..1000"};
     ViewOptions view;
@@ -243,6 +270,10 @@ void run(const BenchOptions& o) {
                 const double wall = std::chrono::duration<double, std::milli>(now - last).count();
                 last = now;
                 if (k == 0) {  // warm-up: page faults, first GL compile
+                    if (!o.dumpDir.empty() && (requested == Mode::RasterPyramid || firstMode))
+                        dumpFrame(o.dumpDir, ds.info().cachePath, terrain, cam,
+                                  requested == Mode::RasterPyramid ? s.startDistance
+                                                                   : std::span<const float>{});
                     if (firstMode)
                         reference.push_back(hits.distance());
                     else
@@ -391,6 +422,9 @@ void addBenchCommand(CLI::App& app) {
     cmd->add_option("--peer-memory", o->peerMemoryGiB,
                     "GiB a peer's scene may take (default 60 % of physical memory)");
     cmd->add_flag("--json", o->json, "print JSON");
+    cmd->add_option("--dump-frames", o->dumpDir,
+                    "write each camera (and raster+pyramid's start distances) to DIR for "
+                    "terracast_castcost");
     cmd->callback([o] { run(*o); });
 }
 

@@ -112,6 +112,7 @@ void FrameLoop::run(const std::vector<Camera>& cameras, const Consumer& consume)
         const auto frameStart = std::chrono::steady_clock::now();
         FrameStats stats;
         HitBuffer hits;
+        std::vector<float> startDistance;
 #ifdef TERRACAST_HAVE_GPU
         if (pipeline) {
             // Frame k+1's boxes go to the GL thread before frame k is cast.
@@ -123,7 +124,9 @@ void FrameLoop::run(const std::vector<Camera>& cameras, const Consumer& consume)
             stats.gpuMs = frame->stats.gpuMs;
             stats.readbackMs = frame->stats.readbackMs;
             stats.boxes = frame->stats.boxesDrawn;
-            options.startDistance = frame->startDistance;
+            startDistance = std::move(frame->startDistance);
+            options.startDistance = startDistance;
+            stats.startDistance = startDistance;
             hits = castFrame(_terrain, cameras[k], options, &stats.cast);
             options.startDistance = {};
         } else

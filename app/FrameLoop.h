@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct FrameStats {
     double frameMs = 0;     ///< wall time of the frame in the loop (cast + wait + consumer)
     std::size_t boxes = 0;  ///< boxes drawn by the GPU pass
     CastStats cast;
+    /// The GPU pass's start distances of this frame (empty without it); valid
+    /// during the consumer call.
+    std::span<const float> startDistance;
     double skyFraction() const;
     double cellsPerRay() const;
 };

@@ -1,3 +1,9 @@
+# Replays a frame dumped by `terracast bench --dump-frames` through the CPU cast with
+# only terracast_core (no GDAL, no GL), for callgrind's instruction counts.
+add_executable(terracast_castcost src/CastCost.cpp)
+target_link_libraries(terracast_castcost PRIVATE terracast_core nlohmann_json::nlohmann_json)
+terracast_configure_target(terracast_castcost)
+
 # Peers for `terracast bench`: what a user would otherwise pick for CPU ray casting.
 # Built when Embree 3 is installed (Debian: libembree-dev, installed by scripts/setup).
 find_package(embree 3 CONFIG QUIET)
