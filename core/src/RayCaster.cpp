@@ -148,34 +148,75 @@ bool hasHole(float a, float b, float c, float d) {
     return std::isnan(a) || std::isnan(b) || std::isnan(c) || std::isnan(d);
 }
 
+/// The four samples of a cell: h00 = (i, j), h10 = (i+1, j), h01 = (i, j+1), h11.
+struct CellCorners {
+    float h00, h10, h01, h11;
+    bool hole() const { return hasHole(h00, h10, h01, h11); }
+};
+
+CellCorners cornersOf(const HeightField& hf, int i, int j) {
+    return {hf.at(i, j), hf.at(i + 1, j), hf.at(i, j + 1), hf.at(i + 1, j + 1)};
+}
+
+Hit intersectCorners(const GridRay& ray, int i, int j, const CellCorners& c);
+
 /// Walks cells from (i, j) at distance t until a hit, the end of the ray, or the
 /// cell leaves [iLo, iHi) × [jLo, jHi). Updates i, j, t to where it stopped.
+/// Incremental but exact: each crossing is still computed from its grid line
+/// (Axis::exitOf), only for the axis that stepped; the samples shared with the
+/// previous cell and the ray's height at the shared boundary are carried over.
 Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t, int iLo, int iHi,
               int jLo, int jHi, TraversalStats& stats) {
-    while (i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit) {
-        const float nx = s.ax.exitOf(i), ny = s.ay.exitOf(j);
+    if (!(i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit)) return {};
+    float nx = s.ax.exitOf(i), ny = s.ay.exitOf(j);
+    float za = s.zAt(t);
+    CellCorners c = cornersOf(hf, i, j);
+    std::uint64_t visited = 0, tested = 0;
+    Hit hit;
+    for (;;) {
         const float tNext = std::min(nx, ny);
-        ++stats.cellsVisited;
-        const float h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-        const float h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
-        if (!hasHole(h00, h10, h01, h11)) {
-            const float lo = std::min(std::min(h00, h10), std::min(h01, h11));
-            const float hi = std::max(std::max(h00, h10), std::max(h01, h11));
-            if (s.mayTouch(t, std::min(tNext, s.tExit), lo, hi)) {
-                ++stats.cellsTested;
-                const Hit hit = intersectCell(hf, s.ray, i, j);
-                if (hit.valid()) return hit;
+        ++visited;
+        const float zb = s.zAt(std::min(tNext, s.tExit));
+        if (!c.hole()) {
+            const float lo = std::min(std::min(c.h00, c.h10), std::min(c.h01, c.h11));
+            const float hi = std::max(std::max(c.h00, c.h10), std::max(c.h01, c.h11));
+            if (std::min(za, zb) <= hi + s.epsZ && std::max(za, zb) >= lo - s.epsZ) {
+                ++tested;
+                hit = intersectCorners(s.ray, i, j, c);
+                if (hit.valid()) break;
             }
         }
         if (!(tNext < kInf)) {  // a vertical ray never leaves its cell
             t = kInf;
             break;
         }
-        if (nx == tNext) i += s.ax.step;
-        if (ny == tNext) j += s.ay.step;
+        const bool stepX = nx == tNext, stepY = ny == tNext;
+        if (stepX) i += s.ax.step;
+        if (stepY) j += s.ay.step;
         t = tNext;
+        if (!(i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit)) break;
+        za = zb;  // zAt(t): t = tNext <= tExit here
+        if (stepX && stepY) {
+            nx = s.ax.exitOf(i);
+            ny = s.ay.exitOf(j);
+            c = cornersOf(hf, i, j);
+        } else if (stepX) {
+            nx = s.ax.exitOf(i);
+            if (s.ax.step > 0)
+                c = {c.h10, hf.at(i + 1, j), c.h11, hf.at(i + 1, j + 1)};
+            else
+                c = {hf.at(i, j), c.h00, hf.at(i, j + 1), c.h01};
+        } else {
+            ny = s.ay.exitOf(j);
+            if (s.ay.step > 0)
+                c = {c.h01, c.h11, hf.at(i, j + 1), hf.at(i + 1, j + 1)};
+            else
+                c = {hf.at(i, j), hf.at(i + 1, j), c.h00, c.h10};
+        }
     }
-    return {};
+    stats.cellsVisited += visited;
+    stats.cellsTested += tested;
+    return hit;
 }
 
 Hit walkGrid(const Terrain& terrain, const RayState& s, TraversalStats& stats) {
@@ -267,10 +308,10 @@ GridRay PrimaryGridRays::operator()(int x, int y) const {
     return toGrid(_gridFromXY, _frame, WorldRay{_camera.position, worldDir(x, y)});
 }
 
-Hit intersectCell(const HeightField& hf, const GridRay& ray, int i, int j) {
-    const float h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-    const float h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
-    if (hasHole(h00, h10, h01, h11)) return {};
+namespace {
+Hit intersectCorners(const GridRay& ray, int i, int j, const CellCorners& c) {
+    if (c.hole()) return {};
+    const float h00 = c.h00, h10 = c.h10, h01 = c.h01, h11 = c.h11;
     // In double: the ray's float origin may lie thousands of cells away, and float
     // rounding of u(t) there would open cracks between neighbouring cells. Local
     // cell coordinates u = x - i, v = y - j of the ray: u(t) = pu + t·du.
@@ -296,6 +337,11 @@ Hit intersectCell(const HeightField& hf, const GridRay& ray, int i, int j) {
     tryPlane(double(h11) - double(h01), double(h01) - double(h00), 1);
     if (bestTriangle < 0) return {};
     return {float(bestT), i, j, bestTriangle};
+}
+}  // namespace
+
+Hit intersectCell(const HeightField& hf, const GridRay& ray, int i, int j) {
+    return intersectCorners(ray, i, j, cornersOf(hf, i, j));
 }
 
 Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart,
