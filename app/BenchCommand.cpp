@@ -220,10 +220,11 @@ void dumpFrame(const std::string& dir, const std::string& cachePath, const Terra
     auto v3 = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
     nlohmann::json j;
     j["cache"] = cachePath;
-    j["frame"] = {{"xy_from_grid", {f.xyFromGrid[0][0], f.xyFromGrid[0][1], f.xyFromGrid[1][0],
-                                    f.xyFromGrid[1][1]}},
-                  {"xy_offset", {f.xyOffset.x, f.xyOffset.y}},
-                  {"exaggeration", f.exaggeration}};
+    j["frame"] = {
+        {"xy_from_grid",
+         {f.xyFromGrid[0][0], f.xyFromGrid[0][1], f.xyFromGrid[1][0], f.xyFromGrid[1][1]}},
+        {"xy_offset", {f.xyOffset.x, f.xyOffset.y}},
+        {"exaggeration", f.exaggeration}};
     j["camera"] = {{"position", v3(c.position)}, {"forward", v3(c.forward)},
                    {"right", v3(c.right)},       {"up", v3(c.up)},
                    {"fov_y_deg", c.fovYDeg},     {"width", c.width},

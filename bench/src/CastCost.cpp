@@ -65,12 +65,12 @@ Terrain mapCache(const std::string& path) {
         fail(path + ": not a terracast cache of format 1");
     const auto* bytes = static_cast<const char*>(base);
     Terrain t;
-    t.heights = HeightField(h.width, h.height,
-                            reinterpret_cast<const float*>(bytes + h.samplesOffset));
+    t.heights =
+        HeightField(h.width, h.height, reinterpret_cast<const float*>(bytes + h.samplesOffset));
     PyramidLayout layout = PyramidLayout::make(h.width, h.height, h.pyramidTileLog2);
     if (layout.nodeCount != h.nodeCount) fail(path + ": pyramid node count does not match");
-    t.pyramid = MinMaxPyramid(std::move(layout),
-                              reinterpret_cast<const MinMax*>(bytes + h.pyramidOffset));
+    t.pyramid =
+        MinMaxPyramid(std::move(layout), reinterpret_cast<const MinMax*>(bytes + h.pyramidOffset));
     return t;
 }
 
@@ -104,8 +104,7 @@ int main(int argc, char** argv) {
     camera.height = c["height"];
 
     CastOptions options;
-    options.traversal =
-        (mode == "grid" || mode == "raster") ? Traversal::Grid : Traversal::Pyramid;
+    options.traversal = (mode == "grid" || mode == "raster") ? Traversal::Grid : Traversal::Pyramid;
     std::vector<float> start;
     if (mode == "raster" || mode == "raster+pyramid") {
         start.resize(std::size_t(camera.width) * std::size_t(camera.height));
@@ -126,11 +125,11 @@ int main(int argc, char** argv) {
     std::sort(ms.begin(), ms.end());
     const TraversalStats& t = stats.traversal;
     const double pixels = double(camera.width) * double(camera.height);
-    std::printf("%s %s: %llu rays, %.3f cells/ray, %.3f cells/pixel, %.3f nodes/ray, "
-                "cast %.1f ms (median of %d)\n",
-                name.c_str(), mode.c_str(), static_cast<unsigned long long>(t.rays),
-                t.rays ? double(t.cellsVisited) / double(t.rays) : 0.0,
-                double(t.cellsVisited) / pixels,
-                t.rays ? double(t.nodesVisited) / double(t.rays) : 0.0, ms[ms.size() / 2], frames);
+    std::printf(
+        "%s %s: %llu rays, %.3f cells/ray, %.3f cells/pixel, %.3f nodes/ray, "
+        "cast %.1f ms (median of %d)\n",
+        name.c_str(), mode.c_str(), static_cast<unsigned long long>(t.rays),
+        t.rays ? double(t.cellsVisited) / double(t.rays) : 0.0, double(t.cellsVisited) / pixels,
+        t.rays ? double(t.nodesVisited) / double(t.rays) : 0.0, ms[ms.size() / 2], frames);
     return 0;
 }
