@@ -134,6 +134,7 @@ void FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
         request(k + 1, following);
         FrameStats stats;
         HitBuffer hits;
+        std::vector<float> startDistance;
 #ifdef TERRACAST_HAVE_GPU
         if (pipeline) {
             const auto waitStart = std::chrono::steady_clock::now();
@@ -143,7 +144,9 @@ void FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
             stats.gpuMs = frame->stats.gpuMs;
             stats.readbackMs = frame->stats.readbackMs;
             stats.boxes = frame->stats.boxesDrawn;
-            options.startDistance = frame->startDistance;
+            startDistance = std::move(frame->startDistance);
+            options.startDistance = startDistance;
+            stats.startDistance = startDistance;
             hits = castFrame(_terrain, *current, options, &stats.cast);
             options.startDistance = {};
         } else
