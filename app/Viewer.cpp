@@ -196,6 +196,7 @@ class RenderWorker {
                     frame.camera = camera;
                     frame.hits = hits;
                     frame.stats = stats;
+                    frame.stats.startDistance = {};  // valid only during this call
                     {
                         std::lock_guard lock(_mutex);
                         _done = std::move(frame);
