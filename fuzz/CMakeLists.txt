@@ -19,3 +19,4 @@ terracast_fuzz_target(fuzz_camera_path ${PROJECT_SOURCE_DIR}/app/CameraPath.cpp
   ${PROJECT_SOURCE_DIR}/app/Options.cpp)
 terracast_fuzz_target(fuzz_color_ramp)
 terracast_fuzz_target(fuzz_dem_loader)
+terracast_fuzz_target(fuzz_viewer_script ${PROJECT_SOURCE_DIR}/app/ViewerScript.cpp)

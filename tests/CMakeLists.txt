@@ -11,6 +11,8 @@ if(TARGET terracast_embree_peer)
   file(GLOB TERRACAST_BENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
   list(APPEND TERRACAST_TEST_SOURCES ${TERRACAST_BENCH_TEST_SOURCES})
 endif()
+# The viewer's script parser is app code with no dependencies of its own.
+list(APPEND TERRACAST_TEST_SOURCES ${PROJECT_SOURCE_DIR}/app/ViewerScript.cpp)
 add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
 target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io Catch2::Catch2
