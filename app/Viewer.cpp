@@ -368,8 +368,6 @@ struct Action {
     ScriptStep step;             ///< for Step, and for messages
 };
 
-}  // namespace
-
 /// The viewer's state and behaviour; runViewer owns one for the window's lifetime.
 class Viewer {
   public:
@@ -1455,6 +1453,8 @@ class Viewer {
     std::optional<std::string> _snapshotPending;
     std::optional<std::string> _screenshotPending;
 };
+
+}  // namespace
 
 void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSpec) {
     std::vector<ScriptStep> script;
