@@ -10,8 +10,9 @@ namespace terracast::app {
 
 void addViewCommand(CLI::App& app) {
     auto* cmd = app.add_subcommand(
-        "view", "explore the dataset in a window: orbit, pan, zoom, fly, fly-to, measure by "
-                "clicking (F1 lists the controls)");
+        "view",
+        "explore the dataset in a window: orbit, pan, zoom, fly, fly-to, measure by "
+        "clicking (F1 lists the controls)");
     struct Options {
         ViewerSetup setup;
         std::string traversal = "raster+pyramid";

@@ -494,7 +494,8 @@ class Viewer {
         const bool lookMode = (_pressMods & GLFW_MOD_SHIFT) || _flyMode;
         if (_button == GLFW_MOUSE_BUTTON_LEFT && lookMode) {
             // Heading/tilt in place: a window width turns 90°, a height tilts 45°.
-            _controls.look(90.0 * dx / std::max(1, _winWidth), -45.0 * dy / std::max(1, _winHeight));
+            _controls.look(90.0 * dx / std::max(1, _winWidth),
+                           -45.0 * dy / std::max(1, _winHeight));
         } else if (_button == GLFW_MOUSE_BUTTON_LEFT) {
             // Orbit: a window width turns 180°, a height tilts 90°; dragging up
             // lowers the view towards the horizon.
@@ -559,7 +560,8 @@ class Viewer {
                     ImGui::SetClipboardText(_measurement.text().c_str());
                     status("copied the measurements");
                 } else {
-                    ImGui::SetClipboardText(cameraArgument(_controls.pose(), _controls.fovYDeg()).c_str());
+                    ImGui::SetClipboardText(
+                        cameraArgument(_controls.pose(), _controls.fovYDeg()).c_str());
                     status("copied " + cameraArgument(_controls.pose(), _controls.fovYDeg()));
                 }
                 break;
@@ -758,7 +760,8 @@ class Viewer {
         _animTo = goal;
         _animStart = Clock::now();
         // Longer flights take longer, 1..4 s.
-        const double hop = std::hypot(goal.latDeg - _animFrom.latDeg, goal.lonDeg - _animFrom.lonDeg);
+        const double hop =
+            std::hypot(goal.latDeg - _animFrom.latDeg, goal.lonDeg - _animFrom.lonDeg);
         _animSeconds = std::clamp(1.0 + std::log10(1.0 + hop * 100.0), 1.0, 4.0);
         _animating = true;
         return true;
@@ -773,8 +776,8 @@ class Viewer {
             p.latDeg = lerp(_animFrom.latDeg, _animTo.latDeg);
             p.lonDeg = lerp(_animFrom.lonDeg, _animTo.lonDeg);
             // Rise in the middle of a long flight so the view overlooks the way.
-            const double rise = 4.0 * s * (1.0 - s) *
-                                0.25 * std::abs(_animTo.heightMeters - _animFrom.heightMeters);
+            const double rise = 4.0 * s * (1.0 - s) * 0.25 *
+                                std::abs(_animTo.heightMeters - _animFrom.heightMeters);
             p.heightMeters = lerp(_animFrom.heightMeters, _animTo.heightMeters) + rise;
             double dh = std::fmod(_animTo.headingDeg - _animFrom.headingDeg + 540.0, 360.0) - 180.0;
             p.headingDeg = _animFrom.headingDeg + dh * s;
@@ -958,12 +961,12 @@ class Viewer {
         const io::DatasetInfo& info = _dataset.info();
         ImGui::Text("%s  %dx%d  %s", std::filesystem::path(info.sources.front()).filename().c_str(),
                     info.width, info.height, info.hasCrs ? info.crsName.c_str() : "no CRS");
-        const double fps = _frameTimes.size() > 1
-                               ? double(_frameTimes.size() - 1) /
-                                     std::chrono::duration<double>(_frameTimes.back() -
-                                                                   _frameTimes.front())
-                                         .count()
-                               : 0.0;
+        const double fps =
+            _frameTimes.size() > 1
+                ? double(_frameTimes.size() - 1) /
+                      std::chrono::duration<double>(_frameTimes.back() - _frameTimes.front())
+                          .count()
+                : 0.0;
         if (_shown) {
             const FrameStats& s = _shown->stats;
             ImGui::Text("%.1f frames/s  %dx%d%s  %s", fps, _shown->job.width, _shown->job.height,
@@ -994,7 +997,8 @@ class Viewer {
         if (ImGui::InputTextWithHint("Fly to", "lat lon | DMS | UTM | MGRS", _flyToText,
                                      sizeof _flyToText, ImGuiInputTextFlags_EnterReturnsTrue))
             flyTo(_flyToText);
-        if (!_flyToError.empty()) ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "%s", _flyToError.c_str());
+        if (!_flyToError.empty())
+            ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "%s", _flyToError.c_str());
         if (ImGui::CollapsingHeader("Settings")) drawSettings();
         if (!_status.empty() && secondsSince(_statusTime) < 6.0)
             ImGui::TextColored(ImVec4(0.6f, 0.9f, 1, 1), "%s", _status.c_str());
@@ -1011,7 +1015,8 @@ class Viewer {
         if (ImGui::SliderFloat("sun altitude", &alt, 0.0f, 90.0f, "%.0f")) _shade.sunAltitude = alt;
         ImGui::Checkbox("shadows", &_shade.shadows);
         if (!_imagery.layers().empty()) ImGui::Checkbox("imagery", &_shade.imagery);
-        if (!_setup.shading.colorRamp.empty()) ImGui::Checkbox("colour ramp file", &_shade.colorRamp);
+        if (!_setup.shading.colorRamp.empty())
+            ImGui::Checkbox("colour ramp file", &_shade.colorRamp);
         float fov = float(_controls.fovYDeg());
         if (ImGui::SliderFloat("fov", &fov, 10.0f, 100.0f, "%.0f")) _controls.setFov(fov);
         static const Mode modes[] = {Mode::Grid, Mode::Pyramid, Mode::Raster, Mode::RasterPyramid};
@@ -1024,7 +1029,8 @@ class Viewer {
             bool automatic = _cast.boxes.automatic;
             if (ImGui::Checkbox("auto box cut", &automatic)) _cast.boxes.automatic = automatic;
             if (!automatic) {
-                ImGui::SliderInt("box level", &_boxLevel, 0, std::max(0, _terrain.pyramid.topLevel()));
+                ImGui::SliderInt("box level", &_boxLevel, 0,
+                                 std::max(0, _terrain.pyramid.topLevel()));
                 if (ImGui::IsItemDeactivatedAfterEdit()) _cast.boxes.level = _boxLevel;
             }
         }
@@ -1198,8 +1204,13 @@ class Viewer {
                 push({Action::Kind::Press, 0, 0, button, mods, true, {}});
                 for (int k = 1; k <= steps; ++k) {
                     const double u = double(k) / steps;
-                    push({Action::Kind::Move, s.numbers[0] + u * (s.numbers[2] - s.numbers[0]),
-                          s.numbers[1] + u * (s.numbers[3] - s.numbers[1]), 0, 0, true, {}});
+                    push({Action::Kind::Move,
+                          s.numbers[0] + u * (s.numbers[2] - s.numbers[0]),
+                          s.numbers[1] + u * (s.numbers[3] - s.numbers[1]),
+                          0,
+                          0,
+                          true,
+                          {}});
                 }
                 push({Action::Kind::Release, 0, 0, button, mods, true, {}});
                 break;
@@ -1214,7 +1225,12 @@ class Viewer {
             case K::Hold: {
                 const int ticks = int(std::lround(s.numbers[0] * 30.0));
                 for (int k = 0; k < ticks; ++k)
-                    push({Action::Kind::FlyTick, 1.0 / 30.0, 0, glfwKeyFromName(s.text), 0, true,
+                    push({Action::Kind::FlyTick,
+                          1.0 / 30.0,
+                          0,
+                          glfwKeyFromName(s.text),
+                          0,
+                          true,
                           {}});
                 break;
             }
@@ -1280,11 +1296,19 @@ class Viewer {
                 onKey(a.code, a.mods);
                 return true;
             case Action::Kind::FlyTick: {
-                const glm::dvec3 axes(a.code == GLFW_KEY_W ? 1.0 : a.code == GLFW_KEY_S ? -1.0 : 0.0,
-                                      a.code == GLFW_KEY_D ? 1.0 : a.code == GLFW_KEY_A ? -1.0 : 0.0,
-                                      a.code == GLFW_KEY_E ? 1.0 : a.code == GLFW_KEY_Q ? -1.0 : 0.0);
-                if (axes == glm::dvec3(0.0)) onKey(a.code, 0);
-                else fly(axes, a.x);
+                const glm::dvec3 axes(a.code == GLFW_KEY_W   ? 1.0
+                                      : a.code == GLFW_KEY_S ? -1.0
+                                                             : 0.0,
+                                      a.code == GLFW_KEY_D   ? 1.0
+                                      : a.code == GLFW_KEY_A ? -1.0
+                                                             : 0.0,
+                                      a.code == GLFW_KEY_E   ? 1.0
+                                      : a.code == GLFW_KEY_Q ? -1.0
+                                                             : 0.0);
+                if (axes == glm::dvec3(0.0))
+                    onKey(a.code, 0);
+                else
+                    fly(axes, a.x);
                 _flying = false;
                 return true;
             }
@@ -1369,20 +1393,31 @@ class Viewer {
             return v[0];
         };
         auto flag = [&] {
-            if (s.value != "on" && s.value != "off") scriptError(s, "set " + s.text + ": on or off");
+            if (s.value != "on" && s.value != "off")
+                scriptError(s, "set " + s.text + ": on or off");
             return s.value == "on";
         };
         try {
-            if (s.text == "exaggeration") setExaggeration(number(0.1, 100));
-            else if (s.text == "sun-azimuth") _shade.sunAzimuth = number(0, 360);
-            else if (s.text == "sun-altitude") _shade.sunAltitude = number(0, 90);
-            else if (s.text == "shadows") _shade.shadows = flag();
-            else if (s.text == "imagery") _shade.imagery = flag();
-            else if (s.text == "hud") _showHud = flag();
-            else if (s.text == "fov") _controls.setFov(number(5, 120));
-            else if (s.text == "traversal") _cast.mode = parseMode(s.value);
-            else if (s.text == "boxes") _cast.boxes = parseBoxes(s.value);
-            else scriptError(s, "set: unknown setting '" + s.text + "'");
+            if (s.text == "exaggeration")
+                setExaggeration(number(0.1, 100));
+            else if (s.text == "sun-azimuth")
+                _shade.sunAzimuth = number(0, 360);
+            else if (s.text == "sun-altitude")
+                _shade.sunAltitude = number(0, 90);
+            else if (s.text == "shadows")
+                _shade.shadows = flag();
+            else if (s.text == "imagery")
+                _shade.imagery = flag();
+            else if (s.text == "hud")
+                _showHud = flag();
+            else if (s.text == "fov")
+                _controls.setFov(number(5, 120));
+            else if (s.text == "traversal")
+                _cast.mode = parseMode(s.value);
+            else if (s.text == "boxes")
+                _cast.boxes = parseBoxes(s.value);
+            else
+                scriptError(s, "set: unknown setting '" + s.text + "'");
         } catch (const UserError& e) {
             if (e.message.rfind(_setup.script, 0) == 0) throw;
             scriptError(s, e.message);
@@ -1466,8 +1501,7 @@ void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSp
     const auto [width, height] = setup.view.imageSize();
     const io::Dataset dataset = setup.dataset.open();
     const CameraSpec spec = fileSpec ? *fileSpec : setup.view.spec();
-    const GeodeticPose home =
-        resolvePose(dataset, spec, setup.view.exaggeration, width, height);
+    const GeodeticPose home = resolvePose(dataset, spec, setup.view.exaggeration, width, height);
     ViewerSetup s = setup;
     s.view.fovDeg = spec.fovDeg;
     const io::Imagery imagery = setup.imagery.load(dataset);

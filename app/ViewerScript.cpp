@@ -86,7 +86,8 @@ std::string checkRanges(const std::string& command, const ScriptStep& s) {
         case Kind::Click:
         case Kind::Scroll:
         case Kind::Drag:
-            for (std::size_t k = 0; k < std::min<std::size_t>(n.size(), s.kind == Kind::Drag ? 4 : 2); ++k)
+            for (std::size_t k = 0;
+                 k < std::min<std::size_t>(n.size(), s.kind == Kind::Drag ? 4 : 2); ++k)
                 if (std::abs(n[k]) > kMaxPosition) return bad("position out of range");
             if (s.kind == Kind::Drag && n.size() == 5 &&
                 (n[4] < 1 || n[4] > kMaxSteps || n[4] != std::floor(n[4])))
@@ -115,13 +116,20 @@ int glfwKeyFromName(const std::string& name) {
         if (c == '/' || c == '?') return GLFW_KEY_SLASH;
     }
     static const std::map<std::string, int> named{
-        {"home", GLFW_KEY_HOME},         {"end", GLFW_KEY_END},
-        {"escape", GLFW_KEY_ESCAPE},     {"enter", GLFW_KEY_ENTER},
-        {"backspace", GLFW_KEY_BACKSPACE}, {"delete", GLFW_KEY_DELETE},
-        {"tab", GLFW_KEY_TAB},           {"left", GLFW_KEY_LEFT},
-        {"right", GLFW_KEY_RIGHT},       {"up", GLFW_KEY_UP},
-        {"down", GLFW_KEY_DOWN},         {"pageup", GLFW_KEY_PAGE_UP},
-        {"pagedown", GLFW_KEY_PAGE_DOWN}, {"slash", GLFW_KEY_SLASH},
+        {"home", GLFW_KEY_HOME},
+        {"end", GLFW_KEY_END},
+        {"escape", GLFW_KEY_ESCAPE},
+        {"enter", GLFW_KEY_ENTER},
+        {"backspace", GLFW_KEY_BACKSPACE},
+        {"delete", GLFW_KEY_DELETE},
+        {"tab", GLFW_KEY_TAB},
+        {"left", GLFW_KEY_LEFT},
+        {"right", GLFW_KEY_RIGHT},
+        {"up", GLFW_KEY_UP},
+        {"down", GLFW_KEY_DOWN},
+        {"pageup", GLFW_KEY_PAGE_UP},
+        {"pagedown", GLFW_KEY_PAGE_DOWN},
+        {"slash", GLFW_KEY_SLASH},
         {"space", GLFW_KEY_SPACE},
     };
     std::string lower;
@@ -179,7 +187,8 @@ Result<std::vector<ScriptStep>> parseViewerScript(const std::string& text,
         }
         std::size_t k = 0;
         if (g.word == Grammar::Word::Button) {
-            if (k >= args.size() || (args[k] != "left" && args[k] != "right" && args[k] != "middle"))
+            if (k >= args.size() ||
+                (args[k] != "left" && args[k] != "right" && args[k] != "middle"))
                 return Result<Steps>::failure(where + command +
                                               ": expected left, right or middle, got '" +
                                               (k < args.size() ? args[k] : "") + "'");
@@ -190,8 +199,7 @@ Result<std::vector<ScriptStep>> parseViewerScript(const std::string& text,
                                               (k < args.size() ? args[k] : "") + "'");
             step.text = args[k++];
         } else if (g.word == Grammar::Word::SettingFirst) {
-            if (args.size() != 2)
-                return Result<Steps>::failure(where + "set: expected NAME VALUE");
+            if (args.size() != 2) return Result<Steps>::failure(where + "set: expected NAME VALUE");
             step.text = args[0];
             step.value = args[1];
             steps.push_back(step);
@@ -230,8 +238,9 @@ Result<std::vector<ScriptStep>> readViewerScript(const std::string& path) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec))
         return Result<std::vector<ScriptStep>>::failure(
-            path + (std::filesystem::exists(path, ec) ? ": not a regular file (a script is a text file)"
-                                                     : ": no such file"));
+            path + (std::filesystem::exists(path, ec)
+                        ? ": not a regular file (a script is a text file)"
+                        : ": no such file"));
     std::ifstream f(path, std::ios::binary);
     if (!f) return Result<std::vector<ScriptStep>>::failure(path + ": cannot open the script");
     std::ostringstream text;

@@ -60,18 +60,17 @@ struct ScriptStep {
         Quit,
     };
     Kind kind = Kind::Quit;
-    int line = 0;               ///< 1-based line in the script file
+    int line = 0;                 ///< 1-based line in the script file
     std::vector<double> numbers;  ///< positions, counts, seconds, in the order written
-    std::string text;           ///< button, key, file, fly-to text or setting name
-    std::string value;          ///< setting value
+    std::string text;             ///< button, key, file, fly-to text or setting name
+    std::string value;            ///< setting value
     bool shift = false;
     bool ctrl = false;
 };
 
 /// Parses a script's text; `name` (the file) prefixes every error:
 /// "view.script:7: drag: expected left, right or middle, got 'up'". Never throws.
-Result<std::vector<ScriptStep>> parseViewerScript(const std::string& text,
-                                                  const std::string& name);
+Result<std::vector<ScriptStep>> parseViewerScript(const std::string& text, const std::string& name);
 
 /// Reads and parses a script file (errors name the file).
 Result<std::vector<ScriptStep>> readViewerScript(const std::string& path);

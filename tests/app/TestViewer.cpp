@@ -48,10 +48,13 @@ CommandResult runViewer(const TempDir& dir, const std::string& dem, const std::s
     const std::string cmd =
         "Xvfb -displayfd 3 -screen 0 1600x1200x24 -nolisten tcp 3>" + quote(display) +
         " >/dev/null 2>&1 & x=$!; "
-        "for i in $(seq 100); do [ -s " + quote(display) + " ] && break; sleep 0.1; done; "
-        "DISPLAY=:$(cat " + quote(display) + ") timeout 300 '" + terracastBinary() + "' view " +
-        quote(dem) + " --cache-dir " + quote(dir.file("cache")) + " --script " + quote(path) +
-        " " + extra + " 2>&1; rc=$?; kill $x; wait $x 2>/dev/null; exit $rc";
+        "for i in $(seq 100); do [ -s " +
+        quote(display) +
+        " ] && break; sleep 0.1; done; "
+        "DISPLAY=:$(cat " +
+        quote(display) + ") timeout 300 '" + terracastBinary() + "' view " + quote(dem) +
+        " --cache-dir " + quote(dir.file("cache")) + " --script " + quote(path) + " " + extra +
+        " 2>&1; rc=$?; kill $x; wait $x 2>/dev/null; exit $rc";
     const std::string runner = dir.file("run.sh");
     std::ofstream(runner) << cmd << "\n";
     CommandResult r;
@@ -71,11 +74,10 @@ Json readJson(const std::string& path) {
 }
 
 /// `terracast pick` of one pixel with a camera file: its JSON object.
-Json pick(const std::string& dem, const TempDir& dir, const std::string& cameraFile, int x,
-          int y) {
-    const auto r = runTerracast("pick " + quote(dem) + " --cache-dir " +
-                                quote(dir.file("cache")) + " --camera-file " + quote(cameraFile) +
-                                " --pixel " + std::to_string(x) + "," + std::to_string(y));
+Json pick(const std::string& dem, const TempDir& dir, const std::string& cameraFile, int x, int y) {
+    const auto r = runTerracast("pick " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                                " --camera-file " + quote(cameraFile) + " --pixel " +
+                                std::to_string(x) + "," + std::to_string(y));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
     const Json j = Json::parse(r.output.substr(r.output.find('[')));
@@ -101,9 +103,10 @@ io::Dataset openDataset(const std::string& dem, const TempDir& dir) {
 
 }  // namespace
 
-TEST_CASE("viewer: clicks measure what pick, the DEM and GeographicLib say, orbit and zoom keep "
-          "their point",
-          "[cli][viewer]") {
+TEST_CASE(
+    "viewer: clicks measure what pick, the DEM and GeographicLib say, orbit and zoom keep "
+    "their point",
+    "[cli][viewer]") {
     if (!haveXvfb()) return;
     TempDir dir;
     const std::string dem = samplePath();
@@ -182,10 +185,9 @@ TEST_CASE("viewer: clicks measure what pick, the DEM and GeographicLib say, orbi
 
     SECTION("orbit turns the heading and keeps the pivot under the press point") {
         const Json c0 = readJson(f("cam0.json")), c1 = readJson(f("cam1.json"));
-        const double turn = std::fmod(c1["heading"].get<double>() - c0["heading"].get<double>() +
-                                          540.0,
-                                      360.0) -
-                            180.0;
+        const double turn =
+            std::fmod(c1["heading"].get<double>() - c0["heading"].get<double>() + 540.0, 360.0) -
+            180.0;
         // The orbit turns about the map's vertical; true north turns a little with
         // the camera's move (UTM grid convergence, ~0.01 degree per km here).
         CHECK(turn == Approx(-18.0).margin(0.2));
@@ -230,7 +232,7 @@ TEST_CASE("viewer: a dive and zoom into the ground leave the camera above it", "
     std::ostringstream script;
     script << "size 640 360\n";
     for (int k = 0; k < 15; ++k) script << "key Down\n";  // straight down (the limit)
-    script << "hold W 5\n";                                // falls towards the ground
+    script << "hold W 5\n";                               // falls towards the ground
     for (int k = 0; k < 15; ++k) script << "key Up\n";    // 45 degrees down again
     script << "hold W 5\nhold Q 3\nscroll 320 180 60\nhold D 1\nhold Q 2\n"
            << "save-camera " << dir.file("dive.json") << "\n"
@@ -288,7 +290,7 @@ TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear err
         const std::string path = dir.file("bad.script");
         std::ofstream(path) << "size 640 360\n# fine\ndrag up 1 2 3 4\n";
         const auto r = runTerracast("view " + quote(dem) + " --cache-dir " +
-                                    quote(dir.file("cache")) + " --script " + quote(path),
+                                        quote(dir.file("cache")) + " --script " + quote(path),
                                     "DISPLAY=");
         INFO(r.output);
         CHECK(r.exitCode == 1);
@@ -296,15 +298,15 @@ TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear err
               std::string::npos);
     }
     SECTION("a missing script") {
-        const auto r = runTerracast("view " + quote(dem) + " --script " +
-                                    quote(dir.file("none.script")));
+        const auto r =
+            runTerracast("view " + quote(dem) + " --script " + quote(dir.file("none.script")));
         CHECK(r.exitCode == 1);
         CHECK(r.output.find("none.script: no such file") != std::string::npos);
     }
     SECTION("no display: says how to run headless") {
-        const auto r = runTerracast("view " + quote(dem) + " --cache-dir " +
-                                    quote(dir.file("cache")),
-                                    "DISPLAY= WAYLAND_DISPLAY=");
+        const auto r =
+            runTerracast("view " + quote(dem) + " --cache-dir " + quote(dir.file("cache")),
+                         "DISPLAY= WAYLAND_DISPLAY=");
         INFO(r.output);
         CHECK(r.exitCode == 1);
         CHECK(r.output.find("xvfb-run") != std::string::npos);
@@ -312,9 +314,9 @@ TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear err
     }
     SECTION("a fly-to off the dataset, an export into a missing directory") {
         if (!haveXvfb()) return;
-        for (const std::string& bad : {std::string("fly-to 10 10\n"),
-                                       std::string("fly-to not a place\n"),
-                                       "export " + dir.file("no/such/dir/x.png") + "\n"}) {
+        for (const std::string& bad :
+             {std::string("fly-to 10 10\n"), std::string("fly-to not a place\n"),
+              "export " + dir.file("no/such/dir/x.png") + "\n"}) {
             const auto r = runViewer(dir, dem, "size 320 180\n" + bad);
             INFO(r.output);
             CHECK(r.exitCode == 1);

@@ -84,10 +84,9 @@ TEST_CASE("ViewerScript: bad lines are one error naming the file, the line and t
     for (const auto& [text, want] : cases) {
         INFO(text);
         const std::string script = std::string("wait 0\n") + text;
-        const auto r = parseViewerScript(std::string(text) == "click 1 2"
-                                             ? std::string("wait 0\nclick 1 2\0", 17)
-                                             : script,
-                                         "s");
+        const auto r = parseViewerScript(
+            std::string(text) == "click 1 2" ? std::string("wait 0\nclick 1 2\0", 17) : script,
+            "s");
         REQUIRE(!r);
         CHECK(r.error().rfind("s:2: ", 0) == 0);
         CHECK(r.error().find(want) != std::string::npos);

@@ -64,8 +64,7 @@ TEST_CASE("CameraControls: orbit keeps the pivot at its image point and turns th
     }
 }
 
-TEST_CASE("CameraControls: pitch stays within limits however far the orbit goes",
-          "[controls]") {
+TEST_CASE("CameraControls: pitch stays within limits however far the orbit goes", "[controls]") {
     auto owned = makeRandomTerrain(128, 128, 6, 0.0, 2, 120.0);
     const Terrain terrain = owned.terrain();
     const PlainGeoReference geo;
@@ -76,9 +75,8 @@ TEST_CASE("CameraControls: pitch stays within limits however far the orbit goes"
     CHECK(controls.pose().pitchDeg == Approx(-CameraControls::kMaxPitchDeg).margin(1e-6));
     for (int k = 0; k < 40; ++k) controls.orbit(exaggeratedWorld(terrain, *pivot), 7.0, 30.0);
     CHECK(controls.pose().pitchDeg <= CameraControls::kMaxPitchDeg + 1e-9);
-    CHECK(controls.pose().heightMeters >=
-          surfaceUnderCamera(terrain, geo, controls.pose()) + CameraControls::kClearanceMeters -
-              1e-6);
+    CHECK(controls.pose().heightMeters >= surfaceUnderCamera(terrain, geo, controls.pose()) +
+                                              CameraControls::kClearanceMeters - 1e-6);
 }
 
 TEST_CASE("CameraControls: zoom moves towards the target, which keeps its image point",
