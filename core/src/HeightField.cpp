@@ -25,12 +25,11 @@ std::optional<double> surfaceHeight(const HeightField& hf, double gx, double gy)
     for (const int i : is)
         for (const int j : js) {
             if (i < 0 || j < 0) continue;
-            const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-            const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
-            if (std::isnan(h00) || std::isnan(h10) || std::isnan(h01) || std::isnan(h11)) continue;
+            if (std::isnan(hf.at(i, j)) || std::isnan(hf.at(i + 1, j)) ||
+                std::isnan(hf.at(i, j + 1)) || std::isnan(hf.at(i + 1, j + 1)))
+                continue;
             const double u = gx - i, v = gy - j;
-            if (u >= v) return h00 + (h10 - h00) * u + (h11 - h10) * v;
-            return h00 + (h11 - h01) * u + (h01 - h00) * v;
+            return trianglePlane(hf, i, j, u >= v ? 0 : 1).heightAt(u, v);
         }
     return std::nullopt;
 }

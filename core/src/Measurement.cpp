@@ -26,20 +26,6 @@ double normalizedDeg(double deg) {
     return a >= 360.0 ? a - 360.0 : a;
 }
 
-/// One triangle of DESIGN.md's surface: cell (i, j) split along the diagonal from
-/// sample (i, j) to (i + 1, j + 1); triangle 0 holds u >= v, triangle 1 u < v (u, v
-/// = position in the cell). Height h00 + a·u + b·v, DEM unit, not exaggerated.
-struct TrianglePlane {
-    double h00, a, b;
-};
-
-TrianglePlane trianglePlane(const HeightField& hf, int i, int j, int triangle) {
-    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
-    if (triangle == 0) return {h00, h10 - h00, h11 - h10};
-    return {h00, h11 - h01, h01 - h00};
-}
-
 /// Geodesic distance on WGS84, metres (NaN for positions outside the globe).
 double geodesicMeters(double lat1, double lon1, double lat2, double lon2) {
     double s12 = kNaN;

@@ -38,6 +38,18 @@ PyramidLayout PyramidLayout::make(int width, int height, int tileLog2) {
     return layout;
 }
 
+MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1) {
+    MinMax box = kEmpty;
+    for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
+            const float h = heights.at(i, j);
+            if (std::isnan(h)) continue;
+            box.min = std::min(box.min, h);
+            box.max = std::max(box.max, h);
+        }
+    return box;
+}
+
 std::vector<MinMax> buildPyramidNodes(const HeightField& heights, const PyramidLayout& layout) {
     std::vector<MinMax> nodes(layout.nodeCount, kEmpty);
     const int tile = 1 << layout.tileLog2;
@@ -51,16 +63,8 @@ std::vector<MinMax> buildPyramidNodes(const HeightField& heights, const PyramidL
         for (int x = 0; x < level0.nodesX; ++x) {
             const int i0 = x * tile;
             const int i1 = std::min(i0 + tile, heights.width() - 1);
-            MinMax box = kEmpty;
-            for (int j = j0; j <= j1; ++j)
-                for (int i = i0; i <= i1; ++i) {
-                    const float h = heights.at(i, j);
-                    if (std::isnan(h)) continue;
-                    box.min = std::min(box.min, h);
-                    box.max = std::max(box.max, h);
-                }
             nodes[level0.offset + std::size_t(y) * std::size_t(level0.nodesX) + std::size_t(x)] =
-                box;
+                sampleRange(heights, i0, j0, i1, j1);
         }
     });
 

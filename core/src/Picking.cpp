@@ -21,12 +21,10 @@ std::optional<SurfacePoint> surfacePoint(const Terrain& terrain, const GeoRefere
     // The ray in grid space (distances stay world metres, see GridFrame).
     const glm::dvec3 o = frame.gridFromWorld(camera.position);
     const glm::dvec3 d = frame.gridDirFromWorld(dir);
-    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
     // The hit triangle is the plane z = h00 + a·u + b·v over local cell coordinates
     // (u, v) = (x − i, y − j), as in intersectCell.
-    const double a = hit.triangle == 0 ? h10 - h00 : h11 - h01;
-    const double b = hit.triangle == 0 ? h11 - h10 : h01 - h00;
+    const TrianglePlane plane = trianglePlane(hf, i, j, hit.triangle);
+    const double h00 = plane.h00, a = plane.a, b = plane.b;
     const double pu = o.x - double(i), pv = o.y - double(j);
     const double denom = d.z - a * d.x - b * d.y;
     double t = denom != 0.0 ? (h00 + a * pu + b * pv - o.z) / denom : double(hit.t);

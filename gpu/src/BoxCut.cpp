@@ -55,15 +55,7 @@ MinMax boxRange(const Terrain& terrain, int level, int x, int y) {
     const int i0 = x << shift, j0 = y << shift;
     const int i1 = std::min((x + 1) << shift, hf.cellsX());
     const int j1 = std::min((y + 1) << shift, hf.cellsY());
-    MinMax mm{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
-    for (int j = j0; j <= j1; ++j)
-        for (int i = i0; i <= i1; ++i) {
-            const float h = hf.at(i, j);
-            if (std::isnan(h)) continue;
-            mm.min = std::min(mm.min, h);
-            mm.max = std::max(mm.max, h);
-        }
-    return mm;
+    return sampleRange(hf, i0, j0, i1, j1);
 }
 
 NodeInfo describe(const Terrain& terrain, const View& v, int level, int x, int y) {

@@ -57,6 +57,22 @@ class HeightField {
     const float* _samples = nullptr;
 };
 
+/// One triangle of cell (i, j) of DESIGN.md's surface: the cell is split along the
+/// diagonal from sample (i, j) to (i + 1, j + 1); triangle 0 holds u >= v, triangle
+/// 1 u < v, with (u, v) the position in the cell. Its height is h00 + a·u + b·v, in
+/// the DEM unit, not exaggerated.
+struct TrianglePlane {
+    double h00, a, b;
+    double heightAt(double u, double v) const { return h00 + a * u + b * v; }
+};
+/// @attention 0 <= i < cellsX(), 0 <= j < cellsY(), triangle 0 or 1.
+inline TrianglePlane trianglePlane(const HeightField& hf, int i, int j, int triangle) {
+    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
+    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+    if (triangle == 0) return {h00, h10 - h00, h11 - h10};
+    return {h00, h11 - h01, h01 - h00};
+}
+
 /// Height of the terrain surface (DESIGN.md: two triangles per cell along the diagonal
 /// from sample (i, j) to (i + 1, j + 1)) at grid position `grid` (sample (i, j) at
 /// (i, j)), in the DEM unit, not exaggerated. nullopt outside the grid (beyond a

@@ -69,6 +69,11 @@ class MinMaxPyramid {
     const MinMax* _nodes = nullptr;
 };
 
+/// The height range of samples [i0, i1] × [j0, j1] (inclusive), nodata skipped;
+/// empty when none is valid. Level 0 boxes are this over their cells' samples.
+/// @attention 0 <= i0, i1 < width, 0 <= j0, j1 < height.
+MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1);
+
 /// Builds every level of the pyramid in one pass over the samples (level 0 from the
 /// samples in parallel, the coarser levels from it). Returns the flat node array in
 /// PyramidLayout order.
