@@ -1,7 +1,5 @@
 #include "CameraFile.h"
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <terracast/io/ImageCamera.h>
+#include <terracast/io/TextFile.h>
 
 namespace terracast::app {
 
@@ -61,23 +60,8 @@ std::string cameraJson(const CameraRecord& r, int indent, bool withWkt) {
 }
 
 void writeCameraFile(const std::string& path, const CameraRecord& record) {
-    const fs::path tmp = path + ".tmp." + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << cameraJson(record) << "\n";
-        out.close();
-        if (!out) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            throw UserError{path + ": cannot write the camera file"};
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw UserError{path + ": cannot write the camera file: " + ec.message()};
-    }
+    if (auto ok = io::writeTextFile(path, cameraJson(record) + "\n", "the camera file"); !ok)
+        throw UserError{ok.error()};
 }
 
 namespace {

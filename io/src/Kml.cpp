@@ -1,10 +1,9 @@
 #include <terracast/io/Kml.h>
 
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+
+#include <terracast/io/TextFile.h>
 
 namespace terracast::io {
 
@@ -85,25 +84,7 @@ std::string photoOverlayKml(const PhotoOverlay& o) {
 }
 
 Status writePhotoOverlayKml(const fs::path& path, const PhotoOverlay& overlay) {
-    fs::path tmp = path;
-    tmp += ".tmp." + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << photoOverlayKml(overlay);
-        out.close();
-        if (!out) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            return Status::failure(path.string() + ": cannot write the KML file");
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return Status::failure(path.string() + ": cannot write the KML file: " + ec.message());
-    }
-    return success();
+    return writeTextFile(path, photoOverlayKml(overlay), "the KML file");
 }
 
 }  // namespace terracast::io
