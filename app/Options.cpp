@@ -363,20 +363,41 @@ ShadingOptions ShadingFlags::base(const io::DatasetInfo& info) const {
     return shading;
 }
 
-ShadingOptions viewShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
-                           const io::Imagery& imagery, const io::Dataset& dataset,
-                           const Camera& camera, double exaggeration,
-                           std::optional<double> hazeKm) {
+void HazeOption::add(CLI::App& cmd) {
+    cmd.add_option("--haze", km,
+                   "aerial perspective distance in km (0: off; default: max(250, 4 x the "
+                   "dataset's radius))");
+}
+
+void HazeOption::validate() const {
+    if (km && !(*km >= 0.0 && *km < 1e9))
+        throw UserError{"--haze must be a distance in km, 0 (off) or more"};
+}
+
+ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
+                                  const io::Imagery& imagery, const io::Dataset& dataset,
+                                  const HazeOption& haze) {
     ShadingOptions shading = flags.base(dataset.info());
     shading.hazeMeters =
-        hazeKm ? *hazeKm * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
+        haze.km ? *haze.km * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
+    imageryOptions.apply(imagery, shading);
+    return shading;
+}
+
+void orientShading(ShadingOptions& shading, const io::Dataset& dataset, const Camera& camera,
+                   double exaggeration) {
     const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, exaggeration);
     const LocalAxes axes =
         localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
     shading.north = axes.north;
     shading.east = axes.east;
-    imageryOptions.apply(imagery, shading);
-    return shading;
+}
+
+std::string poseString(const GeodeticPose& p) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%.8f,%.8f,%.3f,%.4f,%.4f,%.4f", p.latDeg, p.lonDeg,
+                  p.heightMeters, p.headingDeg, p.pitchDeg, p.rollDeg);
+    return buf;
 }
 
 }  // namespace terracast::app

@@ -122,13 +122,28 @@ struct ShadingFlags {
     ShadingOptions base(const io::DatasetInfo& info) const;
 };
 
-/// The shading of a perspective view of `dataset` from `camera`: `flags`' tint or
-/// ramp, sun and shadows; aerial perspective over `hazeKm` (default max(250 km,
-/// 4 × the dataset's radius); 0: none); true north and east at the camera; the
-/// imagery layers. Throws UserError for a bad ramp file.
-ShadingOptions viewShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
-                           const io::Imagery& imagery, const io::Dataset& dataset,
-                           const Camera& camera, double exaggeration,
-                           std::optional<double> hazeKm);
+/// --haze, shared by the perspective views (render and the viewer).
+struct HazeOption {
+    std::optional<double> km;  ///< default: max(250 km, 4 × the dataset's radius); 0: none
+
+    void add(CLI::App& cmd);
+    /// Throws UserError for a negative or absurd distance.
+    void validate() const;
+};
+
+/// The shading of a perspective view of `dataset` that does not depend on where the
+/// camera is: `flags`' tint or ramp (the ramp file is read here), sun and shadows;
+/// aerial perspective over `haze`; the imagery layers. Throws UserError for a bad
+/// ramp file. Compute it once per view settings, then orientShading per camera.
+ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
+                                  const io::Imagery& imagery, const io::Dataset& dataset,
+                                  const HazeOption& haze);
+
+/// Sets true north and east (for the sun) at `camera`'s position.
+void orientShading(ShadingOptions& shading, const io::Dataset& dataset, const Camera& camera,
+                   double exaggeration);
+
+/// A pose as the --camera value: "LAT,LON,HEIGHT,HEADING,PITCH,ROLL".
+std::string poseString(const GeodeticPose& pose);
 
 }  // namespace terracast::app

@@ -34,19 +34,12 @@ struct RenderOptions {
     std::string boxes = "auto";
     std::string path;
     ShadingFlags shading;
-    std::optional<double> hazeKm;  ///< default: max(250 km, 4 × the dataset's radius)
+    HazeOption haze;
     bool stats = false;
     bool georef = false;  ///< also <output>.georef.tif and <output>.camera.json
     std::string kml;      ///< a KML PhotoOverlay of the view
     CameraFileOption cameraFile;
 };
-
-std::string poseString(const GeodeticPose& p) {
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "%.8f,%.8f,%.3f,%.4f,%.4f,%.4f", p.latDeg, p.lonDeg,
-                  p.heightMeters, p.headingDeg, p.pitchDeg, p.rollDeg);
-    return buf;
-}
 
 /// "frame_%04d.png" with index k; the pattern must hold exactly one integer field.
 std::string framePath(const std::string& pattern, std::size_t k) {
@@ -122,8 +115,7 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const Mode mode = parseMode(o.traversal);
     const BoxChoice boxes = parseBoxes(o.boxes);
     o.shading.validate();
-    if (o.hazeKm && !(*o.hazeKm >= 0.0 && *o.hazeKm < 1e9))
-        throw UserError{"--haze must be a distance in km, 0 (off) or more"};
+    o.haze.validate();
     if (!o.path.empty()) checkFramePattern(o.output);
     const std::string firstOutput = o.path.empty() ? o.output : framePath(o.output, 0);
     if (auto ok = io::checkImagePath(firstOutput); !ok) throw UserError{ok.error()};
@@ -160,6 +152,9 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const io::Imagery imagery = o.imagery.load(dataset);
     if (o.stats) printImageryStats(imagery);
     const Terrain terrain = dataset.terrain(o.view.exaggeration);
+    // The ramp file is read once, not per frame of a path.
+    const ShadingOptions baseShading =
+        perspectiveShading(o.shading, o.imagery, imagery, dataset, o.haze);
     FrameLoop loop(terrain, mode, boxes);
     if (o.stats && !loop.gpuSummary().empty())
         std::fprintf(stderr, "gpu: %s\n", loop.gpuSummary().c_str());
@@ -169,10 +164,9 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     loop.run(cameras, [&](std::size_t k, const Camera& camera, const HitBuffer& hits,
                           const FrameStats& stats) {
         const auto shadeStart = std::chrono::steady_clock::now();
-        const RgbImage image =
-            shadeFrame(terrain, camera, hits,
-                       viewShading(o.shading, o.imagery, imagery, dataset, camera,
-                                   o.view.exaggeration, o.hazeKm));
+        ShadingOptions shading = baseShading;
+        orientShading(shading, dataset, camera, o.view.exaggeration);
+        const RgbImage image = shadeFrame(terrain, camera, hits, shading);
         const GeodeticPose pose =
             viewPose ? *viewPose : poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
         const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
@@ -235,9 +229,7 @@ void addRenderCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--path", o->path, "camera path JSON: render every camera (-o frame_%04d.png)");
     o->shading.add(*cmd);
-    cmd->add_option("--haze", o->hazeKm,
-                    "aerial perspective distance in km (0: off; default: max(250, 4 x the "
-                    "dataset's radius))");
+    o->haze.add(*cmd);
     cmd->add_flag("--stats", o->stats, "print timings and traversal counters");
     cmd->add_flag("--georef", o->georef,
                   "also write OUTPUT.georef.tif (per pixel: longitude, latitude, elevation, "

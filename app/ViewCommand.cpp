@@ -26,9 +26,7 @@ void addViewCommand(CLI::App& app) {
     o->setup.view.add(*cmd);
     o->setup.imagery.add(*cmd);
     o->setup.shading.add(*cmd);
-    cmd->add_option("--haze", o->setup.hazeKm,
-                    "aerial perspective distance in km (0: off; default: max(250, 4 x the "
-                    "dataset's radius))");
+    o->setup.haze.add(*cmd);
     cmd->add_option("--traversal", o->traversal,
                     "start mode: grid | pyramid | raster | raster+pyramid (changeable live)")
         ->capture_default_str();
@@ -45,8 +43,7 @@ void addViewCommand(CLI::App& app) {
         options.setup.boxes = parseBoxes(options.boxes);
         options.setup.vsync = !options.noVsync;
         options.setup.shading.validate();
-        if (options.setup.hazeKm && !(*options.setup.hazeKm >= 0.0 && *options.setup.hazeKm < 1e9))
-            throw UserError{"--haze must be a distance in km, 0 (off) or more"};
+        options.setup.haze.validate();
         runViewer(options.setup, fileSpec);
     });
 }

@@ -34,6 +34,7 @@
 #include <terracast/core/Picking.h>
 #include <terracast/gpu/GlContext.h>
 #include <terracast/io/ImageOutput.h>
+#include <terracast/io/TextFile.h>
 
 #include "CameraFile.h"
 #include "ViewExport.h"
@@ -68,6 +69,7 @@ struct ShadeSettings {
     bool shadows = false;
     bool imagery = true;
     bool colorRamp = true;  ///< the --color-ramp file when one was given, else the tint
+    bool operator==(const ShadeSettings&) const = default;
 };
 
 /// One frame the main thread asks for.
@@ -207,17 +209,25 @@ class RenderWorker {
         }
     }
 
-    ShadingOptions shading(const Job& job, const Camera& camera) const {
-        ShadingFlags flags = _setup.shading;
-        flags.sunAzimuth = job.shade.sunAzimuth;
-        flags.sunAltitude = job.shade.sunAltitude;
-        flags.shadows = job.shade.shadows;
-        if (!job.shade.colorRamp) flags.colorRamp.clear();
-        static const io::Imagery kNoImagery;
-        return viewShading(flags, _setup.imagery, job.shade.imagery ? _imagery : kNoImagery,
-                           _dataset, camera, job.cast.exaggeration, _setup.hazeKm);
+    /// The job's shading: the camera-independent part (which reads the ramp file)
+    /// once per shade settings, oriented at each camera.
+    ShadingOptions shading(const Job& job, const Camera& camera) {
+        if (!_shadeKey || !(*_shadeKey == job.shade)) {
+            ShadingFlags flags = _setup.shading;
+            flags.sunAzimuth = job.shade.sunAzimuth;
+            flags.sunAltitude = job.shade.sunAltitude;
+            flags.shadows = job.shade.shadows;
+            if (!job.shade.colorRamp) flags.colorRamp.clear();
+            static const io::Imagery kNoImagery;
+            _shadeBase =
+                perspectiveShading(flags, _setup.imagery, job.shade.imagery ? _imagery : kNoImagery,
+                                   _dataset, _setup.haze);
+            _shadeKey = job.shade;
+        }
+        ShadingOptions s = _shadeBase;
+        orientShading(s, _dataset, camera, job.cast.exaggeration);
+        return s;
     }
-
     const io::Dataset& _dataset;
     const io::Imagery& _imagery;
     const ViewerSetup& _setup;
@@ -225,6 +235,8 @@ class RenderWorker {
     std::condition_variable _wake;
     std::optional<Job> _pending;
     std::optional<Frame> _done;
+    std::optional<ShadeSettings> _shadeKey;  ///< what _shadeBase was made for (worker only)
+    ShadingOptions _shadeBase;
     int _working = 0;
     bool _stop = false;
     std::string _error;
@@ -301,10 +313,9 @@ RgbImage readWindow(int fbWidth, int fbHeight) {
 }
 
 std::string cameraArgument(const GeodeticPose& p, double fovDeg) {
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "--camera %.8f,%.8f,%.3f,%.4f,%.4f,%.4f --fov %.3f", p.latDeg,
-                  p.lonDeg, p.heightMeters, p.headingDeg, p.pitchDeg, p.rollDeg, fovDeg);
-    return buf;
+    char fov[32];
+    std::snprintf(fov, sizeof fov, "%.3f", fovDeg);
+    return "--camera " + poseString(p) + " --fov " + fov;
 }
 
 const char* compassPoint(double azimuthDeg) {
@@ -322,28 +333,9 @@ std::string formatDistance(double meters) {
     return buf;
 }
 
-/// Writes text to `path` through a temporary name (nothing half-written); throws UserError.
-void writeTextFile(const std::string& path, const std::string& text) {
-    namespace fs = std::filesystem;
-    const fs::path target(path);
-    const fs::path tmp = target.string() + ".tmp";
-    {
-        std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-        if (!f) throw UserError{path + ": cannot write (does the directory exist?)"};
-        f << text;
-        f.flush();
-        if (!f) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            throw UserError{path + ": write failed (disk full?)"};
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, target, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw UserError{path + ": cannot write: " + ec.message()};
-    }
+/// io::writeTextFile, or a UserError.
+void writeText(const std::string& path, const std::string& text, const std::string& what) {
+    if (auto ok = io::writeTextFile(path, text, what); !ok) throw UserError{ok.error()};
 }
 
 /// One primitive action of a script, run from the main loop.
@@ -621,11 +613,16 @@ class Viewer {
             _flying = false;
             return;
         }
-        auto held = [&](int key) { return glfwGetKey(_window, key) == GLFW_PRESS ? 1.0 : 0.0; };
-        const glm::dvec3 axes(held(GLFW_KEY_W) - held(GLFW_KEY_S),
-                              held(GLFW_KEY_D) - held(GLFW_KEY_A),
-                              held(GLFW_KEY_E) - held(GLFW_KEY_Q));
-        fly(axes, dt);
+        fly(flyAxes([&](int key) { return glfwGetKey(_window, key) == GLFW_PRESS; }), dt);
+    }
+    /// The fly axes (forward, right, up) of the keys `held` says are down: W/S, D/A, E/Q.
+    template <typename Held>
+    static glm::dvec3 flyAxes(Held held) {
+        auto axis = [&](int plus, int minus) {
+            return (held(plus) ? 1.0 : 0.0) - (held(minus) ? 1.0 : 0.0);
+        };
+        return {axis(GLFW_KEY_W, GLFW_KEY_S), axis(GLFW_KEY_D, GLFW_KEY_A),
+                axis(GLFW_KEY_E, GLFW_KEY_Q)};
     }
     void fly(glm::dvec3 axes, double dt) {
         _flying = axes != glm::dvec3(0.0);
@@ -826,9 +823,8 @@ class Viewer {
         job.height = job.full ? _fbHeight : std::max(9, int(_fbHeight * scale));
         const bool same = _requested && samePose(_requested->pose, job.pose) &&
                           _requested->fovDeg == job.fovDeg && _requested->cast == job.cast &&
-                          sameShade(_requested->shade, job.shade) &&
-                          _requested->width == job.width && _requested->height == job.height &&
-                          _requested->full == job.full;
+                          _requested->shade == job.shade && _requested->width == job.width &&
+                          _requested->height == job.height && _requested->full == job.full;
         _needsJob = false;
         if (same) return;
         // A moving camera asks at most once per finished frame: no backlog.
@@ -843,10 +839,6 @@ class Viewer {
     static bool samePose(const GeodeticPose& a, const GeodeticPose& b) {
         return a.latDeg == b.latDeg && a.lonDeg == b.lonDeg && a.heightMeters == b.heightMeters &&
                a.headingDeg == b.headingDeg && a.pitchDeg == b.pitchDeg && a.rollDeg == b.rollDeg;
-    }
-    static bool sameShade(const ShadeSettings& a, const ShadeSettings& b) {
-        return a.sunAzimuth == b.sunAzimuth && a.sunAltitude == b.sunAltitude &&
-               a.shadows == b.shadows && a.imagery == b.imagery && a.colorRamp == b.colorRamp;
     }
 
     void takeFrame() {
@@ -1125,7 +1117,7 @@ class Viewer {
 
     void saveProfile(const std::string& path) {
         try {
-            writeTextFile(path, profileCsv(_profile));
+            writeText(path, profileCsv(_profile), "the profile");
             status("wrote " + path);
         } catch (const UserError& e) {
             if (_scripted) throw;
@@ -1296,15 +1288,7 @@ class Viewer {
                 onKey(a.code, a.mods);
                 return true;
             case Action::Kind::FlyTick: {
-                const glm::dvec3 axes(a.code == GLFW_KEY_W   ? 1.0
-                                      : a.code == GLFW_KEY_S ? -1.0
-                                                             : 0.0,
-                                      a.code == GLFW_KEY_D   ? 1.0
-                                      : a.code == GLFW_KEY_A ? -1.0
-                                                             : 0.0,
-                                      a.code == GLFW_KEY_E   ? 1.0
-                                      : a.code == GLFW_KEY_Q ? -1.0
-                                                             : 0.0);
+                const glm::dvec3 axes = flyAxes([&](int key) { return key == a.code; });
                 if (axes == glm::dvec3(0.0))
                     onKey(a.code, 0);
                 else
@@ -1365,10 +1349,10 @@ class Viewer {
                 _snapshotPending = s.text;
                 break;
             case K::SaveMeasurements:
-                writeTextFile(s.text, measurementJson().dump(2) + "\n");
+                writeText(s.text, measurementJson().dump(2) + "\n", "the measurements");
                 break;
             case K::SaveProfile:
-                writeTextFile(s.text, profileCsv(_profile));
+                writeText(s.text, profileCsv(_profile), "the profile");
                 break;
             case K::SaveCamera:
                 saveCamera(s.text);

@@ -17,7 +17,7 @@ struct ViewerSetup {
     ViewOptions view;  ///< the start camera; --size is the window size
     ImageryOptions imagery;
     ShadingFlags shading;
-    std::optional<double> hazeKm;
+    HazeOption haze;
     Mode mode = Mode::RasterPyramid;
     BoxChoice boxes;
     std::string script;  ///< --script FILE: replay input, then exit
