@@ -48,10 +48,12 @@ struct Axis {
     }
     /// The cell holding the ray at distance t, consistent with exitOf.
     int cellAt(float t, float position) const {
-        // Clamped before the conversion: far off the grid a float exceeds int's range
-        // (found by fuzz_dem_loader). Inside the grid nothing changes.
-        const float p = std::floor(position);
-        int c = p < -1.0f ? -1 : (p > float(cells) ? cells : int(p));
+        // floor(position) clamped to [-1, cells] before the conversion: far off the
+        // grid a float exceeds int's range (found by fuzz_dem_loader). On [0, cells)
+        // the truncation is the floor (std::floor is a libm call without SSE4.1).
+        int c = !(position >= 0.0f)          ? -1
+                : position >= float(cells) ? cells
+                                           : int(position);
         if (step == 0) return c;
         if (step > 0) {
             while (c < cells && crossing(c + 1) <= t) ++c;
@@ -164,27 +166,33 @@ Hit intersectCorners(const GridRay& ray, int i, int j, const CellCorners& c);
 /// cell leaves [iLo, iHi) × [jLo, jHi). Updates i, j, t to where it stopped.
 /// Incremental but exact: each crossing is still computed from its grid line
 /// (Axis::exitOf), only for the axis that stepped; the samples shared with the
-/// previous cell and the ray's height at the shared boundary are carried over.
+/// previous cell, their tiled offsets and the ray's height at the shared boundary
+/// are carried over.
 Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t, int iLo, int iHi,
               int jLo, int jHi, TraversalStats& stats) {
     if (!(i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit)) return {};
+    // A walk only moves in its step direction, so it leaves the range at one end.
+    const int iStop = s.ax.step > 0 ? iHi : iLo - 1, jStop = s.ay.step > 0 ? jHi : jLo - 1;
+    const float* samples = hf.data();
+    std::size_t col0 = hf.columnOffset(i), col1 = hf.columnOffset(i + 1);
+    std::size_t row0 = hf.rowOffset(j), row1 = hf.rowOffset(j + 1);
     float nx = s.ax.exitOf(i), ny = s.ay.exitOf(j);
     float za = s.zAt(t);
-    CellCorners c = cornersOf(hf, i, j);
+    CellCorners c{samples[col0 + row0], samples[col1 + row0], samples[col0 + row1],
+                  samples[col1 + row1]};
     std::uint64_t visited = 0, tested = 0;
     Hit hit;
     for (;;) {
         const float tNext = std::min(nx, ny);
         ++visited;
         const float zb = s.zAt(std::min(tNext, s.tExit));
-        if (!c.hole()) {
-            const float lo = std::min(std::min(c.h00, c.h10), std::min(c.h01, c.h11));
-            const float hi = std::max(std::max(c.h00, c.h10), std::max(c.h01, c.h11));
-            if (std::min(za, zb) <= hi + s.epsZ && std::max(za, zb) >= lo - s.epsZ) {
-                ++tested;
-                hit = intersectCorners(s.ray, i, j, c);
-                if (hit.valid()) break;
-            }
+        // A hole's NaN corners make lo/hi arbitrary; intersectCorners refuses holes.
+        const float lo = std::min(std::min(c.h00, c.h10), std::min(c.h01, c.h11));
+        const float hi = std::max(std::max(c.h00, c.h10), std::max(c.h01, c.h11));
+        if (std::min(za, zb) <= hi + s.epsZ && std::max(za, zb) >= lo - s.epsZ && !c.hole()) {
+            ++tested;
+            hit = intersectCorners(s.ray, i, j, c);
+            if (hit.valid()) break;
         }
         if (!(tNext < kInf)) {  // a vertical ray never leaves its cell
             t = kInf;
@@ -194,24 +202,41 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t
         if (stepX) i += s.ax.step;
         if (stepY) j += s.ay.step;
         t = tNext;
-        if (!(i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit)) break;
+        if ((stepX && i == iStop) || (stepY && j == jStop) || !(t <= s.tExit)) break;
         za = zb;  // zAt(t): t = tNext <= tExit here
+        if (stepX) {
+            nx = s.ax.exitOf(i);
+            if (s.ax.step > 0) {
+                col0 = col1;
+                col1 = hf.columnOffset(i + 1);
+            } else {
+                col1 = col0;
+                col0 = hf.columnOffset(i);
+            }
+        }
+        if (stepY) {
+            ny = s.ay.exitOf(j);
+            if (s.ay.step > 0) {
+                row0 = row1;
+                row1 = hf.rowOffset(j + 1);
+            } else {
+                row1 = row0;
+                row0 = hf.rowOffset(j);
+            }
+        }
         if (stepX && stepY) {
-            nx = s.ax.exitOf(i);
-            ny = s.ay.exitOf(j);
-            c = cornersOf(hf, i, j);
+            c = {samples[col0 + row0], samples[col1 + row0], samples[col0 + row1],
+                 samples[col1 + row1]};
         } else if (stepX) {
-            nx = s.ax.exitOf(i);
             if (s.ax.step > 0)
-                c = {c.h10, hf.at(i + 1, j), c.h11, hf.at(i + 1, j + 1)};
+                c = {c.h10, samples[col1 + row0], c.h11, samples[col1 + row1]};
             else
-                c = {hf.at(i, j), c.h00, hf.at(i, j + 1), c.h01};
+                c = {samples[col0 + row0], c.h00, samples[col0 + row1], c.h01};
         } else {
-            ny = s.ay.exitOf(j);
             if (s.ay.step > 0)
-                c = {c.h01, c.h11, hf.at(i, j + 1), hf.at(i + 1, j + 1)};
+                c = {c.h01, c.h11, samples[col0 + row1], samples[col1 + row1]};
             else
-                c = {hf.at(i, j), hf.at(i + 1, j), c.h00, c.h10};
+                c = {samples[col0 + row0], samples[col1 + row0], c.h00, c.h10};
         }
     }
     stats.cellsVisited += visited;

@@ -34,7 +34,17 @@ class HeightField {
     int cellsY() const { return _height - 1; }
 
     /// Sample (i, j); NaN for nodata. @attention 0 <= i < width, 0 <= j < height.
-    float at(int i, int j) const { return _samples[tiledIndex(i, j, _tilesX)]; }
+    float at(int i, int j) const { return _samples[columnOffset(i) + rowOffset(j)]; }
+    /// The tiled index splits into a part of the column and a part of the row:
+    /// at(i, j) = data()[columnOffset(i) + rowOffset(j)]. A walk that steps along
+    /// one axis recomputes only that axis's part.
+    std::size_t columnOffset(int i) const {
+        return (std::size_t(i >> kTileLog2) << (2 * kTileLog2)) + std::size_t(i & kTileMask);
+    }
+    std::size_t rowOffset(int j) const {
+        return ((std::size_t(j >> kTileLog2) * std::size_t(_tilesX)) << (2 * kTileLog2)) +
+               (std::size_t(j & kTileMask) << kTileLog2);
+    }
     const float* data() const { return _samples; }
 
     static int tilesAcross(int samples) { return (samples + kTileMask) >> kTileLog2; }
