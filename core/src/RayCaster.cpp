@@ -168,16 +168,24 @@ Hit intersectCorners(const GridRay& ray, int i, int j, const CellCorners& c);
 /// (Axis::exitOf), only for the axis that stepped; the samples shared with the
 /// previous cell, their tiled offsets and the ray's height at the shared boundary
 /// are carried over.
-Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t, int iLo, int iHi,
-              int jLo, int jHi, TraversalStats& stats) {
+Hit walkCells(const HeightField& hf, const RayState& s, int& iInOut, int& jInOut, float& tInOut,
+              int iLo, int iHi, int jLo, int jHi, TraversalStats& stats) {
+    // Locals, not the references: stores through them could alias the ray state and
+    // would keep every field in memory.
+    int i = iInOut, j = jInOut;
+    float t = tInOut;
     if (!(i >= iLo && i < iHi && j >= jLo && j < jHi && t <= s.tExit)) return {};
+    const Axis ax = s.ax, ay = s.ay;
+    const float oz = s.ray.origin.z, dz = s.ray.dir.z, epsZ = s.epsZ, tExit = s.tExit;
     // A walk only moves in its step direction, so it leaves the range at one end.
-    const int iStop = s.ax.step > 0 ? iHi : iLo - 1, jStop = s.ay.step > 0 ? jHi : jLo - 1;
+    const int iStop = ax.step > 0 ? iHi : iLo - 1, jStop = ay.step > 0 ? jHi : jLo - 1;
+    // The line each axis leaves its cell by, relative to the cell (exitOf).
+    const int exitX = ax.step > 0 ? 1 : 0, exitY = ay.step > 0 ? 1 : 0;
     const float* samples = hf.data();
     std::size_t col0 = hf.columnOffset(i), col1 = hf.columnOffset(i + 1);
     std::size_t row0 = hf.rowOffset(j), row1 = hf.rowOffset(j + 1);
-    float nx = s.ax.exitOf(i), ny = s.ay.exitOf(j);
-    float za = s.zAt(t);
+    float nx = ax.exitOf(i), ny = ay.exitOf(j);
+    float za = oz + t * dz;
     CellCorners c{samples[col0 + row0], samples[col1 + row0], samples[col0 + row1],
                   samples[col1 + row1]};
     std::uint64_t visited = 0, tested = 0;
@@ -185,11 +193,11 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t
     for (;;) {
         const float tNext = std::min(nx, ny);
         ++visited;
-        const float zb = s.zAt(std::min(tNext, s.tExit));
+        const float zb = oz + std::min(tNext, tExit) * dz;  // RayState::zAt
         // A hole's NaN corners make lo/hi arbitrary; intersectCorners refuses holes.
         const float lo = std::min(std::min(c.h00, c.h10), std::min(c.h01, c.h11));
         const float hi = std::max(std::max(c.h00, c.h10), std::max(c.h01, c.h11));
-        if (std::min(za, zb) <= hi + s.epsZ && std::max(za, zb) >= lo - s.epsZ && !c.hole()) {
+        if (std::min(za, zb) <= hi + epsZ && std::max(za, zb) >= lo - epsZ && !c.hole()) {
             ++tested;
             hit = intersectCorners(s.ray, i, j, c);
             if (hit.valid()) break;
@@ -198,15 +206,16 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t
             t = kInf;
             break;
         }
+        // A stepping axis has a non-zero step: its exit crossing was finite.
         const bool stepX = nx == tNext, stepY = ny == tNext;
-        if (stepX) i += s.ax.step;
-        if (stepY) j += s.ay.step;
+        if (stepX) i += ax.step;
+        if (stepY) j += ay.step;
         t = tNext;
-        if ((stepX && i == iStop) || (stepY && j == jStop) || !(t <= s.tExit)) break;
+        if ((stepX && i == iStop) || (stepY && j == jStop) || !(t <= tExit)) break;
         za = zb;  // zAt(t): t = tNext <= tExit here
         if (stepX) {
-            nx = s.ax.exitOf(i);
-            if (s.ax.step > 0) {
+            nx = ax.crossing(i + exitX);
+            if (ax.step > 0) {
                 col0 = col1;
                 col1 = hf.columnOffset(i + 1);
             } else {
@@ -215,8 +224,8 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t
             }
         }
         if (stepY) {
-            ny = s.ay.exitOf(j);
-            if (s.ay.step > 0) {
+            ny = ay.crossing(j + exitY);
+            if (ay.step > 0) {
                 row0 = row1;
                 row1 = hf.rowOffset(j + 1);
             } else {
@@ -228,17 +237,20 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& i, int& j, float& t
             c = {samples[col0 + row0], samples[col1 + row0], samples[col0 + row1],
                  samples[col1 + row1]};
         } else if (stepX) {
-            if (s.ax.step > 0)
+            if (ax.step > 0)
                 c = {c.h10, samples[col1 + row0], c.h11, samples[col1 + row1]};
             else
                 c = {samples[col0 + row0], c.h00, samples[col0 + row1], c.h01};
         } else {
-            if (s.ay.step > 0)
+            if (ay.step > 0)
                 c = {c.h01, c.h11, samples[col0 + row1], samples[col1 + row1]};
             else
                 c = {samples[col0 + row0], samples[col1 + row0], c.h00, c.h10};
         }
     }
+    iInOut = i;
+    jInOut = j;
+    tInOut = t;
     stats.cellsVisited += visited;
     stats.cellsTested += tested;
     return hit;
@@ -304,18 +316,20 @@ Hit walkPyramid(const Terrain& terrain, const RayState& s, int startLevel, Trave
 }  // namespace
 
 namespace {
-GridRay toGrid(const glm::dmat2& gridFromXY, const GridFrame& frame, const WorldRay& ray) {
-    const glm::dvec2 o = gridFromXY * (glm::dvec2(ray.origin.x, ray.origin.y) - frame.xyOffset);
-    const glm::dvec2 d = gridFromXY * glm::dvec2(ray.dir.x, ray.dir.y);
-    GridRay g;
-    g.origin = glm::vec3(float(o.x), float(o.y), float(ray.origin.z / frame.exaggeration));
-    g.dir = glm::vec3(float(d.x), float(d.y), float(ray.dir.z / frame.exaggeration));
-    return g;
+glm::vec3 originToGrid(const glm::dmat2& gridFromXY, const GridFrame& frame,
+                       const glm::dvec3& origin) {
+    const glm::dvec2 o = gridFromXY * (glm::dvec2(origin.x, origin.y) - frame.xyOffset);
+    return glm::vec3(float(o.x), float(o.y), float(origin.z / frame.exaggeration));
+}
+glm::vec3 dirToGrid(const glm::dmat2& gridFromXY, const GridFrame& frame, const glm::dvec3& dir) {
+    const glm::dvec2 d = gridFromXY * glm::dvec2(dir.x, dir.y);
+    return glm::vec3(float(d.x), float(d.y), float(dir.z / frame.exaggeration));
 }
 }  // namespace
 
 GridRay gridRayFromWorld(const GridFrame& frame, const WorldRay& ray) {
-    return toGrid(glm::inverse(frame.xyFromGrid), frame, ray);
+    const glm::dmat2 gridFromXY = glm::inverse(frame.xyFromGrid);
+    return {originToGrid(gridFromXY, frame, ray.origin), dirToGrid(gridFromXY, frame, ray.dir)};
 }
 
 PrimaryGridRays::PrimaryGridRays(const Camera& camera, const GridFrame& frame)
@@ -323,14 +337,15 @@ PrimaryGridRays::PrimaryGridRays(const Camera& camera, const GridFrame& frame)
       _tanY(camera.tanHalfFovY()),
       _tanX(_tanY * camera.aspect()),
       _gridFromXY(glm::inverse(frame.xyFromGrid)),
-      _frame(frame) {}
+      _frame(frame),
+      _gridOrigin(originToGrid(_gridFromXY, frame, camera.position)) {}
 
 glm::dvec3 PrimaryGridRays::worldDir(int x, int y) const {
     return glm::normalize(_camera.dirThrough(double(x) + 0.5, double(y) + 0.5, _tanX, _tanY));
 }
 
 GridRay PrimaryGridRays::operator()(int x, int y) const {
-    return toGrid(_gridFromXY, _frame, WorldRay{_camera.position, worldDir(x, y)});
+    return {_gridOrigin, dirToGrid(_gridFromXY, _frame, worldDir(x, y))};
 }
 
 namespace {

@@ -38,6 +38,7 @@ class PrimaryGridRays {
     double _tanY, _tanX;
     glm::dmat2 _gridFromXY;
     GridFrame _frame;
+    glm::vec3 _gridOrigin;  ///< the camera position in grid space, shared by every ray
 };
 
 /// The first hit of a ray with the terrain surface (DESIGN.md: two triangles per
