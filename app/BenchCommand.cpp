@@ -108,6 +108,11 @@ struct Row {
     std::string camera, mode;
     double frameMs = 0, gpuMs = 0, castMs = 0, mrays = 0, cellsPerRay = 0, cellsPerPixel = 0,
            nodesPerRay = 0, skyPercent = 0, speedup = 0;
+    /// The CPU cast with nothing else running: for the raster modes the same start
+    /// distances cast again after the pipelined frames, so that llvmpipe's pass for
+    /// the next frame no longer shares the cores (it would run on a GPU). Equal to
+    /// castMs where there is no GPU pass.
+    double castAloneMs = 0;
     std::size_t boxes = 0;
     double agree = -1;  ///< fraction of pixels equal to the first mode's (compareDepths)
 };
@@ -199,7 +204,7 @@ void runEmbreePeers(const BenchOptions& o, const Terrain& terrain,
                 Row r;
                 r.camera = cameras[c].name;
                 r.mode = summary.name + " " + bench::toString(query);
-                r.frameMs = r.castMs = median(ms);
+                r.frameMs = r.castMs = r.castAloneMs = median(ms);
                 r.mrays = double(distances.size()) / (r.castMs * 1e3);
                 r.speedup = gridMs > 0 ? gridMs / r.frameMs : 0.0;
                 if (!reference.empty()) r.agree = compareDepths(reference[c], distances).fraction();
@@ -264,6 +269,7 @@ void run(const BenchOptions& o) {
             std::vector<double> frame, gpu, cast, cells, cellsPixel, nodes, sky;
             std::size_t boxesDrawn = 0;
             double agree = -1;
+            std::vector<float> lastStart;  // the last frame's start distances (raster modes)
             auto last = std::chrono::steady_clock::now();
             loop.run(path, [&](std::size_t k, const Camera&, const HitBuffer& hits,
                                const FrameStats& s) {
@@ -290,13 +296,26 @@ void run(const BenchOptions& o) {
                 nodes.push_back(t.rays ? double(t.nodesVisited) / double(t.rays) : 0.0);
                 sky.push_back(100.0 * s.skyFraction());
                 boxesDrawn = s.boxes;
+                lastStart.assign(s.startDistance.begin(), s.startDistance.end());
             });
             Row r;
             r.camera = cam.name;
             r.mode = toString(requested);
             r.frameMs = median(frame);
             r.gpuMs = mean(gpu);
-            r.castMs = median(cast);
+            r.castMs = r.castAloneMs = median(cast);
+            if (!lastStart.empty()) {
+                CastOptions alone;
+                alone.traversal = loop.mode() == Mode::Raster ? Traversal::Grid : Traversal::Pyramid;
+                alone.startDistance = lastStart;
+                std::vector<double> ms;
+                for (int k = 0; k < o.frames; ++k) {
+                    CastStats stats;
+                    castFrame(terrain, cam.camera, alone, &stats);
+                    ms.push_back(stats.castMs);
+                }
+                r.castAloneMs = median(ms);
+            }
             r.mrays = double(w) * double(h) / (r.castMs * 1e3);
             r.cellsPerRay = mean(cells);
             r.cellsPerPixel = mean(cellsPixel);
@@ -351,6 +370,7 @@ void run(const BenchOptions& o) {
                                  {"frame_ms", r.frameMs},
                                  {"gpu_ms", r.gpuMs},
                                  {"cast_ms", r.castMs},
+                                 {"cast_alone_ms", r.castAloneMs},
                                  {"mrays_per_s", r.mrays},
                                  {"cells_per_ray", r.cellsPerRay},
                                  {"nodes_per_ray", r.nodesPerRay},
@@ -378,29 +398,31 @@ void run(const BenchOptions& o) {
     }
     if (!peers.empty()) std::printf("peak resident memory with peers: %.0f MiB\n", peakAll);
     std::printf(
-        "| camera | mode | frame ms | GPU pass ms | CPU cast ms | Mrays/s | cells/ray | "
-        "cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | agree |\n");
-    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        "| camera | mode | frame ms | GPU pass ms | CPU cast ms | CPU cast alone ms | Mrays/s | "
+        "cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | agree "
+        "|\n");
+    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const Row& r : rows) {
         char speedup[32] = "-", agree[32] = "-";
         if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
         if (r.agree >= 0) std::snprintf(agree, sizeof agree, "%.3f %%", 100.0 * r.agree);
         const bool peer = r.mode.rfind("embree", 0) == 0;
         if (peer)
-            std::printf("| %s | %s | %.1f | - | %.1f | %.2f | - | - | - | - | - | %s | %s |\n",
-                        r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.mrays, speedup,
-                        agree);
+            std::printf("| %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s |\n",
+                        r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.castAloneMs,
+                        r.mrays, speedup, agree);
         else
             std::printf(
-                "| %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
+                "| %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
                 "%zu | %s | %s |\n",
-                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.mrays,
+                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.castAloneMs, r.mrays,
                 r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes, speedup,
                 agree);
     }
     std::printf(
         "agree: pixels whose hit/sky class and distance (within 1e-4 relative) equal "
-        "the first mode's\n");
+        "the first mode's; CPU cast alone: the raster modes' start distances cast again "
+        "with no GPU pass (here llvmpipe, on the same cores) running beside the cast\n");
 }
 
 }  // namespace
