@@ -113,6 +113,10 @@ struct Row {
     /// the next frame no longer shares the cores (it would run on a GPU). Equal to
     /// castMs where there is no GPU pass.
     double castAloneMs = 0;
+    /// Embree rows: the median over frames of Embree's frame ms divided by
+    /// raster+pyramid's cast alone of the same camera, timed right after it. Pairs
+    /// next to each other in time cancel this machine's drifts in speed.
+    double pairedSpeedup = 0;
     std::size_t boxes = 0;
     double agree = -1;  ///< fraction of pixels equal to the first mode's (compareDepths)
 };
@@ -147,9 +151,11 @@ std::vector<std::string> splitList(const std::string& text) {
 #ifdef TERRACAST_HAVE_EMBREE
 /// Builds each requested Embree scene in turn, casts every camera with both
 /// queries, and appends rows; one scene is alive at a time.
+/// `pairedStart[c]`: raster+pyramid's start distances for camera c (empty: no pairs).
 void runEmbreePeers(const BenchOptions& o, const Terrain& terrain,
                     const std::vector<NamedCamera>& cameras, const ReferenceDistances& reference,
-                    std::vector<Row>& rows, std::vector<PeerSummary>& summaries) {
+                    const std::vector<std::vector<float>>& pairedStart, std::vector<Row>& rows,
+                    std::vector<PeerSummary>& summaries) {
     const double budgetGiB = o.peerMemoryGiB > 0 ? o.peerMemoryGiB : 0.6 * physicalMemoryGiB();
     for (const std::string& peer : splitList(o.peers)) {
         if (peer == "none") continue;
@@ -191,20 +197,28 @@ void runEmbreePeers(const BenchOptions& o, const Terrain& terrain,
             for (const Row& r : rows)
                 if (r.camera == cameras[c].name && r.mode == "grid") gridMs = r.frameMs;
             for (auto query : {bench::EmbreeQuery::Single, bench::EmbreeQuery::Packet8}) {
-                std::vector<double> ms;
+                std::vector<double> ms, ratios;
                 std::vector<float> distances;
+                CastOptions paired;
+                paired.startDistance = pairedStart[c];
                 for (int k = 0; k <= o.frames; ++k) {  // frame 0 warms up
                     const auto start = std::chrono::steady_clock::now();
                     distances = scene.value()->castFrame(cameras[c].camera, query);
                     const double t = std::chrono::duration<double, std::milli>(
                                          std::chrono::steady_clock::now() - start)
                                          .count();
-                    if (k > 0) ms.push_back(t);
+                    if (k == 0) continue;
+                    ms.push_back(t);
+                    if (pairedStart[c].empty()) continue;
+                    CastStats stats;
+                    castFrame(terrain, cameras[c].camera, paired, &stats);
+                    ratios.push_back(t / stats.castMs);
                 }
                 Row r;
                 r.camera = cameras[c].name;
                 r.mode = summary.name + " " + bench::toString(query);
                 r.frameMs = r.castMs = r.castAloneMs = median(ms);
+                if (!ratios.empty()) r.pairedSpeedup = median(ratios);
                 r.mrays = double(distances.size()) / (r.castMs * 1e3);
                 r.speedup = gridMs > 0 ? gridMs / r.frameMs : 0.0;
                 if (!reference.empty()) r.agree = compareDepths(reference[c], distances).fraction();
@@ -258,7 +272,9 @@ void run(const BenchOptions& o) {
     std::vector<Row> rows;
     std::string gpuSummary;
     ReferenceDistances reference;
-    for (const NamedCamera& cam : cameras) {
+    std::vector<std::vector<float>> pairedStart(cameras.size());
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+        const NamedCamera& cam = cameras[c];
         double gridMs = 0;
         bool firstMode = true;
         for (Mode requested : modes) {
@@ -306,7 +322,8 @@ void run(const BenchOptions& o) {
             r.castMs = r.castAloneMs = median(cast);
             if (!lastStart.empty()) {
                 CastOptions alone;
-                alone.traversal = loop.mode() == Mode::Raster ? Traversal::Grid : Traversal::Pyramid;
+                alone.traversal =
+                    loop.mode() == Mode::Raster ? Traversal::Grid : Traversal::Pyramid;
                 alone.startDistance = lastStart;
                 std::vector<double> ms;
                 for (int k = 0; k < o.frames; ++k) {
@@ -315,6 +332,7 @@ void run(const BenchOptions& o) {
                     ms.push_back(stats.castMs);
                 }
                 r.castAloneMs = median(ms);
+                if (requested == Mode::RasterPyramid) pairedStart[c] = lastStart;
             }
             r.mrays = double(w) * double(h) / (r.castMs * 1e3);
             r.cellsPerRay = mean(cells);
@@ -332,7 +350,7 @@ void run(const BenchOptions& o) {
     const auto [rss, peak] = memoryMiB();
     std::vector<PeerSummary> peers;
 #ifdef TERRACAST_HAVE_EMBREE
-    runEmbreePeers(o, terrain, cameras, reference, rows, peers);
+    runEmbreePeers(o, terrain, cameras, reference, pairedStart, rows, peers);
 #else
     if (o.peers != "none")
         peers.push_back({"embree", 0, 0, 0, "not built: install libembree-dev and reconfigure"});
@@ -371,6 +389,7 @@ void run(const BenchOptions& o) {
                                  {"gpu_ms", r.gpuMs},
                                  {"cast_ms", r.castMs},
                                  {"cast_alone_ms", r.castAloneMs},
+                                 {"paired_speedup", r.pairedSpeedup},
                                  {"mrays_per_s", r.mrays},
                                  {"cells_per_ray", r.cellsPerRay},
                                  {"nodes_per_ray", r.nodesPerRay},
@@ -400,29 +419,34 @@ void run(const BenchOptions& o) {
     std::printf(
         "| camera | mode | frame ms | GPU pass ms | CPU cast ms | CPU cast alone ms | Mrays/s | "
         "cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | agree "
-        "|\n");
-    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        "| raster+pyramid faster, paired |\n");
+    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const Row& r : rows) {
         char speedup[32] = "-", agree[32] = "-";
         if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
         if (r.agree >= 0) std::snprintf(agree, sizeof agree, "%.3f %%", 100.0 * r.agree);
+        char paired[32] = "-";
+        if (r.pairedSpeedup > 0) std::snprintf(paired, sizeof paired, "%.2fx", r.pairedSpeedup);
         const bool peer = r.mode.rfind("embree", 0) == 0;
         if (peer)
-            std::printf("| %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s |\n",
-                        r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.castAloneMs,
-                        r.mrays, speedup, agree);
+            std::printf(
+                "| %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s | %s |\n",
+                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.castAloneMs, r.mrays,
+                speedup, agree, paired);
         else
             std::printf(
                 "| %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
-                "%zu | %s | %s |\n",
-                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.castAloneMs, r.mrays,
-                r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes, speedup,
-                agree);
+                "%zu | %s | %s | - |\n",
+                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.castAloneMs,
+                r.mrays, r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes,
+                speedup, agree);
     }
     std::printf(
         "agree: pixels whose hit/sky class and distance (within 1e-4 relative) equal "
         "the first mode's; CPU cast alone: the raster modes' start distances cast again "
-        "with no GPU pass (here llvmpipe, on the same cores) running beside the cast\n");
+        "with no GPU pass (here llvmpipe, on the same cores) running beside the cast;\n"
+        "raster+pyramid faster, paired: median over frames of the peer's frame ms over "
+        "raster+pyramid's cast alone timed right after it\n");
 }
 
 }  // namespace
