@@ -250,7 +250,17 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     if (!cut.rasterBoxes.empty()) {
         m.pointAttributes(0);
         glUniform1i(u.fullscreen, 0);
+        // Only the faces towards the camera: every raster box lies wholly in front of
+        // it (the cut sends the others full-screen), so its front faces cover its
+        // projection, and the fragment's slab test does not depend on the face. Half
+        // the triangles reach the rasterizer. The cube's triangles are wound with
+        // their normals inwards in grid space; a front face is then counter-clockwise
+        // on screen when grid to world mirrors (north-up rasters), clockwise when not.
+        glEnable(GL_CULL_FACE);
+        glCullFace(GL_BACK);
+        glFrontFace(glm::determinant(cut.worldFromGridXY) < 0.0f ? GL_CCW : GL_CW);
         glDrawArraysInstanced(GL_TRIANGLES, 0, 36, GLsizei(cut.rasterBoxes.size()));
+        glDisable(GL_CULL_FACE);
     }
     if (!cut.fullscreenBoxes.empty()) {
         m.pointAttributes(cut.rasterBoxes.size());
