@@ -93,12 +93,7 @@ Status RgbaGeoTiffWriter::commit() {
         fs::remove(_tmp, ec);
         return Status::failure(_path.string() + ": cannot write the GeoTIFF" + errors.detail());
     }
-    fs::rename(_tmp, _path, ec);
-    if (ec) {
-        fs::remove(_tmp, ec);
-        return Status::failure(_path.string() + ": cannot write the GeoTIFF: " + ec.message());
-    }
-    return success();
+    return detail::moveIntoPlace(_tmp, _path, "the GeoTIFF");
 }
 
 }  // namespace terracast::io

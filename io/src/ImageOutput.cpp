@@ -40,13 +40,7 @@ Status writeWith(const fs::path& path, const OIIO::ImageSpec& spec, const void* 
         fs::remove(tmp, ec);
         return Status::failure(path.string() + ": cannot write image: " + why);
     }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return Status::failure(path.string() + ": cannot write image: " + ec.message());
-    }
-    return success();
+    return detail::moveIntoPlace(tmp, path, "image");
 }
 
 }  // namespace

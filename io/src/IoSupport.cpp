@@ -17,6 +17,15 @@ std::string toWkt(const OGRSpatialReference& srs) {
     return out;
 }
 
+Status moveIntoPlace(const fs::path& tmp, const fs::path& path, const std::string& what) {
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (!ec) return success();
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    return Status::failure(path.string() + ": cannot write " + what + ": " + ec.message());
+}
+
 Status checkWritableFile(const fs::path& path) {
     const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
     std::error_code ec;

@@ -17,4 +17,9 @@ std::string toWkt(const OGRSpatialReference& srs);
 /// is writable, and it is not itself a directory. The message names the path.
 Status checkWritableFile(const std::filesystem::path& path);
 
+/// Renames the finished temporary file `tmp` over `path`; on failure removes `tmp`
+/// and says "<path>: cannot write <what>: <why the rename failed>".
+Status moveIntoPlace(const std::filesystem::path& tmp, const std::filesystem::path& path,
+                     const std::string& what);
+
 }  // namespace terracast::io::detail

@@ -13,6 +13,8 @@
 #include <terracast/io/GdalError.h>
 #include <terracast/io/Progress.h>
 
+#include "IoSupport.h"
+
 namespace terracast::io {
 
 namespace fs = std::filesystem;
@@ -123,12 +125,7 @@ Status writeSynthDem(const fs::path& path, const SynthOptions& o) {
         fs::remove(tmp, ec);
         return Status::failure(path.string() + ": writing failed" + capture.detail());
     }
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return Status::failure(path.string() + ": " + ec.message());
-    }
-    return success();
+    return detail::moveIntoPlace(tmp, path, "the DEM");
 }
 
 }  // namespace terracast::io

@@ -4,6 +4,8 @@
 
 #include <fstream>
 
+#include "IoSupport.h"
+
 namespace terracast::io {
 
 namespace fs = std::filesystem;
@@ -21,13 +23,7 @@ Status writeTextFile(const fs::path& path, const std::string& text, const std::s
             return Status::failure(path.string() + ": cannot write " + what);
         }
     }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return Status::failure(path.string() + ": cannot write " + what + ": " + ec.message());
-    }
-    return success();
+    return detail::moveIntoPlace(tmp, path, what);
 }
 
 }  // namespace terracast::io
