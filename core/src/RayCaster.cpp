@@ -51,9 +51,11 @@ struct Axis {
         // floor(position) clamped to [-1, cells] before the conversion: far off the
         // grid a float exceeds int's range (found by fuzz_dem_loader). On [0, cells)
         // the truncation is the floor (std::floor is a libm call without SSE4.1).
-        int c = !(position >= 0.0f)          ? -1
-                : position >= float(cells) ? cells
-                                           : int(position);
+        int c = cells;
+        if (!(position >= 0.0f))
+            c = -1;
+        else if (position < float(cells))
+            c = int(position);
         if (step == 0) return c;
         if (step > 0) {
             while (c < cells && crossing(c + 1) <= t) ++c;
@@ -162,6 +164,19 @@ CellCorners cornersOf(const HeightField& hf, int i, int j) {
 
 Hit intersectCorners(const GridRay& ray, int i, int j, const CellCorners& c);
 
+/// After a step by `step` to cell c along one axis: the offsets (lo, hi) of the
+/// cell's two lines c and c + 1; the line shared with the previous cell carries over.
+template <typename OffsetOf>
+void stepLines(std::size_t& lo, std::size_t& hi, int step, int c, OffsetOf offsetOf) {
+    if (step > 0) {
+        lo = hi;
+        hi = offsetOf(c + 1);
+    } else {
+        hi = lo;
+        lo = offsetOf(c);
+    }
+}
+
 /// Walks cells from (i, j) at distance t until a hit, the end of the ray, or the
 /// cell leaves [iLo, iHi) × [jLo, jHi). Updates i, j, t to where it stopped.
 /// Incremental but exact: each crossing is still computed from its grid line
@@ -215,23 +230,11 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& iInOut, int& jInOut
         za = zb;  // zAt(t): t = tNext <= tExit here
         if (stepX) {
             nx = ax.crossing(i + exitX);
-            if (ax.step > 0) {
-                col0 = col1;
-                col1 = hf.columnOffset(i + 1);
-            } else {
-                col1 = col0;
-                col0 = hf.columnOffset(i);
-            }
+            stepLines(col0, col1, ax.step, i, [&](int k) { return hf.columnOffset(k); });
         }
         if (stepY) {
             ny = ay.crossing(j + exitY);
-            if (ay.step > 0) {
-                row0 = row1;
-                row1 = hf.rowOffset(j + 1);
-            } else {
-                row1 = row0;
-                row0 = hf.rowOffset(j);
-            }
+            stepLines(row0, row1, ay.step, j, [&](int k) { return hf.rowOffset(k); });
         }
         if (stepX && stepY) {
             c = {samples[col0 + row0], samples[col1 + row0], samples[col0 + row1],
