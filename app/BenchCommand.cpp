@@ -7,6 +7,7 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -312,7 +313,8 @@ void run(const BenchOptions& o) {
                 nodes.push_back(t.rays ? double(t.nodesVisited) / double(t.rays) : 0.0);
                 sky.push_back(100.0 * s.skyFraction());
                 boxesDrawn = s.boxes;
-                lastStart.assign(s.startDistance.begin(), s.startDistance.end());
+                if (k == std::size_t(o.frames))  // the last frame, outside its timing
+                    lastStart.assign(s.startDistance.begin(), s.startDistance.end());
             });
             Row r;
             r.camera = cam.name;
@@ -322,8 +324,7 @@ void run(const BenchOptions& o) {
             r.castMs = r.castAloneMs = median(cast);
             if (!lastStart.empty()) {
                 CastOptions alone;
-                alone.traversal =
-                    loop.mode() == Mode::Raster ? Traversal::Grid : Traversal::Pyramid;
+                alone.traversal = cpuWalk(loop.mode());
                 alone.startDistance = lastStart;
                 std::vector<double> ms;
                 for (int k = 0; k < o.frames; ++k) {
@@ -332,7 +333,7 @@ void run(const BenchOptions& o) {
                     ms.push_back(stats.castMs);
                 }
                 r.castAloneMs = median(ms);
-                if (requested == Mode::RasterPyramid) pairedStart[c] = lastStart;
+                if (requested == Mode::RasterPyramid) pairedStart[c] = std::move(lastStart);
             }
             r.mrays = double(w) * double(h) / (r.castMs * 1e3);
             r.cellsPerRay = mean(cells);

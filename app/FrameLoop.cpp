@@ -40,6 +40,10 @@ const char* toString(Mode mode) {
 
 bool usesGpu(Mode mode) { return mode == Mode::Raster || mode == Mode::RasterPyramid; }
 
+Traversal cpuWalk(Mode mode) {
+    return mode == Mode::Grid || mode == Mode::Raster ? Traversal::Grid : Traversal::Pyramid;
+}
+
 BoxChoice parseBoxes(const std::string& text) {
     if (text == "auto") return {};
     const auto v = parseNumbers(text, "--boxes");
@@ -112,8 +116,7 @@ void FrameLoop::run(const std::vector<Camera>& cameras, const Consumer& consume)
 
 void FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
     CastOptions options;
-    options.traversal =
-        (_mode == Mode::Grid || _mode == Mode::Raster) ? Traversal::Grid : Traversal::Pyramid;
+    options.traversal = cpuWalk(_mode);
 #ifdef TERRACAST_HAVE_GPU
     gpu::StartPointPipeline* pipeline = _gpu ? _gpu->pipeline.get() : nullptr;
 #endif

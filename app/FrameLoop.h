@@ -24,6 +24,8 @@ enum class Mode {
 Mode parseMode(const std::string& name);
 const char* toString(Mode mode);
 bool usesGpu(Mode mode);
+/// The CPU walk of a mode: the grid DDA for grid and raster, else the pyramid walk.
+Traversal cpuWalk(Mode mode);
 
 /// Which pyramid boxes the GPU draws: --boxes LEVEL or auto.
 struct BoxChoice {

@@ -82,7 +82,7 @@ void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
                 toJson(p, surfacePoint(terrain, dataset.geo(), camera, p.x + 0.5, p.y + 0.5, hit)));
         }
     } else {
-        const Traversal traversal = mode == Mode::Grid ? Traversal::Grid : Traversal::Pyramid;
+        const Traversal traversal = cpuWalk(mode);
         for (const PixelIndex& p : pixels)
             out.push_back(toJson(p, pickImagePoint(terrain, dataset.geo(), camera, p.x + 0.5,
                                                    p.y + 0.5, traversal)));
