@@ -552,9 +552,10 @@ class Viewer {
                     ImGui::SetClipboardText(_measurement.text().c_str());
                     status("copied the measurements");
                 } else {
-                    ImGui::SetClipboardText(
-                        cameraArgument(_controls.pose(), _controls.fovYDeg()).c_str());
-                    status("copied " + cameraArgument(_controls.pose(), _controls.fovYDeg()));
+                    const std::string camera =
+                        cameraArgument(_controls.pose(), _controls.fovYDeg());
+                    ImGui::SetClipboardText(camera.c_str());
+                    status("copied " + camera);
                 }
                 break;
             case GLFW_KEY_S:
