@@ -45,8 +45,9 @@ struct NamedCamera {
 
 /// The fixed camera set: the whole dataset, an oblique low view with the horizon,
 /// and a nadir close-up, all derived from the dataset's own extent.
-std::vector<NamedCamera> benchCameras(const io::Dataset& ds, double exaggeration, int w, int h) {
+std::vector<NamedCamera> benchCameras(const io::Dataset& ds, const World& world, int w, int h) {
     const io::DatasetInfo& info = ds.info();
+    const double exaggeration = world.exaggeration();
     const GridFrame frame = ds.gridFrame(exaggeration);
     const double cw = ds.heights().width() - 1, ch = ds.heights().height() - 1;
     auto lonLatAt = [&](double fx, double fy) {
@@ -56,7 +57,7 @@ std::vector<NamedCamera> benchCameras(const io::Dataset& ds, double exaggeration
         return ds.heightAt(llh.x, llh.y).value_or(info.maxHeight);
     };
     std::vector<NamedCamera> cams;
-    cams.push_back({"overview", resolveCamera(ds, CameraSpec{}, exaggeration, w, h)});
+    cams.push_back({"overview", resolveCamera(ds, world, CameraSpec{}, w, h)});
 
     // Oblique: from the southern edge (grid rows run south), looking north, low.
     const glm::dvec3 south = lonLatAt(0.5, 0.92);
@@ -64,7 +65,7 @@ std::vector<NamedCamera> benchCameras(const io::Dataset& ds, double exaggeration
     CameraSpec oblique;
     oblique.pose = GeodeticPose{
         south.y, south.x, std::max(groundAt(south), info.minHeight) + 0.15 * span, 0.0, -6.0, 0.0};
-    cams.push_back({"oblique", resolveCamera(ds, oblique, exaggeration, w, h)});
+    cams.push_back({"oblique", resolveCamera(ds, world, oblique, w, h)});
 
     // Nadir: straight down over the centre, about 200 cells across the image height.
     const glm::dvec3 centre = lonLatAt(0.5, 0.5);
@@ -79,7 +80,7 @@ std::vector<NamedCamera> benchCameras(const io::Dataset& ds, double exaggeration
                      0.0,
                      -90.0,
                      0.0};
-    cams.push_back({"nadir", resolveCamera(ds, nadir, exaggeration, w, h)});
+    cams.push_back({"nadir", resolveCamera(ds, world, nadir, w, h)});
     return cams;
 }
 
@@ -268,8 +269,9 @@ void run(const BenchOptions& o) {
     const BoxChoice boxes = parseBoxes(o.boxes);
 
     const io::Dataset ds = o.dataset.open();
-    const Terrain terrain = ds.terrain(o.exaggeration);
-    const auto cameras = benchCameras(ds, o.exaggeration, w, h);
+    const Terrain terrain = view.terrain(ds);
+    const World world = ds.world(terrain);
+    const auto cameras = benchCameras(ds, world, w, h);
     std::vector<Row> rows;
     std::string gpuSummary;
     ReferenceDistances reference;

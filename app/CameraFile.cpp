@@ -15,15 +15,16 @@ namespace terracast::app {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-CameraRecord cameraRecord(const io::Dataset& dataset, const GeodeticPose& pose, double fovDeg,
-                          int width, int height, double exaggeration) {
+CameraRecord cameraRecord(const io::Dataset& dataset, const Terrain& terrain,
+                          const GeodeticPose& pose, double fovDeg, int width, int height) {
     const io::DatasetInfo& info = dataset.info();
     CameraRecord r;
     r.pose = pose;
     r.fovDeg = fovDeg;
     r.width = width;
     r.height = height;
-    r.exaggeration = exaggeration;
+    r.exaggeration = terrain.frame.exaggeration;
+    r.earth = EarthModel{terrain.round(), terrain.refraction};
     for (const std::string& s : info.sources) {
         std::error_code ec;
         const fs::path abs = fs::absolute(s, ec);
@@ -48,6 +49,10 @@ std::string cameraJson(const CameraRecord& r, int indent, bool withWkt) {
     j["fov"] = r.fovDeg;
     j["size"] = {r.width, r.height};
     j["exaggeration"] = r.exaggeration;
+    if (r.earth) {
+        j["earth"] = r.earth->round ? "round" : "flat";
+        j["refraction"] = r.earth->refraction;
+    }
     j["datasets"] = r.datasets;
     nlohmann::ordered_json crs = nlohmann::ordered_json::object();
     crs["name"] = r.crsName;
@@ -112,6 +117,14 @@ CameraRecord readCameraFile(const std::string& path) {
         r.width = s[0].get<int>();
         r.height = s[1].get<int>();
     }
+    if (j.contains("earth")) {
+        if (!j["earth"].is_string() || (j["earth"] != "round" && j["earth"] != "flat"))
+            throw UserError{path + ": \"earth\" must be \"round\" or \"flat\""};
+        EarthModel earth;
+        earth.round = j["earth"] == "round";
+        earth.refraction = j.contains("refraction") ? number(j, "refraction", path) : 0.13;
+        r.earth = earth;
+    }
     if (j.contains("datasets") && j["datasets"].is_array())
         for (const json& d : j["datasets"])
             if (d.is_string()) r.datasets.push_back(d.get<std::string>());
@@ -135,6 +148,10 @@ std::optional<CameraSpec> CameraFileOption::apply(const CLI::App& cmd, ViewOptio
     const CameraRecord r = readCameraFile(path);
     if (cmd.count("--fov") == 0) view.fovDeg = r.fovDeg;
     if (cmd.count("--exaggeration") == 0) view.exaggeration = r.exaggeration;
+    if (r.earth) {
+        if (cmd.count("--earth") == 0) view.earth.earth = r.earth->round ? "round" : "flat";
+        if (cmd.count("--refraction") == 0) view.earth.refraction = r.earth->refraction;
+    }
     if (cmd.count("--size") == 0 && r.width > 0 && r.height > 0)
         view.size = std::to_string(r.width) + "x" + std::to_string(r.height);
     CameraSpec spec;

@@ -23,6 +23,7 @@ struct CameraRecord {
     int width = 0;
     int height = 0;
     double exaggeration = 1;
+    std::optional<EarthModel> earth;  ///< the view's Earth model (absent in older files)
     std::vector<std::string> datasets;
     std::string crsName;
     std::optional<int> epsg;
@@ -31,13 +32,15 @@ struct CameraRecord {
     std::string image;  ///< the image file the camera rendered, if any
 };
 
-/// The record for a view of `dataset`.
-CameraRecord cameraRecord(const io::Dataset& dataset, const GeodeticPose& pose, double fovDeg,
-                          int width, int height, double exaggeration);
+/// The record for a view of `dataset` cast against `terrain` (its exaggeration and
+/// Earth model).
+CameraRecord cameraRecord(const io::Dataset& dataset, const Terrain& terrain,
+                          const GeodeticPose& pose, double fovDeg, int width, int height);
 
 /// The JSON document: the --path camera form ("lat", "lon", "height", "heading",
-/// "pitch", "roll", "fov") plus "size" [W, H], "exaggeration", "datasets", "crs"
-/// {"name", "epsg", "wkt"}, "height_unit", "image". Numbers round-trip exactly.
+/// "pitch", "roll", "fov") plus "size" [W, H], "exaggeration", "earth" ("round" or
+/// "flat"), "refraction", "datasets", "crs" {"name", "epsg", "wkt"}, "height_unit",
+/// "image". Numbers round-trip exactly.
 /// `indent` < 0: one line; `withWkt` false leaves the CRS WKT out (image metadata).
 std::string cameraJson(const CameraRecord& record, int indent = 2, bool withWkt = true);
 
@@ -53,8 +56,9 @@ struct CameraFileOption {
     std::string path;
 
     void add(CLI::App& cmd);
-    /// With a file: its camera, and `view`'s --fov, --size and --exaggeration set
-    /// from it unless given on the command line; nullopt without a file. Throws
+    /// With a file: its camera, and `view`'s --fov, --size, --exaggeration, --earth and
+    /// --refraction set from it unless given on the command line; nullopt without a
+    /// file. Throws
     /// UserError when combined with another way of placing the camera.
     std::optional<CameraSpec> apply(const CLI::App& cmd, ViewOptions& view) const;
 };

@@ -102,6 +102,25 @@ void printImageryStats(const io::Imagery& imagery) {
         std::fprintf(stderr, "imagery prepared in %.3f s\n", imagery.prepareSeconds());
 }
 
+void EarthOptions::add(CLI::App& cmd) {
+    cmd.add_option("--earth", earth,
+                   "round: WGS84 with Earth curvature (the default); flat: the DEM's map plane, "
+                   "no curvature (DEMs without a CRS are always flat)")
+        ->capture_default_str();
+    cmd.add_option("--refraction", refraction,
+                   "terrestrial refraction coefficient k: rays bend towards the Earth with "
+                   "curvature k/R (0: straight rays; round Earth only)")
+        ->capture_default_str();
+}
+
+EarthModel EarthOptions::model() const {
+    if (earth != "round" && earth != "flat")
+        throw UserError{"--earth '" + earth + "': expected round or flat"};
+    if (!(refraction >= -1.0 && refraction <= 1.0))
+        throw UserError{"--refraction must be in -1..1 (0.13 is standard, 0 geometric)"};
+    return {earth == "round", refraction};
+}
+
 void ViewOptions::add(CLI::App& cmd) {
     cmd.add_option("--camera", camera,
                    "camera pose LAT,LON,HEIGHT,HEADING,PITCH[,ROLL] (degrees; metres; heading "
@@ -114,6 +133,7 @@ void ViewOptions::add(CLI::App& cmd) {
     cmd.add_option("--fov", fovDeg, "vertical field of view in degrees");
     cmd.add_option("--size", size, "image size WxH");
     cmd.add_option("--exaggeration", exaggeration, "vertical exaggeration");
+    earth.add(cmd);
 }
 
 std::pair<int, int> ViewOptions::imageSize() const {
@@ -149,21 +169,25 @@ Footprint footprintOf(const io::Dataset& dataset, double exaggeration) {
     return {{c.x, c.y}, r};
 }
 
-/// The smallest orbit range at which the dataset's whole bounding box is in view.
-double fittingRange(const io::Dataset& dataset, OrbitPose orbit, double focusHeight,
-                    double exaggeration, double fovDeg, int width, int height) {
-    const GridFrame frame = dataset.gridFrame(exaggeration);
+/// The smallest orbit range at which the dataset's whole bounding box is in view
+/// (on the round Earth: its border, sampled, which bounds the curved surface).
+double fittingRange(const io::Dataset& dataset, const World& world, OrbitPose orbit,
+                    double focusHeight, double fovDeg, int width, int height) {
     const double w = dataset.heights().width() - 1, h = dataset.heights().height() - 1;
     const io::DatasetInfo& info = dataset.info();
     std::vector<glm::dvec3> corners;
-    for (double gx : {0.0, w})
-        for (double gy : {0.0, h})
+    const int steps = world.isRound() ? 8 : 1;
+    for (int k = 0; k <= steps; ++k) {
+        const double f = double(k) / steps;
+        for (const glm::dvec2 g : {glm::dvec2(f * w, 0), glm::dvec2(f * w, h), glm::dvec2(0, f * h),
+                                   glm::dvec2(w, f * h)})
             for (double gz : {info.minHeight, info.maxHeight})
-                corners.push_back(frame.worldFromGrid({gx, gy, gz}));
+                corners.push_back(world.worldFromGrid({g.x, g.y, gz}));
+    }
     auto fits = [&](double range) {
         orbit.rangeMeters = range;
-        const GeodeticPose pose = poseFromOrbit(dataset.geo(), orbit, focusHeight, exaggeration);
-        const Camera cam = cameraFromPose(dataset.geo(), pose, exaggeration, fovDeg, width, height);
+        const GeodeticPose pose = poseFromOrbit(world, orbit, focusHeight);
+        const Camera cam = cameraFromPose(world, pose, fovDeg, width, height);
         const double ty = cam.tanHalfFovY(), tx = ty * cam.aspect();
         for (const glm::dvec3& c : corners) {
             const glm::dvec3 v = c - cam.position;
@@ -174,7 +198,7 @@ double fittingRange(const io::Dataset& dataset, OrbitPose orbit, double focusHei
         }
         return true;
     };
-    const double radius = footprintOf(dataset, exaggeration).radius;
+    const double radius = footprintOf(dataset, world.exaggeration()).radius;
     double lo = 0.01 * radius, hi = 1000.0 * radius;
     if (!fits(hi)) return 1.5 * radius / std::tan(glm::radians(fovDeg) / 2);
     for (int k = 0; k < 60; ++k) {
@@ -229,9 +253,10 @@ CameraSpec ViewOptions::spec() const {
     return spec;
 }
 
-Camera ViewOptions::makeCamera(const io::Dataset& dataset) const {
-    const auto [width, height] = imageSize();
-    return resolveCamera(dataset, spec(), exaggeration, width, height);
+Terrain ViewOptions::terrain(const io::Dataset& dataset) const {
+    if (!(std::isfinite(exaggeration) && exaggeration > 0.0 && exaggeration <= 1000.0))
+        throw UserError{"--exaggeration must be in (0, 1000]"};
+    return dataset.terrain(exaggeration, earth.model());
 }
 
 double datasetRadiusMeters(const io::Dataset& dataset) { return footprintOf(dataset, 1.0).radius; }
@@ -240,15 +265,16 @@ double datasetRadiusMeters(const io::Dataset& dataset) { return footprintOf(data
 // (ETOPO1) sits about 30,000 km up.
 constexpr double kMaxHeightMeters = 1e8;
 
-Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+Camera resolveCamera(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
                      int width, int height) {
-    const GeodeticPose pose = resolvePose(dataset, spec, exaggeration, width, height);
-    return cameraFromPose(dataset.geo(), pose, exaggeration, spec.fovDeg, width, height);
+    const GeodeticPose pose = resolvePose(dataset, world, spec, width, height);
+    return cameraFromPose(world, pose, spec.fovDeg, width, height);
 }
 
-GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+GeodeticPose resolvePose(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
                          int width, int height) {
     const double fovDeg = spec.fovDeg;
+    const double exaggeration = world.exaggeration();
     if (!(fovDeg >= 0.1 && fovDeg <= 170.0))
         throw UserError{"--fov " + std::to_string(fovDeg) + ": must be in 0.1..170 degrees"};
     if (!(std::isfinite(exaggeration) && exaggeration > 0.0 && exaggeration <= 1000.0))
@@ -301,17 +327,26 @@ GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, dou
             throw UserError{"look-at height is outside any sensible range"};
         if (!(orbit.rangeMeters > 0.0))
             orbit.rangeMeters =
-                fittingRange(dataset, orbit, focusHeight, exaggeration, fovDeg, width, height);
+                fittingRange(dataset, world, orbit, focusHeight, fovDeg, width, height);
         if (!(orbit.rangeMeters > 0.0 && orbit.rangeMeters < 1e8))
             throw UserError{"--range must be in (0, 1e8) metres"};
-        pose = poseFromOrbit(geo, orbit, focusHeight, exaggeration);
+        pose = poseFromOrbit(world, orbit, focusHeight);
         if (!(std::abs(pose.heightMeters) < kMaxHeightMeters))
             throw UserError{"camera height is outside any sensible range (|height| < 100,000 km)"};
     }
 
-    const Camera cam = cameraFromPose(geo, pose, exaggeration, fovDeg, width, height);
     const Footprint fp = footprintOf(dataset, exaggeration);
-    const double away = glm::length(glm::dvec2(cam.position.x, cam.position.y) - fp.centre);
+    // How far the camera is from the dataset, horizontally: on the round Earth the
+    // chord between the grid's centre and the camera's nadir on the ellipsoid.
+    double away = 0;
+    if (world.isRound()) {
+        const glm::dvec3 centre = world.worldFromGrid(
+            {0.5 * (dataset.heights().width() - 1), 0.5 * (dataset.heights().height() - 1), 0.0});
+        away = glm::length(world.worldFromLonLatHeight({pose.lonDeg, pose.latDeg, 0.0}) - centre);
+    } else {
+        const Camera cam = cameraFromPose(world, pose, fovDeg, width, height);
+        away = glm::length(glm::dvec2(cam.position.x, cam.position.y) - fp.centre);
+    }
     if (!(away <= 100.0 * fp.radius + 1e5))
         throw UserError{"camera is " + std::to_string(int(away / 1000)) +
                         " km from the dataset's centre: outside any sensible range"};
@@ -384,13 +419,13 @@ ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOption
     return shading;
 }
 
-void orientShading(ShadingOptions& shading, const io::Dataset& dataset, const Camera& camera,
-                   double exaggeration) {
-    const GeodeticPose pose = poseFromCamera(dataset.geo(), camera, exaggeration);
-    const LocalAxes axes =
-        localAxesAt(dataset.geo(), {pose.lonDeg, pose.latDeg, pose.heightMeters});
+void orientShading(ShadingOptions& shading, const World& world, const Camera& camera) {
+    const glm::dvec3 llh = world.lonLatHeightFromWorld(camera.position);
+    const LocalAxes axes = world.axesAt(llh);
     shading.north = axes.north;
     shading.east = axes.east;
+    shading.up = axes.up;
+    shading.cameraHeightMeters = world.isRound() ? llh.z : 0.0;
 }
 
 std::string poseString(const GeodeticPose& p) {

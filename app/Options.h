@@ -41,15 +41,16 @@ struct CameraSpec {
     double fovDeg = 45;
 };
 
-/// The camera for `spec` on the dataset, validated: finite, sane ranges, inside a
-/// sensible distance of the data, above the terrain. Throws UserError.
-Camera resolveCamera(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+/// The camera for `spec` on the dataset in `world` (Dataset::world: its Earth model
+/// and exaggeration), validated: finite, sane ranges, inside a sensible distance of
+/// the data, above the terrain. Throws UserError.
+Camera resolveCamera(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
                      int width, int height);
 
 /// The geodetic pose resolveCamera turns into its camera (with cameraFromPose and
 /// spec.fovDeg), validated the same way: what camera files record, so that a view
 /// can be reproduced exactly. Throws UserError.
-GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, double exaggeration,
+GeodeticPose resolvePose(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
                          int width, int height);
 
 /// Half the diagonal of the dataset's footprint in the world frame (metres).
@@ -61,7 +62,18 @@ double datasetRadiusMeters(const io::Dataset& dataset);
 /// orbit form {"look_at": {"lat", "lon", "height"?}, "range", "heading", "pitch", "fov"}.
 std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg);
 
-/// --camera / --look-at / --range / --heading / --pitch / --fov / --size / --exaggeration.
+/// --earth / --refraction: the Earth model of a view.
+struct EarthOptions {
+    std::string earth = "round";  ///< round | flat
+    double refraction = 0.13;     ///< k (round only)
+
+    void add(CLI::App& cmd);
+    /// The model, validated (throws UserError).
+    EarthModel model() const;
+};
+
+/// --camera / --look-at / --range / --heading / --pitch / --fov / --size / --exaggeration,
+/// and the Earth model.
 struct ViewOptions {
     std::string camera;  ///< LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]
     std::string lookAt;  ///< LAT,LON[,HEIGHT]
@@ -71,14 +83,15 @@ struct ViewOptions {
     double fovDeg = 45;
     std::string size = "1280x720";
     double exaggeration = 1;
+    EarthOptions earth;
 
     void add(CLI::App& cmd);
     /// Width and height from --size, validated.
     std::pair<int, int> imageSize() const;
     /// The camera these options describe.
     CameraSpec spec() const;
-    /// The camera for the dataset, validated (see resolveCamera).
-    Camera makeCamera(const io::Dataset& dataset) const;
+    /// The terrain of the dataset for these options' exaggeration and Earth model.
+    Terrain terrain(const io::Dataset& dataset) const;
 };
 
 /// --imagery FILE... / --bands / --shade-imagery: imagery draped over the DEM, shared
@@ -139,9 +152,9 @@ ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOption
                                   const io::Imagery& imagery, const io::Dataset& dataset,
                                   const HazeOption& haze);
 
-/// Sets true north and east (for the sun) at `camera`'s position.
-void orientShading(ShadingOptions& shading, const io::Dataset& dataset, const Camera& camera,
-                   double exaggeration);
+/// Sets true north, east and up (for the sun and the sky) and the height at
+/// `camera`'s position.
+void orientShading(ShadingOptions& shading, const World& world, const Camera& camera);
 
 /// A pose as the --camera value: "LAT,LON,HEIGHT,HEADING,PITCH,ROLL".
 std::string poseString(const GeodeticPose& pose);

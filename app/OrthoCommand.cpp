@@ -67,7 +67,11 @@ void run(const OrthoOptions& o) {
     if (!mapper) throw UserError{mapper.error()};
     const io::Imagery imagery = o.imagery.load(dataset);
     if (o.stats) printImageryStats(imagery);
-    const Terrain terrain = dataset.terrain(o.exaggeration);
+    // Straight down in grid space is along the ellipsoid normal on the round Earth
+    // too (a normal keeps its longitude and latitude), so the map frame's terrain
+    // casts the same rays; its hillshade is the map's, as gdaldem's.
+    const Terrain terrain = dataset.terrain(o.exaggeration, EarthModel{false, 0.0});
+    const World world = dataset.world(terrain);
 
     ShadingOptions shading = o.shading.base(info);
     shading.hazeMeters = 0;  // seen from straight above: no aerial perspective
@@ -76,7 +80,7 @@ void run(const OrthoOptions& o) {
         {0.5 * (info.width - 1), 0.5 * (info.height - 1), 0.5 * (info.minHeight + info.maxHeight)});
     const glm::dvec3 llh = dataset.geo().lonLatHeightFromWorld(
         {centre.x, centre.y, 0.5 * (info.minHeight + info.maxHeight)});
-    const LocalAxes axes = localAxesAt(dataset.geo(), llh);
+    const LocalAxes axes = world.axesAt(llh);
     shading.north = axes.north;
     shading.east = axes.east;
     o.imagery.apply(imagery, shading);

@@ -66,10 +66,10 @@ void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
 
     const io::Dataset dataset = o.dataset.open();
     const CameraSpec spec = fileSpec ? *fileSpec : o.view.spec();
-    const GeodeticPose pose = resolvePose(dataset, spec, o.view.exaggeration, width, height);
-    const Camera camera =
-        cameraFromPose(dataset.geo(), pose, o.view.exaggeration, spec.fovDeg, width, height);
-    const Terrain terrain = dataset.terrain(o.view.exaggeration);
+    const Terrain terrain = o.view.terrain(dataset);
+    const World world = dataset.world(terrain);
+    const GeodeticPose pose = resolvePose(dataset, world, spec, width, height);
+    const Camera camera = cameraFromPose(world, pose, spec.fovDeg, width, height);
 
     Json out = Json::array();
     if (usesGpu(mode)) {
@@ -77,15 +77,16 @@ void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
         FrameLoop loop(terrain, mode, BoxChoice{});
         const HitBuffer hits = loop.castOne(camera);
         for (const PixelIndex& p : pixels) {
-            const Hit& hit = hits.hits[std::size_t(p.y) * std::size_t(width) + std::size_t(p.x)];
+            const std::size_t k = std::size_t(p.y) * std::size_t(width) + std::size_t(p.x);
             out.push_back(
-                toJson(p, surfacePoint(terrain, dataset.geo(), camera, p.x + 0.5, p.y + 0.5, hit)));
+                toJson(p, surfacePoint(terrain, world, camera, p.x + 0.5, p.y + 0.5, hits.hits[k],
+                                       hits.hitRays.empty() ? nullptr : &hits.hitRays[k])));
         }
     } else {
         const Traversal traversal = cpuWalk(mode);
         for (const PixelIndex& p : pixels)
-            out.push_back(toJson(p, pickImagePoint(terrain, dataset.geo(), camera, p.x + 0.5,
-                                                   p.y + 0.5, traversal)));
+            out.push_back(
+                toJson(p, pickImagePoint(terrain, world, camera, p.x + 0.5, p.y + 0.5, traversal)));
     }
     std::printf("%s\n", out.dump(2).c_str());
 }

@@ -89,9 +89,8 @@ void checkWritableBeside(const std::string& path, const std::string& what) {
 void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& dataset,
                                const Terrain& terrain, const Camera& camera,
                                const GeodeticPose& pose, const HitBuffer& hits) {
-    const CameraRecord record = viewRecord(dataset, pose, camera, o.view.exaggeration, o.output);
-    if (o.georef)
-        writeViewGeoref(o.output, dataset, terrain, pose, camera, o.view.exaggeration, hits);
+    const CameraRecord record = viewRecord(dataset, terrain, pose, camera, o.output);
+    if (o.georef) writeViewGeoref(o.output, dataset, terrain, pose, camera, hits);
     if (!o.kml.empty()) {
         io::PhotoOverlay overlay;
         overlay.name = record.image;
@@ -104,8 +103,8 @@ void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& datase
         overlay.width = camera.width;
         overlay.height = camera.height;
         // Google Earth draws the photo this far along the view: the centre's distance.
-        const auto centre =
-            pickImagePoint(terrain, dataset.geo(), camera, 0.5 * camera.width, 0.5 * camera.height);
+        const auto centre = pickImagePoint(terrain, dataset.world(terrain), camera,
+                                           0.5 * camera.width, 0.5 * camera.height);
         if (centre) overlay.nearMeters = std::max(1.0, centre->distanceMeters);
         if (auto ok = io::writePhotoOverlayKml(o.kml, overlay); !ok) throw UserError{ok.error()};
     }
@@ -131,19 +130,19 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const io::Dataset dataset = o.dataset.open();
     const io::DatasetInfo& info = dataset.info();
     const auto [width, height] = o.view.imageSize();
+    const Terrain terrain = o.view.terrain(dataset);
+    const World world = dataset.world(terrain);
     std::vector<Camera> cameras;
     std::optional<GeodeticPose> viewPose;  ///< the exact pose of a single view
     if (o.path.empty()) {
         const CameraSpec spec = fileSpec ? *fileSpec : o.view.spec();
-        viewPose = resolvePose(dataset, spec, o.view.exaggeration, width, height);
-        cameras.push_back(cameraFromPose(dataset.geo(), *viewPose, o.view.exaggeration, spec.fovDeg,
-                                         width, height));
+        viewPose = resolvePose(dataset, world, spec, width, height);
+        cameras.push_back(cameraFromPose(world, *viewPose, spec.fovDeg, width, height));
     } else {
         const auto specs = readCameraPath(o.path, o.view.fovDeg);
         for (std::size_t k = 0; k < specs.size(); ++k) {
             try {
-                cameras.push_back(
-                    resolveCamera(dataset, specs[k], o.view.exaggeration, width, height));
+                cameras.push_back(resolveCamera(dataset, world, specs[k], width, height));
             } catch (const UserError& e) {
                 throw UserError{o.path + ": camera " + std::to_string(k) + ": " + e.message};
             }
@@ -151,7 +150,6 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     }
     const io::Imagery imagery = o.imagery.load(dataset);
     if (o.stats) printImageryStats(imagery);
-    const Terrain terrain = dataset.terrain(o.view.exaggeration);
     // The ramp file is read once, not per frame of a path.
     const ShadingOptions baseShading =
         perspectiveShading(o.shading, o.imagery, imagery, dataset, o.haze);
@@ -165,13 +163,11 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
                           const FrameStats& stats) {
         const auto shadeStart = std::chrono::steady_clock::now();
         ShadingOptions shading = baseShading;
-        orientShading(shading, dataset, camera, o.view.exaggeration);
+        orientShading(shading, world, camera);
         const RgbImage image = shadeFrame(terrain, camera, hits, shading);
-        const GeodeticPose pose =
-            viewPose ? *viewPose : poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
+        const GeodeticPose pose = viewPose ? *viewPose : poseFromCamera(world, camera);
         const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
-        writeViewImage(out, dataset, pose, camera, o.view.exaggeration, image,
-                       toString(loop.mode()));
+        writeViewImage(out, dataset, terrain, pose, camera, image, toString(loop.mode()));
         if (viewPose && (o.georef || !o.kml.empty()))
             writeGeoreferencedOutputs(o, dataset, terrain, camera, pose, hits);
         if (!o.depth.empty())

@@ -13,19 +13,19 @@ namespace terracast::app {
 
 namespace fs = std::filesystem;
 
-CameraRecord viewRecord(const io::Dataset& dataset, const GeodeticPose& pose, const Camera& camera,
-                        double exaggeration, const std::string& image) {
+CameraRecord viewRecord(const io::Dataset& dataset, const Terrain& terrain,
+                        const GeodeticPose& pose, const Camera& camera, const std::string& image) {
     CameraRecord r =
-        cameraRecord(dataset, pose, camera.fovYDeg, camera.width, camera.height, exaggeration);
+        cameraRecord(dataset, terrain, pose, camera.fovYDeg, camera.width, camera.height);
     r.image = fs::path(image).filename().string();
     return r;
 }
 
-void writeViewImage(const std::string& path, const io::Dataset& dataset, const GeodeticPose& pose,
-                    const Camera& camera, double exaggeration, const RgbImage& image,
+void writeViewImage(const std::string& path, const io::Dataset& dataset, const Terrain& terrain,
+                    const GeodeticPose& pose, const Camera& camera, const RgbImage& image,
                     const std::string& traversal) {
     const std::string cameraText =
-        cameraJson(viewRecord(dataset, pose, camera, exaggeration, path), -1, false);
+        cameraJson(viewRecord(dataset, terrain, pose, camera, path), -1, false);
     const std::map<std::string, std::string> metadata{
         {"ImageDescription", cameraText},
         {"terracast:camera", cameraText},
@@ -38,14 +38,17 @@ void writeViewImage(const std::string& path, const io::Dataset& dataset, const G
 
 void writeViewGeoref(const std::string& imagePath, const io::Dataset& dataset,
                      const Terrain& terrain, const GeodeticPose& pose, const Camera& camera,
-                     double exaggeration, const HitBuffer& hits) {
-    const CameraRecord record = viewRecord(dataset, pose, camera, exaggeration, imagePath);
-    const GeorefBands bands = georefBands(terrain, dataset.geo(), camera, hits);
+                     const HitBuffer& hits) {
+    const CameraRecord record = viewRecord(dataset, terrain, pose, camera, imagePath);
+    const GeorefBands bands = georefBands(terrain, dataset.world(terrain), camera, hits);
     const std::map<std::string, std::string> metadata{
         {"CAMERA", cameraJson(record, -1, false)},
         {"DEM_CRS", dataset.info().crsWkt},
         {"ELEVATION", "terrain surface height, not exaggerated, unit " + dataset.info().heightUnit},
         {"DISTANCE", "metres from the camera to the point, heights not exaggerated"},
+        {"EARTH", terrain.round()
+                      ? "round (WGS84), refraction " + std::to_string(terrain.refraction)
+                      : "flat (the DEM's map plane)"},
         {"IMAGE", record.image}};
     const fs::path tif = io::besideImage(imagePath, ".georef.tif");
     if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit,

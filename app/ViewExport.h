@@ -15,15 +15,15 @@ namespace terracast::app {
 
 /// The camera record of a view, as the camera file, the image metadata and the
 /// georeferenced raster carry it; `image` is the file it was rendered to.
-CameraRecord viewRecord(const io::Dataset& dataset, const GeodeticPose& pose, const Camera& camera,
-                        double exaggeration, const std::string& image);
+CameraRecord viewRecord(const io::Dataset& dataset, const Terrain& terrain,
+                        const GeodeticPose& pose, const Camera& camera, const std::string& image);
 
 /// Writes the shaded view to `path` (format by extension) with the camera as JSON
 /// in the text metadata every format keeps (ImageDescription, terracast:camera),
 /// and the GPS position and view direction as EXIF GPS tags where the format has
 /// them (JPEG). Temporary name, then rename. Throws UserError.
-void writeViewImage(const std::string& path, const io::Dataset& dataset, const GeodeticPose& pose,
-                    const Camera& camera, double exaggeration, const RgbImage& image,
+void writeViewImage(const std::string& path, const io::Dataset& dataset, const Terrain& terrain,
+                    const GeodeticPose& pose, const Camera& camera, const RgbImage& image,
                     const std::string& traversal);
 
 /// Writes IMAGE.georef.tif (per pixel: longitude, latitude, elevation, distance;
@@ -31,6 +31,6 @@ void writeViewImage(const std::string& path, const io::Dataset& dataset, const G
 /// Throws UserError.
 void writeViewGeoref(const std::string& imagePath, const io::Dataset& dataset,
                      const Terrain& terrain, const GeodeticPose& pose, const Camera& camera,
-                     double exaggeration, const HitBuffer& hits);
+                     const HitBuffer& hits);
 
 }  // namespace terracast::app

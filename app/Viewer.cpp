@@ -166,7 +166,9 @@ class RenderWorker {
                 if (_stop) return;
                 settings = _pending->cast;
             }
-            const Terrain terrain = _dataset.terrain(settings.exaggeration);
+            const Terrain terrain =
+                _dataset.terrain(settings.exaggeration, _setup.view.earth.model());
+            const World world = _dataset.world(terrain);
             FrameLoop frames(terrain, settings.mode, settings.boxes);
             {
                 std::lock_guard lock(_mutex);
@@ -184,8 +186,7 @@ class RenderWorker {
                     _pending.reset();
                     ++_working;
                     const Job& job = inFlight.back();
-                    return cameraFromPose(_dataset.geo(), job.pose, settings.exaggeration,
-                                          job.fovDeg, job.width, job.height);
+                    return cameraFromPose(world, job.pose, job.fovDeg, job.width, job.height);
                 },
                 [&](std::size_t, const Camera& camera, const HitBuffer& hits,
                     const FrameStats& stats) {
@@ -193,7 +194,8 @@ class RenderWorker {
                     frame.job = inFlight.front();
                     inFlight.pop_front();
                     const auto shadeStart = Clock::now();
-                    frame.image = shadeFrame(terrain, camera, hits, shading(frame.job, camera));
+                    frame.image =
+                        shadeFrame(terrain, camera, hits, shading(frame.job, world, camera));
                     frame.shadeMs = 1000.0 * secondsSince(shadeStart);
                     frame.camera = camera;
                     frame.hits = hits;
@@ -211,7 +213,7 @@ class RenderWorker {
 
     /// The job's shading: the camera-independent part (which reads the ramp file)
     /// once per shade settings, oriented at each camera.
-    ShadingOptions shading(const Job& job, const Camera& camera) {
+    ShadingOptions shading(const Job& job, const World& world, const Camera& camera) {
         if (!_shadeKey || !(*_shadeKey == job.shade)) {
             ShadingFlags flags = _setup.shading;
             flags.sunAzimuth = job.shade.sunAzimuth;
@@ -225,7 +227,7 @@ class RenderWorker {
             _shadeKey = job.shade;
         }
         ShadingOptions s = _shadeBase;
-        orientShading(s, _dataset, camera, job.cast.exaggeration);
+        orientShading(s, world, camera);
         return s;
     }
     const io::Dataset& _dataset;
@@ -369,8 +371,9 @@ class Viewer {
           _dataset(dataset),
           _imagery(imagery),
           _window(window.window()),
-          _terrain(dataset.terrain(setup.view.exaggeration)),
-          _controls(_terrain, dataset.geo(), home, setup.view.fovDeg),
+          _terrain(setup.view.terrain(dataset)),
+          _world(dataset.world(_terrain)),
+          _controls(_terrain, _world, home, setup.view.fovDeg),
           _script(std::move(script)),
           _scripted(!_setup.script.empty()),
           _worker(dataset, imagery, setup) {
@@ -457,11 +460,9 @@ class Viewer {
     /// The surface point seen at the pixel under window position (x, y).
     std::optional<SurfacePoint> pickAt(double x, double y) const {
         const auto [px, py] = pixelAt(x, y);
-        return pickImagePoint(_terrain, _dataset.geo(), camera(), px + 0.5, py + 0.5);
+        return pickImagePoint(_terrain, _world, camera(), px + 0.5, py + 0.5);
     }
-    glm::dvec3 exaggerated(const SurfacePoint& s) const {
-        return {s.world.x, s.world.y, s.world.z * _terrain.frame.exaggeration};
-    }
+    glm::dvec3 exaggerated(const SurfacePoint& s) const { return s.view; }
     /// What a drag or wheel at (x, y) turns about: the surface point there, else
     /// the point at the distance of the view centre's surface along the ray.
     glm::dvec3 focusAt(double x, double y) const {
@@ -691,8 +692,8 @@ class Viewer {
 
     void saveCamera(const std::string& path) {
         try {
-            writeCameraFile(path, cameraRecord(_dataset, _controls.pose(), _controls.fovYDeg(),
-                                               _fbWidth, _fbHeight, _cast.exaggeration));
+            writeCameraFile(path, cameraRecord(_dataset, _terrain, _controls.pose(),
+                                               _controls.fovYDeg(), _fbWidth, _fbHeight));
             status("wrote " + path);
         } catch (const UserError& e) {
             if (_scripted) throw;
@@ -724,10 +725,11 @@ class Viewer {
     /// Writes the refined frame as `render -o path --georef` would.
     void writeSnapshot(const std::string& path) {
         const Frame& f = *_shown;
-        writeViewImage(path, _dataset, f.job.pose, f.camera, f.job.cast.exaggeration, f.image,
+        const Terrain terrain =
+            _dataset.terrain(f.job.cast.exaggeration, _setup.view.earth.model());
+        writeViewImage(path, _dataset, terrain, f.job.pose, f.camera, f.image,
                        toString(_worker.activeMode()));
-        writeViewGeoref(path, _dataset, _terrain, f.job.pose, f.camera, f.job.cast.exaggeration,
-                        f.hits);
+        writeViewGeoref(path, _dataset, terrain, f.job.pose, f.camera, f.hits);
         status("wrote " + path + " (+ .georef.tif, .camera.json)");
     }
 
@@ -753,7 +755,7 @@ class Viewer {
         orbit.headingDeg = _controls.pose().headingDeg;
         orbit.pitchDeg = std::min(-30.0, _controls.pose().pitchDeg);
         orbit.rangeMeters = std::clamp(_controls.heightAboveTerrainMeters() * 2.0, 500.0, 50e3);
-        GeodeticPose goal = poseFromOrbit(_dataset.geo(), orbit, *ground, _cast.exaggeration);
+        GeodeticPose goal = poseFromOrbit(_world, orbit, *ground);
         _animFrom = _controls.pose();
         _animTo = goal;
         _animStart = Clock::now();
@@ -793,7 +795,8 @@ class Viewer {
         e = std::clamp(e, 0.1, 100.0);
         _cast.exaggeration = e;
         const GeodeticPose pose = _controls.pose();
-        _terrain = _dataset.terrain(e);  // the controls see the new frame
+        _terrain = _dataset.terrain(e, _setup.view.earth.model());  // the controls see
+        _world = _dataset.world(_terrain);                          // the new frame
         _controls.setPose(pose);
         _hoverDirty = true;
     }
@@ -918,13 +921,13 @@ class Viewer {
         ImDrawList* draw = ImGui::GetBackgroundDrawList();
         std::vector<std::optional<ImVec2>> screen;
         for (const MeasuredPoint& p : points) {
-            const glm::dvec3 w = _terrain.frame.worldFromGrid({p.grid.x, p.grid.y, p.elevation});
+            const glm::dvec3 w = _world.worldFromGrid({p.grid.x, p.grid.y, p.elevation});
             const auto image = imagePointFromWorld(cam, w);
             std::optional<ImVec2> at;
             if (image && image->x >= 0 && image->y >= 0 && image->x < _fbWidth &&
                 image->y < _fbHeight) {
                 // Visible when the ray towards it hits nothing much nearer.
-                const auto seen = pickImagePoint(_terrain, _dataset.geo(), cam, image->x, image->y);
+                const auto seen = pickImagePoint(_terrain, _world, cam, image->x, image->y);
                 const double distance = glm::length(w - cam.position);
                 const double seenDistance =
                     seen ? glm::length(exaggerated(*seen) - cam.position) : INFINITY;
@@ -1036,7 +1039,7 @@ class Viewer {
             _hover = _cursorX >= 0 && _cursorX < _winWidth && _cursorY >= 0 && _cursorY < _winHeight
                          ? pickAt(_cursorX, _cursorY)
                          : std::nullopt;
-            if (_hover) _hoverReadout = surfaceReadout(_terrain, _dataset.geo(), *_hover);
+            if (_hover) _hoverReadout = surfaceReadout(_terrain, _world, *_hover);
             _hoverDirty = false;
         }
         if (!_hover) return;
@@ -1416,6 +1419,7 @@ class Viewer {
     const io::Imagery& _imagery;
     GLFWwindow* _window;
     Terrain _terrain;  ///< at the current exaggeration; the controls hold a reference
+    World _world;      ///< its world frame; the controls hold a reference
     CameraControls _controls;
     CastSettings _cast;
     ShadeSettings _shade;
@@ -1486,7 +1490,8 @@ void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSp
     const auto [width, height] = setup.view.imageSize();
     const io::Dataset dataset = setup.dataset.open();
     const CameraSpec spec = fileSpec ? *fileSpec : setup.view.spec();
-    const GeodeticPose home = resolvePose(dataset, spec, setup.view.exaggeration, width, height);
+    const Terrain terrain = setup.view.terrain(dataset);
+    const GeodeticPose home = resolvePose(dataset, dataset.world(terrain), spec, width, height);
     ViewerSetup s = setup;
     s.view.fovDeg = spec.fovDeg;
     const io::Imagery imagery = setup.imagery.load(dataset);

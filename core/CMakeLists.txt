@@ -14,6 +14,12 @@ add_library(terracast_core STATIC
   src/CameraControls.cpp
   src/GeoCoordinates.cpp
   src/Measurement.cpp
+  src/Wgs84.cpp
+  src/GridGeography.cpp
+  src/Globe.cpp
+  src/EarthRays.cpp
+  src/PrimaryEarthRays.cpp
+  src/World.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

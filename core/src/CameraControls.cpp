@@ -27,10 +27,13 @@ void rotateCamera(Camera& cam, glm::dvec3 pivot, glm::dvec3 axis, double angleRa
     cam.up = rotate(cam.up, axis, angleRad);
 }
 
-double pitchOf(const Camera& cam) {
-    return std::asin(std::clamp(glm::normalize(cam.forward).z, -1.0, 1.0)) * 180.0 /
+double pitchOf(const Camera& cam, glm::dvec3 up) {
+    return std::asin(std::clamp(glm::dot(glm::normalize(cam.forward), up), -1.0, 1.0)) * 180.0 /
            glm::pi<double>();
 }
+
+/// `v` without its part along the unit vector `up`.
+glm::dvec3 horizontalPart(glm::dvec3 v, glm::dvec3 up) { return v - glm::dot(v, up) * up; }
 
 /// The world-frame footprint of the grid: half its diagonal, metres.
 double gridRadiusMeters(const Terrain& t) {
@@ -48,9 +51,9 @@ MinMax heightRange(const Terrain& t) {
 
 }  // namespace
 
-CameraControls::CameraControls(const Terrain& terrain, const GeoReference& geo,
-                               const GeodeticPose& home, double fovYDeg)
-    : _terrain(terrain), _geo(geo), _home(home), _pose(home), _fovYDeg(fovYDeg) {
+CameraControls::CameraControls(const Terrain& terrain, const World& world, const GeodeticPose& home,
+                               double fovYDeg)
+    : _terrain(terrain), _world(world), _home(home), _pose(home), _fovYDeg(fovYDeg) {
     // Far enough to see the whole dataset from any angle, near enough that the
     // terrain never shrinks to nothing (the same bound resolveCamera uses).
     _maxHeightMeters = std::max(1e4, 20.0 * gridRadiusMeters(terrain));
@@ -59,7 +62,7 @@ CameraControls::CameraControls(const Terrain& terrain, const GeoReference& geo,
 }
 
 Camera CameraControls::camera(int width, int height) const {
-    return cameraFromPose(_geo, _pose, _terrain.frame.exaggeration, _fovYDeg, width, height);
+    return cameraFromPose(_world, _pose, _fovYDeg, width, height);
 }
 
 void CameraControls::setPose(const GeodeticPose& pose) {
@@ -70,15 +73,14 @@ void CameraControls::setPose(const GeodeticPose& pose) {
 
 void CameraControls::setFov(double fovYDeg) { _fovYDeg = std::clamp(fovYDeg, 5.0, 120.0); }
 
-std::optional<double> CameraControls::groundBelow(glm::dvec2 worldXY) const {
-    const glm::dvec3 g = _terrain.frame.gridFromWorld({worldXY.x, worldXY.y, 0.0});
+std::optional<double> CameraControls::groundBelow(double lonDeg, double latDeg) const {
+    const glm::dvec3 g = _world.gridFromWorld(_world.worldFromLonLatHeight({lonDeg, latDeg, 0.0}));
     return surfaceHeight(_terrain.heights, g.x, g.y);
 }
 
 double CameraControls::heightAboveTerrainMeters() const {
-    const glm::dvec3 world =
-        _geo.worldFromLonLatHeight({_pose.lonDeg, _pose.latDeg, _pose.heightMeters});
-    if (const auto ground = groundBelow({world.x, world.y})) return _pose.heightMeters - *ground;
+    if (const auto ground = groundBelow(_pose.lonDeg, _pose.latDeg))
+        return _pose.heightMeters - *ground;
     return _pose.heightMeters - heightRange(_terrain).min;
 }
 
@@ -86,17 +88,18 @@ void CameraControls::clamp(GeodeticPose& p) const {
     if (!std::isfinite(p.headingDeg)) p.headingDeg = 0;
     p.headingDeg = std::fmod(p.headingDeg, 360.0);
     if (p.headingDeg < 0) p.headingDeg += 360.0;
+    // -1e-14 + 360 rounds to 360: keep [0, 360) so that clamping is idempotent.
+    if (p.headingDeg >= 360.0) p.headingDeg = 0.0;
     if (!std::isfinite(p.pitchDeg)) p.pitchDeg = -35;
     p.pitchDeg = std::clamp(p.pitchDeg, -kMaxPitchDeg, kMaxPitchDeg);
     if (!std::isfinite(p.rollDeg)) p.rollDeg = 0;
-    const glm::dvec3 world = _geo.worldFromLonLatHeight({p.lonDeg, p.latDeg, p.heightMeters});
-    if (const auto ground = groundBelow({world.x, world.y}))
+    if (const auto ground = groundBelow(p.lonDeg, p.latDeg))
         p.heightMeters = std::max(p.heightMeters, *ground + kClearanceMeters);
     p.heightMeters = std::min(p.heightMeters, heightRange(_terrain).max + _maxHeightMeters);
 }
 
 void CameraControls::setFromCamera(const Camera& cam) {
-    GeodeticPose p = poseFromCamera(_geo, cam, _terrain.frame.exaggeration);
+    GeodeticPose p = poseFromCamera(_world, cam);
     if (!(std::isfinite(p.latDeg) && std::isfinite(p.lonDeg) && std::isfinite(p.heightMeters)))
         return;  // a motion that leaves the CRS's domain is ignored
     clamp(p);
@@ -105,26 +108,29 @@ void CameraControls::setFromCamera(const Camera& cam) {
 
 void CameraControls::orbit(glm::dvec3 pivot, double dHeadingDeg, double dPitchDeg) {
     Camera cam = camera(2, 2);
-    // Heading clockwise seen from above is a negative turn about +z.
-    rotateCamera(cam, pivot, {0.0, 0.0, 1.0}, -radians(dHeadingDeg));
-    const double pitch = pitchOf(cam);
+    // Heading clockwise seen from above is a negative turn about the pivot's up.
+    rotateCamera(cam, pivot, _world.upAt(pivot), -radians(dHeadingDeg));
+    const glm::dvec3 up = _world.upAt(cam.position);
+    const double pitch = pitchOf(cam, up);
     const double target = std::clamp(pitch + dPitchDeg, -kMaxPitchDeg, kMaxPitchDeg);
-    const glm::dvec3 horizontalRight =
-        glm::length(glm::dvec2(cam.right)) > 0.0
-            ? glm::normalize(glm::dvec3(cam.right.x, cam.right.y, 0.0))
-            : glm::dvec3(1.0, 0.0, 0.0);
+    const glm::dvec3 right = horizontalPart(cam.right, up);
+    const glm::dvec3 horizontalRight = glm::length(right) > 0.0
+                                           ? glm::normalize(right)
+                                           : glm::normalize(horizontalPart({1.0, 0.0, 0.0}, up));
     // Positive about the right axis tilts the forward vector up (right-handed).
     rotateCamera(cam, pivot, horizontalRight, radians(target - pitch));
     setFromCamera(cam);
 }
 
 void CameraControls::pan(glm::dvec3 anchor, const WorldRay& ray) {
-    if (!(std::abs(ray.dir.z) > 1e-9)) return;
-    const double t = (anchor.z - ray.origin.z) / ray.dir.z;
+    const glm::dvec3 up = _world.upAt(anchor);
+    const double along = glm::dot(ray.dir, up);
+    if (!(std::abs(along) > 1e-9)) return;
+    const double t = glm::dot(anchor - ray.origin, up) / along;
     if (!(t > 0.0) || !std::isfinite(t)) return;
     const glm::dvec3 under = ray.origin + t * ray.dir;
     Camera cam = camera(2, 2);
-    const glm::dvec3 move(anchor.x - under.x, anchor.y - under.y, 0.0);
+    const glm::dvec3 move = horizontalPart(anchor - under, up);
     // A pan that would throw the camera past the dataset's reach (a ray grazing
     // the horizon) is ignored rather than taken.
     if (glm::length(move) > 4.0 * _maxHeightMeters) return;
@@ -158,8 +164,9 @@ void CameraControls::fly(glm::dvec3 axes, double seconds) {
     const glm::dvec3 forward = glm::normalize(cam.forward);
     const glm::dvec3 right = glm::normalize(cam.right);
     // Along the view as seen (the exaggerated frame); up in real metres.
+    const glm::dvec3 up = _world.upAt(cam.position);
     cam.position += (axes.x * forward + axes.y * right) * speed * seconds;
-    cam.position.z += axes.z * speed * seconds * _terrain.frame.exaggeration;
+    cam.position += up * (axes.z * speed * seconds * _world.exaggeration());
     setFromCamera(cam);
 }
 

@@ -59,7 +59,7 @@ void appendNumber(std::string& row, double x) {
 
 }  // namespace
 
-SurfaceReadout surfaceReadout(const Terrain& terrain, const GeoReference& geo,
+SurfaceReadout surfaceReadout(const Terrain& terrain, const World& world,
                               const SurfacePoint& point) {
     SurfaceReadout r;
     r.sampleHeight = r.slopeDeg = r.aspectDeg = kNaN;
@@ -81,21 +81,36 @@ SurfaceReadout surfaceReadout(const Terrain& terrain, const GeoReference& geo,
         triangle = x - i >= y - j ? 0 : 1;
     }
     const TrianglePlane plane = trianglePlane(hf, i, j, triangle);
-    // The gradient over grid (u, v) is (a, b); over world metres it is the inverse
-    // transpose of xyFromGrid applied to it. Heights are samples, never exaggerated.
+    // The gradient over grid (u, v) is (a, b); over metres east and north it is the
+    // inverse transpose of the map from grid steps to (east, north) metres applied to
+    // it: on a flat Earth the frame's xyFromGrid turned to true north (grid
+    // convergence), on the round Earth the ellipsoid's own metric at the point.
+    // Heights are samples, never exaggerated.
+    const LocalAxes axes = world.axesAt(glm::dvec3(point.lonDeg, point.latDeg, point.elevation));
+    glm::dmat2 metersFromGrid;
+    if (const Globe* globe = world.globe()) {
+        const glm::dvec2 g = point.grid;
+        const glm::dvec3 di = globe->ecefAt(g + glm::dvec2(0.5, 0.0), 0.0) -
+                              globe->ecefAt(g - glm::dvec2(0.5, 0.0), 0.0);
+        const glm::dvec3 dj = globe->ecefAt(g + glm::dvec2(0.0, 0.5), 0.0) -
+                              globe->ecefAt(g - glm::dvec2(0.0, 0.5), 0.0);
+        metersFromGrid = glm::dmat2(glm::dvec2(glm::dot(di, axes.east), glm::dot(di, axes.north)),
+                                    glm::dvec2(glm::dot(dj, axes.east), glm::dot(dj, axes.north)));
+    } else {
+        const glm::dmat2 xy = terrain.frame.xyFromGrid;
+        const glm::dvec2 e(axes.east), n(axes.north);
+        metersFromGrid = glm::dmat2(glm::dvec2(glm::dot(xy[0], e), glm::dot(xy[0], n)),
+                                    glm::dvec2(glm::dot(xy[1], e), glm::dot(xy[1], n)));
+    }
     const glm::dvec2 gradient =
-        glm::transpose(glm::inverse(terrain.frame.xyFromGrid)) * glm::dvec2(plane.a, plane.b);
+        glm::transpose(glm::inverse(metersFromGrid)) * glm::dvec2(plane.a, plane.b);
     const double rise = glm::length(gradient);  // DEM unit per metre
     if (!std::isfinite(rise)) return r;
     r.slopeDeg = std::atan(rise) * kDegPerRad;
     if (rise == 0.0) return r;  // flat: no aspect
-    // Downhill, measured against true north at the point (grid convergence).
-    const LocalAxes axes =
-        localAxesAt(geo, glm::dvec3(point.lonDeg, point.latDeg, point.elevation));
+    // Downhill, as a compass bearing (east, north components of the gradient).
     const glm::dvec2 downhill = -gradient;
-    r.aspectDeg = normalizedDeg(std::atan2(glm::dot(downhill, glm::dvec2(axes.east)),
-                                           glm::dot(downhill, glm::dvec2(axes.north))) *
-                                kDegPerRad);
+    r.aspectDeg = normalizedDeg(std::atan2(downhill.x, downhill.y) * kDegPerRad);
     return r;
 }
 

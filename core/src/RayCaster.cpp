@@ -22,6 +22,7 @@
 #include <cmath>
 
 #include <terracast/core/Check.h>
+#include <terracast/core/EarthRays.h>
 
 namespace terracast {
 
@@ -90,6 +91,9 @@ struct RayState {
     GridRay ray;
     Axis ax, ay;
     float tEnter = 0, tExit = -1;
+    /// Hits beyond this are not on the ray (a round-Earth segment's end; +inf for a
+    /// whole ray): a cell the ray enters before it may hold a crossing after it.
+    float tLimit = kInf;
     float epsZ = 0;  // slack of the "ray above/below the box" tests, grid z units
 
     float zAt(float t) const { return ray.origin.z + t * ray.dir.z; }
@@ -100,8 +104,9 @@ struct RayState {
     }
 };
 
-/// Clips the ray to the grid's box and the height range; false when it misses.
-bool setup(const Terrain& terrain, const GridRay& ray, float tStart, RayState& s) {
+/// Clips the ray to the grid's box, the height range and [tStart, tEnd]; false when
+/// it misses.
+bool setup(const Terrain& terrain, const GridRay& ray, float tStart, float tEnd, RayState& s) {
     const HeightField& hf = terrain.heights;
     const MinMax root = terrain.pyramid.root();
     if (root.empty()) return false;
@@ -112,9 +117,10 @@ bool setup(const Terrain& terrain, const GridRay& ray, float tStart, RayState& s
         !std::isfinite(ray.dir.z) || std::isnan(tStart))
         return false;
     s.ray = ray;
+    s.tLimit = tEnd;
     s.ax = makeAxis(ray.origin.x, ray.dir.x, hf.cellsX());
     s.ay = makeAxis(ray.origin.y, ray.dir.y, hf.cellsY());
-    float t0 = std::max(tStart, 0.0f), t1 = kInf;
+    float t0 = std::max(tStart, 0.0f), t1 = tEnd;
     auto clipAxis = [&](const Axis& a) {
         if (a.step == 0) {
             if (!(a.origin >= 0.0f && a.origin <= float(a.cells))) t1 = -1.0f;
@@ -139,7 +145,7 @@ bool setup(const Terrain& terrain, const GridRay& ray, float tStart, RayState& s
         t0 = std::max(t0, std::min(ta, tb));
         t1 = std::min(t1, std::max(ta, tb));
     }
-    if (!(t0 <= t1) || !std::isfinite(t1)) return false;
+    if (!(t0 <= t1) || !std::isfinite(t1)) return false;  // NaN tEnd: no segment
     s.tEnter = t0;
     s.tExit = t1;
     // The box tests compare the ray's height at cell or box boundaries with the box;
@@ -215,7 +221,10 @@ Hit walkCells(const HeightField& hf, const RayState& s, int& iInOut, int& jInOut
         if (std::min(za, zb) <= hi + epsZ && std::max(za, zb) >= lo - epsZ && !c.hole()) {
             ++tested;
             hit = intersectCorners(s.ray, i, j, c);
-            if (hit.valid()) break;
+            if (hit.valid()) {
+                if (hit.t <= s.tLimit) break;
+                hit = {};
+            }
         }
         if (!(tNext < kInf)) {  // a vertical ray never leaves its cell
             t = kInf;
@@ -387,13 +396,84 @@ Hit intersectCell(const HeightField& hf, const GridRay& ray, int i, int j) {
     return intersectCorners(ray, i, j, cornersOf(hf, i, j));
 }
 
-Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart,
-            TraversalStats& stats, int startLevel) {
-    ++stats.rays;
+namespace {
+Hit walk(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart, float tEnd,
+         TraversalStats& stats, int startLevel) {
     RayState s;
-    if (!setup(terrain, ray, tStart, s)) return {};
+    if (!setup(terrain, ray, tStart, tEnd, s)) return {};
     return traversal == Traversal::Grid ? walkGrid(terrain, s, stats)
                                         : walkPyramid(terrain, s, startLevel, stats);
+}
+}  // namespace
+
+Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart,
+            TraversalStats& stats, int startLevel, float tEnd) {
+    ++stats.rays;
+    return walk(terrain, ray, traversal, tStart, tEnd, stats, startLevel);
+}
+
+PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
+                 double dirLength, double zStart, double zEnd, Traversal traversal,
+                 TraversalStats& stats, int startLevel) {
+    TERRACAST_DCHECK(terrain.globe != nullptr);
+    ++stats.rays;
+    PathHit out;
+    if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return out;
+    const double period = terrain.globe->columnsPerTurn();
+    const MinMax root = terrain.pyramid.root();
+    if (root.empty()) return out;
+    for (int k = schedule.segmentOf(std::max(zStart, 0.0));; ++k) {
+        const double z0 = schedule.depth(k);
+        if (!(z0 <= zEnd)) break;
+        GridRay seg;
+        if (!segments.segment(k, seg)) continue;
+        const float t0 = float(std::max(zStart - z0, 0.0));
+        const double length = schedule.depth(k + 1) - z0;
+        const float t1 = float(std::min(schedule.depth(k + 1), zEnd) - z0);
+        // A ray's height over the ellipsoid is convex in its length (straight, or bent
+        // less than the Earth: |k| <= 1), so once it rises above the highest sample it
+        // never comes down again. The slack covers the knots' errors (their lattice
+        // blend and the maps, PrimaryEarthRays.h) in grid heights.
+        const double endZ = double(seg.origin.z) + length * double(seg.dir.z);
+        const double slack =
+            (0.05 + 1e-5 * schedule.depth(k + 1) * dirLength) / terrain.frame.exaggeration;
+        const bool leaving = endZ > double(root.max) + slack && endZ - double(seg.origin.z) > slack;
+        auto found = [&](const GridRay& ray, const Hit& hit) {
+            out.hit = hit;
+            out.hit.t = float((z0 + double(hit.t)) * dirLength);
+            out.hit.segment = k;
+            out.ray = ray;
+            out.rayT = hit.t;
+        };
+        if (period <= 0.0) {
+            const Hit hit = walk(terrain, seg, traversal, t0, t1, stats, startLevel);
+            if (hit.valid()) {
+                found(seg, hit);
+                return out;
+            }
+            if (leaving) break;
+            continue;
+        }
+        // Copy n of a wrapping grid holds x in [n·P, (n + 1)·P]; walk the copies
+        // the segment crosses in the order it meets them.
+        const double xa = double(seg.origin.x) + double(t0) * double(seg.dir.x);
+        const double xb = double(seg.origin.x) + double(t1) * double(seg.dir.x);
+        const int nLo = int(std::floor(std::min(xa, xb) / period));
+        const int nHi = int(std::floor(std::max(xa, xb) / period));
+        if (nHi - nLo > 3) continue;  // a segment this long in i is not a ray of this grid
+        for (int c = 0; c <= nHi - nLo; ++c) {
+            const int n = seg.dir.x >= 0.0f ? nLo + c : nHi - c;
+            GridRay copy = seg;
+            copy.origin.x = float(double(seg.origin.x) - double(n) * period);
+            const Hit hit = walk(terrain, copy, traversal, t0, t1, stats, startLevel);
+            if (hit.valid()) {
+                found(copy, hit);
+                return out;
+            }
+        }
+        if (leaving) break;
+    }
+    return out;
 }
 
 Hit castBruteForce(const HeightField& hf, const GridRay& ray) {

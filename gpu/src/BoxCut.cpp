@@ -6,6 +6,8 @@
 #include <queue>
 
 #include <terracast/core/Check.h>
+#include <terracast/core/EarthRays.h>
+#include <terracast/core/Wgs84.h>
 
 namespace terracast::gpu {
 
@@ -115,8 +117,8 @@ NodeInfo describe(const Terrain& terrain, const View& v, int level, int x, int y
 }
 
 template <typename F>
-void forEachChild(const Terrain& terrain, const NodeInfo& n, F&& f) {
-    const int l = n.level - 1;
+void forEachChild(const Terrain& terrain, int level, int x, int y, F&& f) {
+    const int l = level - 1;
     const int size = 1 << cellLog2(terrain, l);
     const int nx =
         l >= 0 ? terrain.pyramid.nodesX(l) : (terrain.heights.cellsX() + size - 1) / size;
@@ -124,9 +126,65 @@ void forEachChild(const Terrain& terrain, const NodeInfo& n, F&& f) {
         l >= 0 ? terrain.pyramid.nodesY(l) : (terrain.heights.cellsY() + size - 1) / size;
     for (int dy = 0; dy < 2; ++dy)
         for (int dx = 0; dx < 2; ++dx) {
-            const int cx = 2 * n.x + dx, cy = 2 * n.y + dy;
+            const int cx = 2 * x + dx, cy = 2 * y + dy;
             if (cx < nx && cy < ny) f(l, cx, cy);
         }
+}
+
+/// The cut through the pyramid: `describe(level, x, y)` says whether a node is
+/// drawable and how big it looks (Info: level, drawable, pixels); `emit` takes the
+/// nodes drawn. Fixed: every drawable node at the level; Auto: the largest
+/// projected node refined first until all are small enough or the budget is spent.
+template <typename Describe, typename Emit>
+void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe, Emit&& emit) {
+    using Info = decltype(describe(0, 0, 0));
+    const int top = terrain.pyramid.topLevel();
+    const int finest = std::clamp(cut.finestLevel, -terrain.pyramid.tileLog2(), 0);
+    const Info rootInfo = describe(top, 0, 0);
+    if (!rootInfo.drawable) return;
+    if (cut.mode == BoxCut::Mode::Fixed) {
+        const int target = std::clamp(cut.level, -terrain.pyramid.tileLog2(), top);
+        std::vector<Info> stack{rootInfo};
+        while (!stack.empty()) {
+            const Info n = stack.back();
+            stack.pop_back();
+            if (n.level == target) {
+                emit(n);
+                continue;
+            }
+            forEachChild(terrain, n.level, n.x, n.y, [&](int l, int cx, int cy) {
+                Info c = describe(l, cx, cy);
+                if (c.drawable) stack.push_back(c);
+            });
+        }
+        return;
+    }
+    auto smaller = [](const Info& a, const Info& b) { return a.pixels < b.pixels; };
+    std::priority_queue<Info, std::vector<Info>, decltype(smaller)> open(smaller);
+    open.push(rootInfo);
+    std::size_t done = 0;
+    const std::size_t budget = std::size_t(std::max(1, cut.maxBoxes));
+    std::vector<Info> children;
+    while (!open.empty()) {
+        const Info n = open.top();
+        open.pop();
+        if (n.level <= finest || !(n.pixels > cut.targetPixels)) {
+            emit(n);
+            ++done;
+            continue;
+        }
+        children.clear();
+        forEachChild(terrain, n.level, n.x, n.y, [&](int l, int cx, int cy) {
+            Info c = describe(l, cx, cy);
+            if (c.drawable) children.push_back(c);
+        });
+        if (done + open.size() + children.size() > budget) {
+            emit(n);
+            ++done;
+            continue;
+        }
+        for (const Info& c : children) open.push(c);
+    }
 }
 
 }  // namespace
@@ -175,61 +233,166 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
     out.levelsUsedMin = std::numeric_limits<int>::max();
     out.levelsUsedMax = std::numeric_limits<int>::min();
 
-    auto emit = [&](const NodeInfo& n) {
-        (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
-        out.levelsUsedMin = std::min(out.levelsUsedMin, n.level);
-        out.levelsUsedMax = std::max(out.levelsUsedMax, n.level);
-    };
-    const int top = terrain.pyramid.topLevel();
-    const int finest = std::clamp(cut.finestLevel, -terrain.pyramid.tileLog2(), 0);
-    const NodeInfo rootInfo = describe(terrain, v, top, 0, 0);
-    if (rootInfo.drawable) {
-        if (cut.mode == BoxCut::Mode::Fixed) {
-            const int target = std::clamp(cut.level, -terrain.pyramid.tileLog2(), top);
-            std::vector<NodeInfo> stack{rootInfo};
-            while (!stack.empty()) {
-                const NodeInfo n = stack.back();
-                stack.pop_back();
-                if (n.level == target) {
-                    emit(n);
-                    continue;
-                }
-                forEachChild(terrain, n, [&](int l, int cx, int cy) {
-                    NodeInfo c = describe(terrain, v, l, cx, cy);
-                    if (c.drawable) stack.push_back(c);
-                });
-            }
-        } else {
-            // Refine the largest projected box first until all are small enough or
-            // the budget is spent.
-            auto smaller = [](const NodeInfo& a, const NodeInfo& b) { return a.pixels < b.pixels; };
-            std::priority_queue<NodeInfo, std::vector<NodeInfo>, decltype(smaller)> open(smaller);
-            open.push(rootInfo);
-            std::size_t done = 0;
-            const std::size_t budget = std::size_t(std::max(1, cut.maxBoxes));
-            std::vector<NodeInfo> children;
-            while (!open.empty()) {
-                const NodeInfo n = open.top();
-                open.pop();
-                if (n.level <= finest || !(n.pixels > cut.targetPixels)) {
-                    emit(n);
-                    ++done;
-                    continue;
-                }
-                children.clear();
-                forEachChild(terrain, n, [&](int l, int cx, int cy) {
-                    NodeInfo c = describe(terrain, v, l, cx, cy);
-                    if (c.drawable) children.push_back(c);
-                });
-                if (done + open.size() + children.size() > budget) {
-                    emit(n);
-                    ++done;
-                    continue;
-                }
-                for (const NodeInfo& c : children) open.push(c);
-            }
-        }
+    selectNodes(
+        terrain, cut, [&](int l, int x, int y) { return describe(terrain, v, l, x, y); },
+        [&](const NodeInfo& n) {
+            (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
+            out.levelsUsedMin = std::min(out.levelsUsedMin, n.level);
+            out.levelsUsedMax = std::max(out.levelsUsedMax, n.level);
+        });
+    if (out.boxCount() == 0) out.levelsUsedMin = out.levelsUsedMax = 0;
+    return out;
+}
+
+}  // namespace terracast::gpu
+
+// ---- The round Earth ---------------------------------------------------------
+
+namespace terracast::gpu {
+
+namespace {
+
+struct RoundView {
+    glm::dvec3 camera;
+    glm::dmat3 viewFromWorld;
+    glm::dvec3 up;  // local vertical at the camera (the bend's plane)
+    double curvature = 0;
+    double tanX = 1, tanY = 1, pixelAngle = 1;
+    double maxDirLength = 1;
+    double mapError = 0;
+    KnotSchedule schedule;
+};
+
+struct RoundNodeInfo {
+    int level = 0, x = 0, y = 0;
+    bool drawable = false;
+    bool fullscreen = false;
+    double pixels = 0;
+    ObbInstance instance{};
+};
+
+/// The bend of a level refracted ray at distance t (EarthRays.h's arc); steeper rays
+/// bend less.
+double bendAt(double curvature, double t) {
+    if (curvature == 0.0) return 0.0;
+    const double s = std::sin(0.5 * curvature * t);
+    return std::abs(2.0 * s * s / curvature);
+}
+
+RoundNodeInfo describeRound(const Terrain& terrain, const RoundView& v, int level, int x, int y) {
+    RoundNodeInfo n;
+    n.level = level;
+    n.x = x;
+    n.y = y;
+    const MinMax mm = boxRange(terrain, level, x, y);
+    if (mm.empty()) return n;
+    const int shift = cellLog2(terrain, level);
+    const double x0 = double(x << shift), y0 = double(y << shift);
+    const double x1 = double(std::min((x + 1) << shift, terrain.heights.cellsX()));
+    const double y1 = double(std::min((y + 1) << shift, terrain.heights.cellsY()));
+    const EarthBox box = earthBox(*terrain.globe, x0, y0, x1, y1, double(mm.min), double(mm.max),
+                                  terrain.frame.exaggeration);
+    if (box.empty()) return n;
+    n.drawable = true;
+    if (!std::isfinite(box.halfExtent.x)) {
+        // Outside the CRS's domain somewhere: every ray starts at the camera.
+        n.fullscreen = true;
+        n.pixels = 0;
+        n.instance.centre = glm::vec4(0.0f);
+        n.instance.axisX = glm::vec4(1, 0, 0, 1e30f);
+        n.instance.axisY = glm::vec4(0, 1, 0, 1e30f);
+        n.instance.axisZ = glm::vec4(0, 0, 1, 1e30f);
+        return n;
     }
+    const glm::dvec3 offset = box.centre - v.camera;
+    const double dist = glm::length(offset);
+    const double radius = glm::length(box.halfExtent);
+    const double tNear = std::max(0.0, dist - radius), tFar = dist + radius;
+    // The straight ray's lead over the polyline and the bend (BoxCut.h).
+    const double rho = v.schedule.sagBound(tFar, v.maxDirLength) + 1.5 * (0.02 + 4e-6 * tFar) +
+                       v.mapError + 2e-6 * tFar + kAbsMarginMeters;
+    // The bend of the rays towards the box: (k cos e / R) t² / 2 along the unit
+    // "down" across them, i.e. about (k / R) t² / 2 times the unnormalised `across`
+    // (CurvedRay), continuous in the direction.
+    glm::dvec3 down(0.0);
+    if (dist > 0.0) {
+        const glm::dvec3 u = offset / dist;
+        down = -(v.up - glm::dot(v.up, u) * u);
+    }
+    const double bNear = bendAt(v.curvature, tNear), bFar = bendAt(v.curvature, tFar);
+    const double angular = dist > radius ? std::min(1.0, radius / dist) : 1.0;
+    const double bendSlack = 0.5 * (bFar - bNear) + 2.0 * bFar * angular;
+    const glm::dvec3 centre = offset - 0.5 * (bNear + bFar) * down;
+    const glm::dvec3 half = box.halfExtent + glm::dvec3(rho + bendSlack);
+    const double pad = 2.0 * v.pixelAngle * (tFar + rho) + rho;
+
+    // Frustum: cull when every corner of the padded box is outside one side.
+    bool allBehind = true, allLeft = true, allRight = true, allBelow = true, allAbove = true;
+    double minGamma = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 local((c & 1) ? half.x + pad : -half.x - pad,
+                               (c & 2) ? half.y + pad : -half.y - pad,
+                               (c & 4) ? half.z + pad : -half.z - pad);
+        const glm::dvec3 s = v.viewFromWorld * (centre + box.axes * local);
+        allBehind = allBehind && s.z <= 0;
+        allLeft = allLeft && s.x < -v.tanX * s.z;
+        allRight = allRight && s.x > v.tanX * s.z;
+        allBelow = allBelow && s.y < -v.tanY * s.z;
+        allAbove = allAbove && s.y > v.tanY * s.z;
+        minGamma = std::min(minGamma, s.z);
+    }
+    if (allBehind || allLeft || allRight || allBelow || allAbove) {
+        n.drawable = false;
+        return n;
+    }
+    n.fullscreen = minGamma < std::max(kNearMeters, kNearFraction * tFar);
+    // The camera's closest point of the box, for its projected size.
+    const glm::dvec3 local = glm::transpose(box.axes) * (-centre);
+    const glm::dvec3 closest = glm::clamp(local, -box.halfExtent, box.halfExtent);
+    const double near = glm::length(local - closest);
+    n.pixels =
+        near > 0 ? 2.0 * radius / near / v.pixelAngle : std::numeric_limits<double>::infinity();
+    auto axis = [&](int k, double h) {
+        const glm::dvec3 a = box.axes[k];
+        return glm::vec4(float(a.x), float(a.y), float(a.z), roundUp(h));
+    };
+    n.instance.centre = glm::vec4(float(centre.x), float(centre.y), float(centre.z), roundUp(pad));
+    n.instance.axisX = axis(0, half.x);
+    n.instance.axisY = axis(1, half.y);
+    n.instance.axisZ = axis(2, half.z);
+    return n;
+}
+
+}  // namespace
+
+RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut) {
+    TERRACAST_CHECK(terrain.globe != nullptr);
+    TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
+    TERRACAST_CHECK(camera.fovYDeg > 0 && camera.fovYDeg < 180);
+    RoundView v;
+    v.camera = camera.position;
+    v.viewFromWorld = glm::inverse(glm::dmat3(camera.right, camera.up, camera.forward));
+    const glm::dvec3 llh = wgs84::lonLatHeightFromEcef(camera.position);
+    v.up = wgs84::normalAt(llh.x, llh.y);
+    v.curvature = effectiveRefraction(terrain.refraction, llh.z) / wgs84::kMeanRadiusMeters;
+    v.tanY = camera.tanHalfFovY();
+    v.tanX = v.tanY * camera.aspect();
+    v.pixelAngle = 2.0 * v.tanY / double(camera.height);
+    v.maxDirLength = std::sqrt(1.0 + v.tanX * v.tanX + v.tanY * v.tanY);
+    v.mapError = terrain.globe->mapErrorMeters();
+    v.schedule = KnotSchedule::make(*terrain.globe, v.maxDirLength);
+
+    RoundCutFrame out;
+    out.viewFromWorld = glm::mat3(v.viewFromWorld);
+    out.levelsUsedMin = std::numeric_limits<int>::max();
+    out.levelsUsedMax = std::numeric_limits<int>::min();
+    selectNodes(
+        terrain, cut, [&](int l, int x, int y) { return describeRound(terrain, v, l, x, y); },
+        [&](const RoundNodeInfo& n) {
+            (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
+            out.levelsUsedMin = std::min(out.levelsUsedMin, n.level);
+            out.levelsUsedMax = std::max(out.levelsUsedMax, n.level);
+        });
     if (out.boxCount() == 0) out.levelsUsedMin = out.levelsUsedMax = 0;
     return out;
 }

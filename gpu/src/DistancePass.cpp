@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -41,10 +42,10 @@ Result<GLuint> compile(GLenum stage, const char* source, const char* name) {
     return s;
 }
 
-Result<GLuint> link(const char* vs, const char* fs) {
-    auto v = compile(GL_VERTEX_SHADER, vs, "boxes.vert");
+Result<GLuint> link(const char* vs, const char* fs, const char* vsName, const char* fsName) {
+    auto v = compile(GL_VERTEX_SHADER, vs, vsName);
     if (!v) return Result<GLuint>::failure(v.error());
-    auto f = compile(GL_FRAGMENT_SHADER, fs, "boxes.frag");
+    auto f = compile(GL_FRAGMENT_SHADER, fs, fsName);
     if (!f) {
         glDeleteShader(v.value());
         return Result<GLuint>::failure(f.error());
@@ -61,7 +62,8 @@ Result<GLuint> link(const char* vs, const char* fs) {
         std::array<char, 4096> log{};
         glGetProgramInfoLog(p, GLsizei(log.size()), nullptr, log.data());
         glDeleteProgram(p);
-        return Result<GLuint>::failure(std::string("linking boxes shaders: ") + log.data());
+        return Result<GLuint>::failure(std::string("linking ") + vsName + " and " + fsName + ": " +
+                                       log.data());
     }
     return p;
 }
@@ -91,6 +93,11 @@ struct DistancePass::Impl {
         GLint cameraCell, cameraFrac, viewFromWorld, worldFromGridXY, exaggeration, gridPerWorld,
             tan, fullscreen, viewport, right, up, forward, gridFromWorldXY, shrink;
     } u{};
+    // The round Earth's oriented boxes (BoxCut.h): their own program and attributes.
+    GLuint obbProgram = 0, obbVao = 0;
+    struct {
+        GLint viewFromWorld, tan, fullscreen, viewport, right, up, forward, shrink;
+    } ou{};
 
     ~Impl() {
         for (Slot& s : ring) {
@@ -103,6 +110,8 @@ struct DistancePass::Impl {
         if (instances) glDeleteBuffers(1, &instances);
         if (vao) glDeleteVertexArrays(1, &vao);
         if (program) glDeleteProgram(program);
+        if (obbVao) glDeleteVertexArrays(1, &obbVao);
+        if (obbProgram) glDeleteProgram(obbProgram);
     }
 
     void pointAttributes(std::size_t firstInstance) {
@@ -112,6 +121,99 @@ struct DistancePass::Impl {
             glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, GLsizei(sizeof(BoxInstance)),
                                   reinterpret_cast<const void*>(base + a * sizeof(glm::vec4)));
         }
+    }
+    void pointObbAttributes(std::size_t firstInstance) {
+        glBindBuffer(GL_ARRAY_BUFFER, instances);
+        const std::size_t base = firstInstance * sizeof(ObbInstance);
+        for (GLuint a = 0; a < 4; ++a) {
+            glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, GLsizei(sizeof(ObbInstance)),
+                                  reinterpret_cast<const void*>(base + a * sizeof(glm::vec4)));
+        }
+    }
+    /// Uploads raster instances, then full-screen ones, into one orphaned buffer.
+    template <typename T>
+    void upload(const std::vector<T>& raster, const std::vector<T>& fullscreen) {
+        const std::size_t n = raster.size() + fullscreen.size();
+        const GLsizeiptr bytes = GLsizeiptr(std::max<std::size_t>(n, 1) * sizeof(T));
+        glBindBuffer(GL_ARRAY_BUFFER, instances);
+        glBufferData(GL_ARRAY_BUFFER, bytes, nullptr, GL_STREAM_DRAW);
+        instanceBytes = bytes;
+        const GLsizeiptr rasterBytes = GLsizeiptr(raster.size() * sizeof(T));
+        if (rasterBytes) glBufferSubData(GL_ARRAY_BUFFER, 0, rasterBytes, raster.data());
+        if (!fullscreen.empty())
+            glBufferSubData(GL_ARRAY_BUFFER, rasterBytes, GLsizeiptr(fullscreen.size() * sizeof(T)),
+                            fullscreen.data());
+    }
+
+    void drawFlat(const CutFrame& frame, const Camera& camera, double tanY) {
+        glUseProgram(program);
+        glUniform2f(u.cameraCell, frame.cameraCell.x, frame.cameraCell.y);
+        glUniform3f(u.cameraFrac, frame.cameraFrac.x, frame.cameraFrac.y, frame.cameraFrac.z);
+        glUniformMatrix3fv(u.viewFromWorld, 1, GL_FALSE, &frame.viewFromWorld[0][0]);
+        glUniformMatrix2fv(u.worldFromGridXY, 1, GL_FALSE, &frame.worldFromGridXY[0][0]);
+        glUniformMatrix2fv(u.gridFromWorldXY, 1, GL_FALSE, &frame.gridFromWorldXY[0][0]);
+        glUniform1f(u.exaggeration, frame.exaggeration);
+        glUniform3f(u.gridPerWorld, frame.gridPerWorld.x, frame.gridPerWorld.y, frame.gridPerWorld.z);
+        glUniform2f(u.tan, float(tanY * camera.aspect()), float(tanY));
+        glUniform2f(u.viewport, float(camera.width), float(camera.height));
+        glUniform3f(u.right, float(camera.right.x), float(camera.right.y), float(camera.right.z));
+        glUniform3f(u.up, float(camera.up.x), float(camera.up.y), float(camera.up.z));
+        glUniform3f(u.forward, float(camera.forward.x), float(camera.forward.y),
+                    float(camera.forward.z));
+        glUniform1f(u.shrink, kDistanceShrink);
+
+        glBindVertexArray(vao);
+        if (!frame.rasterBoxes.empty()) {
+            pointAttributes(0);
+            glUniform1i(u.fullscreen, 0);
+            // Only the faces towards the camera: every raster box lies wholly in front of
+            // it (the cut sends the others full-screen), so its front faces cover its
+            // projection, and the fragment's slab test does not depend on the face. Half
+            // the triangles reach the rasterizer. The cube's triangles are wound with
+            // their normals inwards in grid space; a front face is then counter-clockwise
+            // on screen when grid to world mirrors (north-up rasters), clockwise when not.
+            glEnable(GL_CULL_FACE);
+            glCullFace(GL_BACK);
+            glFrontFace(glm::determinant(frame.worldFromGridXY) < 0.0f ? GL_CCW : GL_CW);
+            glDrawArraysInstanced(GL_TRIANGLES, 0, 36, GLsizei(frame.rasterBoxes.size()));
+            glDisable(GL_CULL_FACE);
+        }
+        if (!frame.fullscreenBoxes.empty()) {
+            pointAttributes(frame.rasterBoxes.size());
+            glUniform1i(u.fullscreen, 1);
+            glDrawArraysInstanced(GL_TRIANGLES, 0, 3, GLsizei(frame.fullscreenBoxes.size()));
+        }
+        glBindVertexArray(0);
+    }
+
+    void drawRound(const RoundCutFrame& frame, const Camera& camera, double tanY) {
+        glUseProgram(obbProgram);
+        glUniformMatrix3fv(ou.viewFromWorld, 1, GL_FALSE, &frame.viewFromWorld[0][0]);
+        glUniform2f(ou.tan, float(tanY * camera.aspect()), float(tanY));
+        glUniform2f(ou.viewport, float(camera.width), float(camera.height));
+        glUniform3f(ou.right, float(camera.right.x), float(camera.right.y), float(camera.right.z));
+        glUniform3f(ou.up, float(camera.up.x), float(camera.up.y), float(camera.up.z));
+        glUniform3f(ou.forward, float(camera.forward.x), float(camera.forward.y),
+                    float(camera.forward.z));
+        glUniform1f(ou.shrink, kDistanceShrink);
+        glBindVertexArray(obbVao);
+        if (!frame.rasterBoxes.empty()) {
+            pointObbAttributes(0);
+            glUniform1i(ou.fullscreen, 0);
+            // Front faces only, as drawFlat: the box axes are a rotation (east, north,
+            // up), so the inward-wound cube's front faces are clockwise on screen.
+            glEnable(GL_CULL_FACE);
+            glCullFace(GL_BACK);
+            glFrontFace(GL_CW);
+            glDrawArraysInstanced(GL_TRIANGLES, 0, 36, GLsizei(frame.rasterBoxes.size()));
+            glDisable(GL_CULL_FACE);
+        }
+        if (!frame.fullscreenBoxes.empty()) {
+            pointObbAttributes(frame.rasterBoxes.size());
+            glUniform1i(ou.fullscreen, 1);
+            glDrawArraysInstanced(GL_TRIANGLES, 0, 3, GLsizei(frame.fullscreenBoxes.size()));
+        }
+        glBindVertexArray(0);
     }
 
     Status resize(int width, int height) {
@@ -140,9 +242,25 @@ Result<std::unique_ptr<DistancePass>> DistancePass::create(const Terrain& terrai
     auto impl = std::make_unique<Impl>();
     impl->terrain = terrain;
     impl->cut = cut;
-    auto program = link(shaders::kShader_boxes_vert, shaders::kShader_boxes_frag);
+    auto program =
+        link(shaders::kShader_boxes_vert, shaders::kShader_boxes_frag, "boxes.vert", "boxes.frag");
     if (!program) return R::failure(program.error());
     impl->program = program.value();
+    auto obb = link(shaders::kShader_obb_vert, shaders::kShader_obb_frag, "obb.vert", "obb.frag");
+    if (!obb) return R::failure(obb.error());
+    impl->obbProgram = obb.value();
+    {
+        const GLuint q = impl->obbProgram;
+        auto& o = impl->ou;
+        o.viewFromWorld = glGetUniformLocation(q, "uViewFromWorld");
+        o.tan = glGetUniformLocation(q, "uTan");
+        o.fullscreen = glGetUniformLocation(q, "uFullscreen");
+        o.viewport = glGetUniformLocation(q, "uViewport");
+        o.right = glGetUniformLocation(q, "uRight");
+        o.up = glGetUniformLocation(q, "uUp");
+        o.forward = glGetUniformLocation(q, "uForward");
+        o.shrink = glGetUniformLocation(q, "uShrink");
+    }
     const GLuint p = impl->program;
     auto& u = impl->u;
     u.cameraCell = glGetUniformLocation(p, "uCameraCell");
@@ -169,6 +287,13 @@ Result<std::unique_ptr<DistancePass>> DistancePass::create(const Terrain& terrai
         glVertexAttribDivisor(a, 1);
     }
     impl->pointAttributes(0);
+    glGenVertexArrays(1, &impl->obbVao);
+    glBindVertexArray(impl->obbVao);
+    for (GLuint a = 0; a < 4; ++a) {
+        glEnableVertexAttribArray(a);
+        glVertexAttribDivisor(a, 1);
+    }
+    impl->pointObbAttributes(0);
     glBindVertexArray(0);
     glGenFramebuffers(1, &impl->fbo);
     glGenRenderbuffers(1, &impl->colour);
@@ -189,21 +314,28 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     TERRACAST_CHECK(std::this_thread::get_id() == m.thread);
     TERRACAST_CHECK_LT(m.count, kRingSize);
     const auto t0 = Clock::now();
-    const CutFrame cut = buildCut(m.terrain, camera, m.cut);
+    std::optional<CutFrame> flatCut;
+    std::optional<RoundCutFrame> roundCut;
+    std::size_t n = 0, fullscreenCount = 0;
+    int levelMin = 0, levelMax = 0;
+    if (m.terrain.round()) {
+        roundCut = buildRoundCut(m.terrain, camera, m.cut);
+        n = roundCut->boxCount();
+        fullscreenCount = roundCut->fullscreenBoxes.size();
+        levelMin = roundCut->levelsUsedMin;
+        levelMax = roundCut->levelsUsedMax;
+    } else {
+        flatCut = buildCut(m.terrain, camera, m.cut);
+        n = flatCut->boxCount();
+        fullscreenCount = flatCut->fullscreenBoxes.size();
+        levelMin = flatCut->levelsUsedMin;
+        levelMax = flatCut->levelsUsedMax;
+    }
     if (auto st = m.resize(camera.width, camera.height); !st) return st;
-
-    // Upload raster boxes, then full-screen boxes, into one orphaned buffer.
-    const std::size_t n = cut.boxCount();
-    const GLsizeiptr bytes = GLsizeiptr(std::max<std::size_t>(n, 1) * sizeof(BoxInstance));
-    glBindBuffer(GL_ARRAY_BUFFER, m.instances);
-    glBufferData(GL_ARRAY_BUFFER, bytes, nullptr, GL_STREAM_DRAW);
-    m.instanceBytes = bytes;
-    const GLsizeiptr rasterBytes = GLsizeiptr(cut.rasterBoxes.size() * sizeof(BoxInstance));
-    if (rasterBytes) glBufferSubData(GL_ARRAY_BUFFER, 0, rasterBytes, cut.rasterBoxes.data());
-    if (!cut.fullscreenBoxes.empty())
-        glBufferSubData(GL_ARRAY_BUFFER, rasterBytes,
-                        GLsizeiptr(cut.fullscreenBoxes.size() * sizeof(BoxInstance)),
-                        cut.fullscreenBoxes.data());
+    if (flatCut)
+        m.upload(flatCut->rasterBoxes, flatCut->fullscreenBoxes);
+    else
+        m.upload(roundCut->rasterBoxes, roundCut->fullscreenBoxes);
 
     Impl::Slot& slot = m.ring[std::size_t((m.head + m.count) % kRingSize)];
     slot.frame = DistanceFrame{};
@@ -211,9 +343,9 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     slot.frame.width = camera.width;
     slot.frame.height = camera.height;
     slot.frame.stats.boxesDrawn = n;
-    slot.frame.stats.fullscreenBoxes = cut.fullscreenBoxes.size();
-    slot.frame.stats.levelMin = cut.levelsUsedMin;
-    slot.frame.stats.levelMax = cut.levelsUsedMax;
+    slot.frame.stats.fullscreenBoxes = fullscreenCount;
+    slot.frame.stats.levelMin = levelMin;
+    slot.frame.stats.levelMax = levelMax;
 
     glQueryCounter(slot.query[0], GL_TIMESTAMP);
     glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
@@ -227,47 +359,11 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     glEnable(GL_BLEND);
     glBlendEquation(GL_MIN);
     glBlendFunc(GL_ONE, GL_ONE);
-
-    glUseProgram(m.program);
-    const auto& u = m.u;
-    glUniform2f(u.cameraCell, cut.cameraCell.x, cut.cameraCell.y);
-    glUniform3f(u.cameraFrac, cut.cameraFrac.x, cut.cameraFrac.y, cut.cameraFrac.z);
-    glUniformMatrix3fv(u.viewFromWorld, 1, GL_FALSE, &cut.viewFromWorld[0][0]);
-    glUniformMatrix2fv(u.worldFromGridXY, 1, GL_FALSE, &cut.worldFromGridXY[0][0]);
-    glUniformMatrix2fv(u.gridFromWorldXY, 1, GL_FALSE, &cut.gridFromWorldXY[0][0]);
-    glUniform1f(u.exaggeration, cut.exaggeration);
-    glUniform3f(u.gridPerWorld, cut.gridPerWorld.x, cut.gridPerWorld.y, cut.gridPerWorld.z);
     const double tanY = camera.tanHalfFovY();
-    glUniform2f(u.tan, float(tanY * camera.aspect()), float(tanY));
-    glUniform2f(u.viewport, float(camera.width), float(camera.height));
-    glUniform3f(u.right, float(camera.right.x), float(camera.right.y), float(camera.right.z));
-    glUniform3f(u.up, float(camera.up.x), float(camera.up.y), float(camera.up.z));
-    glUniform3f(u.forward, float(camera.forward.x), float(camera.forward.y),
-                float(camera.forward.z));
-    glUniform1f(u.shrink, kDistanceShrink);
-
-    glBindVertexArray(m.vao);
-    if (!cut.rasterBoxes.empty()) {
-        m.pointAttributes(0);
-        glUniform1i(u.fullscreen, 0);
-        // Only the faces towards the camera: every raster box lies wholly in front of
-        // it (the cut sends the others full-screen), so its front faces cover its
-        // projection, and the fragment's slab test does not depend on the face. Half
-        // the triangles reach the rasterizer. The cube's triangles are wound with
-        // their normals inwards in grid space; a front face is then counter-clockwise
-        // on screen when grid to world mirrors (north-up rasters), clockwise when not.
-        glEnable(GL_CULL_FACE);
-        glCullFace(GL_BACK);
-        glFrontFace(glm::determinant(cut.worldFromGridXY) < 0.0f ? GL_CCW : GL_CW);
-        glDrawArraysInstanced(GL_TRIANGLES, 0, 36, GLsizei(cut.rasterBoxes.size()));
-        glDisable(GL_CULL_FACE);
-    }
-    if (!cut.fullscreenBoxes.empty()) {
-        m.pointAttributes(cut.rasterBoxes.size());
-        glUniform1i(u.fullscreen, 1);
-        glDrawArraysInstanced(GL_TRIANGLES, 0, 3, GLsizei(cut.fullscreenBoxes.size()));
-    }
-    glBindVertexArray(0);
+    if (flatCut)
+        m.drawFlat(*flatCut, camera, tanY);
+    else
+        m.drawRound(*roundCut, camera, tanY);
     glDisable(GL_BLEND);
     glQueryCounter(slot.query[1], GL_TIMESTAMP);
 

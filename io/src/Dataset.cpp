@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <mutex>
 #include <vector>
 
 #include <gdal.h>
@@ -33,6 +34,8 @@ struct Dataset::Impl {
     std::optional<CacheFile> cache;
     std::vector<float> samples;
     std::optional<OwnedPyramid> ownedPyramid;
+    std::once_flag globeOnce;
+    std::shared_ptr<const Globe> globe;
 };
 
 namespace {
@@ -354,8 +357,26 @@ GridFrame Dataset::gridFrame(double exaggeration) const {
     return _impl->geo->gridFrame(exaggeration);
 }
 
-Terrain Dataset::terrain(double exaggeration) const {
-    return Terrain{_impl->heights, _impl->pyramid, gridFrame(exaggeration)};
+const Globe* Dataset::globe() const {
+    if (!_impl->geo->hasCrs()) return nullptr;
+    std::call_once(_impl->globeOnce, [&] {
+        _impl->globe = Globe::create(*_impl->geo, _impl->info.width, _impl->info.height);
+    });
+    return _impl->globe.get();
+}
+
+Terrain Dataset::terrain(double exaggeration, const EarthModel& earth) const {
+    Terrain t{_impl->heights, _impl->pyramid, gridFrame(exaggeration)};
+    if (earth.round) {
+        t.globe = globe();
+        t.refraction = t.globe ? earth.refraction : 0.0;
+    }
+    return t;
+}
+
+World Dataset::world(const Terrain& terrain) const {
+    if (terrain.globe) return World::round(*_impl->geo, *terrain.globe, terrain.frame);
+    return World::flat(*_impl->geo, terrain.frame);
 }
 
 std::optional<double> Dataset::heightAt(double lonDeg, double latDeg) const {

@@ -127,7 +127,45 @@ Result<std::shared_ptr<GdalGeoReference>> GdalGeoReference::create(const std::st
     }
     geo->_crs = std::move(crs);
     geo->_wgs84 = std::move(wgs84);
+    if (geo->_geographicCrs && gt[2] == 0.0 && gt[4] == 0.0) {
+        // Plain lon/lat axes when the CRS's longitudes and latitudes are WGS84's
+        // (WGS84 itself, or a datum PROJ maps onto it unchanged such as NAD83's
+        // ballpark): checked at the grid's corners and centre.
+        const double degPerUnit = 360.0 / geo->_unitsPerTurn;
+        LonLatAxes axes;
+        axes.lon0Deg = (gt[0] + 0.5 * gt[1]) * degPerUnit;
+        axes.dLonDeg = gt[1] * degPerUnit;
+        axes.lat0Deg = (gt[3] + 0.5 * gt[5]) * degPerUnit;
+        axes.dLatDeg = gt[5] * degPerUnit;
+        bool same = true;
+        for (const glm::dvec2 g : {glm::dvec2(0, 0), glm::dvec2(width - 1, 0),
+                                   glm::dvec2(0, height - 1), glm::dvec2(width - 1, height - 1),
+                                   glm::dvec2(0.5 * (width - 1), 0.5 * (height - 1))}) {
+            const glm::dvec2 ll = geo->lonLatFromCrs(geo->crsFromGrid(g));
+            const double lon = axes.lon0Deg + axes.dLonDeg * g.x,
+                         lat = axes.lat0Deg + axes.dLatDeg * g.y;
+            const double dLon = std::remainder(ll.x - lon, 360.0);
+            same = same && std::abs(dLon) <= 1e-9 && std::abs(ll.y - lat) <= 1e-9;
+        }
+        if (same) geo->_lonLatAxes = axes;
+    }
     return R(std::move(geo));
+}
+
+glm::dvec2 GdalGeoReference::gridFromCrs(glm::dvec2 crs) const {
+    // Inverse of crsFromGrid: (px, py) = A⁻¹ (crs − t), grid = pixel − ½.
+    const double det = _gt[1] * _gt[5] - _gt[2] * _gt[4];
+    const double dx = crs.x - _gt[0], dy = crs.y - _gt[3];
+    const double px = (_gt[5] * dx - _gt[2] * dy) / det, py = (-_gt[4] * dx + _gt[1] * dy) / det;
+    return {px - 0.5, py - 0.5};
+}
+
+glm::dvec2 GdalGeoReference::lonLatFromGrid(glm::dvec2 grid) const {
+    return lonLatFromCrs(crsFromGrid(grid));
+}
+
+glm::dvec2 GdalGeoReference::gridFromLonLat(glm::dvec2 lonLatDeg) const {
+    return gridFromCrs(crsFromLonLat(lonLatDeg));
 }
 
 glm::dvec2 GdalGeoReference::worldFromCrs(glm::dvec2 crs) const { return (crs - _origin) * _scale; }

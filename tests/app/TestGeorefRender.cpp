@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include <terracast/core/Picking.h>
+#include <terracast/core/Wgs84.h>
 #include <terracast/io/Dataset.h>
 
 #include "CliSupport.h"
@@ -189,8 +190,12 @@ void checkGeorefRaster(const std::vector<std::string>& files, const std::string&
     auto dataset = io::Dataset::open(files, options);
     REQUIRE(dataset.ok());
     const double exaggeration = cam["exaggeration"].get<double>();
-    const Camera camera = cameraFromPose(dataset->geo(), poseOf(cam), exaggeration,
-                                         cam["fov"].get<double>(), 120, 80);
+    const EarthModel earth{cam["earth"] == "round", cam["refraction"].get<double>()};
+    const Terrain terrain = dataset->terrain(exaggeration, earth);
+    const World world = dataset->world(terrain);
+    const Camera camera = cameraFromPose(world, poseOf(cam), cam["fov"].get<double>(), 120, 80);
+    const double curvature = terrain.round() ? terrain.refraction / wgs84::kMeanRadiusMeters : 0.0;
+    const double pixelAngle = 2.0 * camera.tanHalfFovY() / 80.0;
     int ground = 0, sky = 0;
     double worstHeight = 0, worstPixel = 0;
     for (int y = 0; y < raster.height; ++y)
@@ -211,15 +216,23 @@ void checkGeorefRaster(const std::vector<std::string>& files, const std::string&
             const double expected = sampler.heightAt(lon, lat);
             REQUIRE(std::isfinite(expected));
             worstHeight = std::max(worstHeight, std::abs(h - expected));
-            // (2) lon/lat/elevation seen through the camera: this pixel's centre.
-            glm::dvec3 w = dataset->geo().worldFromLonLatHeight({lon, lat, h});
-            w.z *= exaggeration;
+            // (2) lon/lat/elevation seen through the camera: this pixel's centre. A
+            // refracted ray reaches the point from above the straight line of sight, by
+            // its bend κ d² / 2 over the distance d: κ d / 2 radians, which the bound
+            // allows (0 on the flat Earth and with --refraction 0), over the pixel's
+            // angle there (smaller off the axis by cos² of the angle from it).
+            const glm::dvec3 w = world.worldFromLonLatHeight({lon, lat, h});
             const auto ip = imagePointFromWorld(camera, w);
             REQUIRE(ip);
-            worstPixel = std::max(worstPixel, glm::length(*ip - glm::dvec2(x + 0.5, y + 0.5)));
+            const double offAxis = glm::length(camera.dirThrough(x + 0.5, y + 0.5));
+            const double bendPixels =
+                1.1 * curvature * raster.distance[p] / 2.0 / pixelAngle * offAxis * offAxis;
+            worstPixel =
+                std::max(worstPixel, glm::length(*ip - glm::dvec2(x + 0.5, y + 0.5)) - bendPixels);
             REQUIRE(raster.distance[p] > 0.0);
         }
-    INFO("worst height error " << worstHeight << ", worst reprojection " << worstPixel << " px");
+    INFO("worst height error " << worstHeight << ", worst reprojection beyond the bend "
+                               << worstPixel << " px");
     REQUIRE(worstHeight < 1e-3);
     REQUIRE(worstPixel < 0.01);
     REQUIRE(ground > 120 * 80 / 4);
@@ -234,6 +247,14 @@ TEST_CASE("render --georef: elevation is the DEM at the lon/lat, lon/lat project
     SECTION("the sample (UTM 32N)") {
         checkGeorefRaster({samplePath()},
                           "--look-at 45.85,7.0 --range 15000 --heading 30 --pitch -15");
+    }
+    SECTION("the sample with straight rays (--refraction 0) and on the flat Earth") {
+        checkGeorefRaster({samplePath()},
+                          "--look-at 45.85,7.0 --range 15000 --heading 30 --pitch -15 "
+                          "--refraction 0");
+        checkGeorefRaster({samplePath()},
+                          "--look-at 45.85,7.0 --range 15000 --heading 30 --pitch -15 "
+                          "--earth flat");
     }
     SECTION("the sample exaggerated 2x") {
         checkGeorefRaster(

@@ -21,26 +21,24 @@ std::vector<unsigned char> readRgb(const std::string& path, int& w, int& h) {
     return px;
 }
 
-}  // namespace
-
-// The golden is refreshed by scripts/refresh-golden (the same command line).
-TEST_CASE("Golden image: the sample render matches tests/golden/sample_320x180.png", "[golden]") {
+/// Renders the sample with `earthArgs` and compares it with `golden` (in tests/golden/).
+void checkGolden(const std::string& earthArgs, const std::string& golden) {
     TempDir dir;
     const auto out = dir.file("sample.png");
-    const auto r =
-        runTerracast("render " + quote(samplePath()) +
-                     " --no-cache --size 320x180 --shadows --exaggeration 1.5 -o " + quote(out));
+    const auto r = runTerracast("render " + quote(samplePath()) +
+                                " --no-cache --size 320x180 --shadows --exaggeration 1.5 " +
+                                earthArgs + " -o " + quote(out));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
     int w = 0, h = 0, gw = 0, gh = 0;
     const auto img = readRgb(out, w, h);
-    const auto golden = readRgb(sourceDir() + "/tests/golden/sample_320x180.png", gw, gh);
+    const auto ref = readRgb(sourceDir() + "/tests/golden/" + golden, gw, gh);
     REQUIRE(w == gw);
     REQUIRE(h == gh);
     double sumAbs = 0;
     std::size_t bad = 0;
     for (std::size_t k = 0; k < img.size(); ++k) {
-        const int d = std::abs(int(img[k]) - int(golden[k]));
+        const int d = std::abs(int(img[k]) - int(ref[k]));
         sumAbs += d;
         if (d > 12) ++bad;
     }
@@ -49,4 +47,17 @@ TEST_CASE("Golden image: the sample render matches tests/golden/sample_320x180.p
     // Threshold: rounding of shading may move a few levels; geometry changes move many.
     REQUIRE(meanAbs < 0.5);
     REQUIRE(double(bad) < 0.002 * double(img.size()));
+}
+
+}  // namespace
+
+// The goldens are refreshed by scripts/refresh-golden (the same command lines).
+TEST_CASE("Golden image: the sample render matches tests/golden/sample_320x180.png (flat Earth)",
+          "[golden]") {
+    checkGolden("--earth flat", "sample_320x180.png");
+}
+
+TEST_CASE("Golden image: the sample render matches tests/golden/sample_round_320x180.png",
+          "[golden]") {
+    checkGolden("", "sample_round_320x180.png");
 }

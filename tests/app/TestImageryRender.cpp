@@ -57,8 +57,10 @@ TEST_CASE("render --imagery: with shading off each hit shows the imagery at its 
     // The camera as the image records it, on the same DEM.
     TempDir cache;
     const io::Dataset dataset = openDataset(dem, cache);
-    const Camera camera = cameraFromPose(dataset.geo(), parsePose(img.camera), 3.0, img.fovDeg,
-                                         img.width, img.height);
+    const Terrain terrain = dataset.terrain(3.0);  // the render's: round Earth
+    const World world = dataset.world(terrain);
+    const Camera camera =
+        cameraFromPose(world, parsePose(img.camera), img.fovDeg, img.width, img.height);
     const ReferenceSampler ref(landsat);
     int hits = 0, compared = 0, maxDiff = 0;
     for (int y = 0; y < img.height; ++y)
@@ -67,8 +69,8 @@ TEST_CASE("render --imagery: with shading off each hit shows the imagery at its 
             if (!std::isfinite(t)) continue;
             ++hits;
             const WorldRay ray = camera.primaryRay(x, y);
-            const glm::dvec3 world = ray.origin + double(t) * ray.dir;
-            const glm::dvec3 ll = dataset.geo().lonLatHeightFromWorld(world);
+            // Along the straight ray: at 9 km the refraction bend is centimetres.
+            const glm::dvec3 ll = world.lonLatHeightFromWorld(ray.origin + double(t) * ray.dir);
             const int bands[3] = {3, 2, 1};
             for (int k = 0; k < 3; ++k) {
                 const auto want = ref.bilinearLonLat(bands[k], ll.x, ll.y);

@@ -190,7 +190,7 @@ TEST_CASE("ortho: colours equal the perspective render's at the same place", "[c
                 .exitCode == 0);
     const auto r = runTerracast("render " + quote(dem) + cache +
                                 " --exaggeration 3 --haze 0 --size 640x400 --look-at -8.0,-34.87 "
-                                "--range 8000 --pitch -60 -o " +
+                                "--range 8000 --pitch -60 --earth flat -o " +
                                 quote(png) + " --depth " + quote(exr));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
@@ -202,16 +202,19 @@ TEST_CASE("ortho: colours equal the perspective render's at the same place", "[c
     options.cacheDir = cacheDir.path();
     auto dataset = io::Dataset::open({dem}, options);
     REQUIRE(dataset);
-    const Camera camera = cameraFromPose(dataset->geo(), parsePose(img.camera), 3.0, img.fovDeg,
-                                         img.width, img.height);
-    const GridFrame frame = dataset->gridFrame(3.0);
+    // The map frame's shading, as ortho's (a round-Earth render lights each point in
+    // ECEF: a level apart here and there).
+    const Terrain terrain = dataset->terrain(3.0, EarthModel{false, 0.0});
+    const World world = dataset->world(terrain);
+    const Camera camera =
+        cameraFromPose(world, parsePose(img.camera), img.fovDeg, img.width, img.height);
     int compared = 0, maxDiff = 0;
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
             const float t = depth[std::size_t(y * img.width + x)];
             if (!std::isfinite(t)) continue;
             const WorldRay ray = camera.primaryRay(x, y);
-            const glm::dvec3 g = frame.gridFromWorld(ray.origin + double(t) * ray.dir);
+            const glm::dvec3 g = world.gridFromWorld(ray.origin + double(t) * ray.dir);
             const int i = int(std::lround(g.x)), j = int(std::lround(g.y));
             const double u = g.x - i, v = g.y - j;
             // Near sample (i, j), inside the triangle the ortho ray there hits (cell (i, j),

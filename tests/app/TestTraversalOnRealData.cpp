@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <terracast/core/Renderer.h>
+#include <terracast/core/World.h>
 #include <terracast/io/Dataset.h>
 
 #include "TestData.h"
@@ -30,7 +31,8 @@ std::optional<io::Dataset> openReal(const std::vector<std::string>& relative) {
 }
 
 /// Cameras around the dataset: overview, oblique low, nadir and grazing.
-std::vector<Camera> camerasFor(const io::Dataset& ds, unsigned seed, int count) {
+std::vector<Camera> camerasFor(const io::Dataset& ds, const World& world, unsigned seed,
+                               int count) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     const auto& info = ds.info();
@@ -45,7 +47,7 @@ std::vector<Camera> camerasFor(const io::Dataset& ds, unsigned seed, int count) 
             (k % 4 == 0 ? 5.0 : 200.0) + u(rng) * (info.maxHeight - info.minHeight) * 2;
         GeodeticPose pose{
             llh.y, llh.x, ground + above, u(rng) * 360.0, k % 5 == 0 ? -90.0 : -60.0 * u(rng), 0.0};
-        cams.push_back(cameraFromPose(ds.geo(), pose, 1.0, 20.0 + 100.0 * u(rng), 96 + k % 17, 54));
+        cams.push_back(cameraFromPose(world, pose, 20.0 + 100.0 * u(rng), 96 + k % 17, 54));
     }
     return cams;
 }
@@ -58,12 +60,14 @@ void requireSameHits(const HitBuffer& a, const HitBuffer& b) {
         REQUIRE(a.hits[p].i == b.hits[p].i);
         REQUIRE(a.hits[p].j == b.hits[p].j);
         REQUIRE(a.hits[p].triangle == b.hits[p].triangle);
+        REQUIRE(a.hits[p].segment == b.hits[p].segment);
     }
 }
 
 }  // namespace
 
-TEST_CASE("Traversal: grid and pyramid depth images are identical on real DEMs", "[real]") {
+TEST_CASE("Traversal: grid and pyramid depth images are identical on real DEMs, flat and round",
+          "[real]") {
     const std::vector<std::vector<std::string>> datasets = {
         {"hgt/alps/N44E008.hgt"},          {"dem/projected/lf_elev_220_mt_hood_utm.tif"},
         {"dem/geographic/dem-hills.tiff"}, {"dted/n00_e006_3arc_v2.dt1"},
@@ -73,18 +77,22 @@ TEST_CASE("Traversal: grid and pyramid depth images are identical on real DEMs",
         auto ds = openReal(files);
         if (!ds) continue;
         INFO(files.front());
-        const Terrain terrain = ds->terrain(1.0);
-        int hitPixels = 0;
-        for (const Camera& cam : camerasFor(*ds, 7, 12)) {
-            CastOptions grid, pyramid;
-            grid.traversal = Traversal::Grid;
-            pyramid.traversal = Traversal::Pyramid;
-            const HitBuffer a = castFrame(terrain, cam, grid);
-            const HitBuffer b = castFrame(terrain, cam, pyramid);
-            requireSameHits(a, b);
-            for (const Hit& hit : a.hits) hitPixels += hit.valid();
+        for (const bool round : {false, true}) {
+            INFO((round ? "round Earth" : "flat Earth"));
+            const Terrain terrain = ds->terrain(1.0, EarthModel{round, 0.13});
+            const World world = ds->world(terrain);
+            int hitPixels = 0;
+            for (const Camera& cam : camerasFor(*ds, world, 7, 12)) {
+                CastOptions grid, pyramid;
+                grid.traversal = Traversal::Grid;
+                pyramid.traversal = Traversal::Pyramid;
+                const HitBuffer a = castFrame(terrain, cam, grid);
+                const HitBuffer b = castFrame(terrain, cam, pyramid);
+                requireSameHits(a, b);
+                for (const Hit& hit : a.hits) hitPixels += hit.valid();
+            }
+            REQUIRE(hitPixels > 1000);
         }
-        REQUIRE(hitPixels > 1000);
     }
 }
 

@@ -126,7 +126,10 @@ TEST_CASE(
            << "wait-refined\n"
            << "save-camera " << f("cam2.json") << "\n"
            << "screenshot " << f("shot.png") << "\n";
-    const auto r = runViewer(dir, dem, script.str());
+    // Straight rays: the controls turn and move the camera rigidly, so a point keeps
+    // its place exactly only for straight lines of sight (a refracted one moves with
+    // its bend, a few metres at these 20 km).
+    const auto r = runViewer(dir, dem, script.str(), "--refraction 0");
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
 

@@ -5,8 +5,13 @@
 #include <cmath>
 #include <random>
 
+#include <memory>
+
+#include <terracast/core/Globe.h>
+#include <terracast/core/GridGeography.h>
 #include <terracast/core/MinMaxPyramid.h>
 #include <terracast/core/Terrain.h>
+#include <terracast/core/World.h>
 
 namespace terracast::test {
 
@@ -65,6 +70,43 @@ inline OwnedTerrain makePlaneTerrain(int width, int height, double h0, double ri
     frame.xyOffset = glm::dvec2(-0.5 * cellMeters * width, 0.5 * cellMeters * height);
     OwnedPyramid pyramid(grid.view(), tileLog2);
     return {std::move(grid), std::move(pyramid), frame};
+}
+
+/// A terrain of makeRandomTerrain's heights on the round Earth: a lon/lat grid
+/// (sample (i, j) at lon0 + cellDeg·i, lat0 − cellDeg·j) with its Globe, a map
+/// frame in degrees and a PlainGeoReference that reads it as lon/lat. Not movable:
+/// its views point into it.
+struct OwnedRoundTerrain {
+    explicit OwnedRoundTerrain(OwnedTerrain terrain) : owned(std::move(terrain)) {}
+    OwnedTerrain owned;
+    std::unique_ptr<LonLatGridGeography> geography;
+    std::shared_ptr<const Globe> globe;
+    PlainGeoReference geo{1.0, 1.0, true};
+
+    Terrain terrain(double exaggeration = 1.0, double refraction = 0.0) const {
+        Terrain t = owned.terrain();
+        t.frame.exaggeration = exaggeration;
+        t.globe = globe.get();
+        t.refraction = refraction;
+        return t;
+    }
+    World world(const Terrain& t) const { return World::round(geo, *globe, t.frame); }
+    /// (lonDeg, latDeg) of grid position (i, j).
+    glm::dvec2 lonLatAt(double i, double j) const { return geography->lonLatFromGrid({i, j}); }
+};
+
+inline std::unique_ptr<OwnedRoundTerrain> makeRoundTerrain(int width, int height, unsigned seed,
+                                                           double holeFraction, double lon0Deg,
+                                                           double lat0Deg, double cellDeg,
+                                                           int tileLog2 = 2) {
+    auto r = std::make_unique<OwnedRoundTerrain>(
+        makeRandomTerrain(width, height, seed, holeFraction, tileLog2));
+    const LonLatAxes axes{lon0Deg, cellDeg, lat0Deg, -cellDeg};
+    r->geography = std::make_unique<LonLatGridGeography>(axes, width);
+    r->globe = Globe::create(*r->geography, width, height);
+    r->owned.frame.xyFromGrid = glm::dmat2(cellDeg, 0.0, 0.0, -cellDeg);
+    r->owned.frame.xyOffset = glm::dvec2(lon0Deg, lat0Deg);
+    return r;
 }
 
 }  // namespace terracast::test

@@ -199,7 +199,8 @@ TEST_CASE("Measurement: slope and aspect of tilted planes, true north and no exa
                     INFO("plane " << plane.riseI << "," << plane.riseJ << " at " << positions[k].x
                                   << "," << positions[k].y << " convergence " << convergenceDeg
                                   << " exaggeration " << exaggeration);
-                    const SurfaceReadout r = surfaceReadout(terrain, *geo, p);
+                    const SurfaceReadout r =
+                        surfaceReadout(terrain, World::flat(*geo, (terrain).frame), p);
                     REQUIRE(r.slopeDeg == Approx(slope).margin(1e-9));
                     REQUIRE(std::abs(angleDiff(r.aspectDeg, plane.aspectDeg + convergenceDeg)) <
                             1e-9);
@@ -207,7 +208,8 @@ TEST_CASE("Measurement: slope and aspect of tilted planes, true north and no exa
                     REQUIRE(r.aspectDeg < 360.0);
                     // A point that did not come from a hit finds its own triangle.
                     p.cellI = p.cellJ = p.triangle = -1;
-                    const SurfaceReadout own = surfaceReadout(terrain, *geo, p);
+                    const SurfaceReadout own =
+                        surfaceReadout(terrain, World::flat(*geo, (terrain).frame), p);
                     REQUIRE(own.slopeDeg == r.slopeDeg);
                     REQUIRE(own.aspectDeg == r.aspectDeg);
                     // Exaggeration changes nothing.
@@ -228,14 +230,17 @@ TEST_CASE("Measurement: slope and aspect of tilted planes, true north and no exa
             Terrain terrain = owned.terrain();
             terrain.frame.exaggeration = exaggeration;
             const GeodeticPose pose{45.83, 6.86, 900.0, 20.0, -90.0, 0.0};
-            const Camera camera = cameraFromPose(local, pose, exaggeration, 40.0, 16, 12);
+            const Camera camera =
+                cameraFromPose(World::flat(local, terrain.frame), pose, 40.0, 16, 12);
             int picked = 0;
             for (int y = 0; y < camera.height; ++y)
                 for (int x = 0; x < camera.width; ++x) {
-                    const auto s = pickImagePoint(terrain, local, camera, x + 0.5, y + 0.5);
+                    const auto s = pickImagePoint(terrain, World::flat(local, terrain.frame),
+                                                  camera, x + 0.5, y + 0.5);
                     if (!s) continue;
                     ++picked;
-                    const SurfaceReadout r = surfaceReadout(terrain, local, *s);
+                    const SurfaceReadout r =
+                        surfaceReadout(terrain, World::flat(local, terrain.frame), *s);
                     REQUIRE(r.slopeDeg == Approx(std::atan(std::sqrt(18.0) / 30.0) / kDeg));
                     REQUIRE(std::abs(angleDiff(r.aspectDeg, 225.0)) < 1e-9);
                 }
@@ -248,7 +253,8 @@ TEST_CASE("Measurement: flat ground has slope 0 and no aspect", "[measurement]")
     const auto owned = makePlaneTerrain(8, 8, 1200.0, 0.0, 0.0);
     const PlainGeoReference geo;
     const SurfaceReadout r =
-        surfaceReadout(owned.terrain(), geo, pointAt(owned.terrain(), geo, {2.3, 4.6}));
+        surfaceReadout(owned.terrain(), World::flat(geo, owned.terrain().frame),
+                       pointAt(owned.terrain(), geo, {2.3, 4.6}));
     REQUIRE(r.slopeDeg == 0.0);
     REQUIRE(std::isnan(r.aspectDeg));
 }
@@ -267,7 +273,7 @@ TEST_CASE("Measurement: the readout's sample is the nearest one, clamped to the 
                           Case{{-0.3, 11.7}, 0, 11}, Case{{15.2, 12.4}, 15, 11}}) {
         SurfacePoint p;
         p.grid = c.grid;
-        const SurfaceReadout r = surfaceReadout(terrain, geo, p);
+        const SurfaceReadout r = surfaceReadout(terrain, World::flat(geo, terrain.frame), p);
         INFO("grid " << c.grid.x << "," << c.grid.y);
         REQUIRE(r.sampleI == c.i);
         REQUIRE(r.sampleJ == c.j);
@@ -276,7 +282,8 @@ TEST_CASE("Measurement: the readout's sample is the nearest one, clamped to the 
     owned.grid.set(7, 4, NAN);
     SurfacePoint p;
     p.grid = {7.2, 3.8};
-    REQUIRE(std::isnan(surfaceReadout(owned.terrain(), geo, p).sampleHeight));
+    REQUIRE(std::isnan(
+        surfaceReadout(owned.terrain(), World::flat(geo, owned.terrain().frame), p).sampleHeight));
 }
 
 TEST_CASE("Measurement: segments equal GeographicLib's exact geodesic, slant is bounded",
@@ -487,11 +494,12 @@ TEST_CASE("Measurement: profile samples in holes are NaN, and leg ends equal pic
     };
     // The points: pixels of a camera looking down on the terrain.
     const GeodeticPose pose{-8.01, -34.85, terrain.pyramid.root().max + 1500.0, 30.0, -90.0, 0.0};
-    const Camera camera = cameraFromPose(geo, pose, 1.0, 60.0, 40, 30);
+    const Camera camera = cameraFromPose(World::flat(geo, terrain.frame), pose, 60.0, 40, 30);
     std::vector<MeasuredPoint> points;
     for (const glm::ivec2 px : {glm::ivec2{3, 4}, glm::ivec2{35, 26}, glm::ivec2{20, 2},
                                 glm::ivec2{5, 28}, glm::ivec2{37, 3}, glm::ivec2{21, 15}}) {
-        const auto s = pickImagePoint(terrain, geo, camera, px.x + 0.5, px.y + 0.5);
+        const auto s = pickImagePoint(terrain, World::flat(geo, terrain.frame), camera, px.x + 0.5,
+                                      px.y + 0.5);
         if (s) points.push_back(measuredPoint(*s));
     }
     REQUIRE(points.size() >= 4);

@@ -17,6 +17,7 @@
 
 #include "TestData.h"
 #include "gpu/GlTestSupport.h"
+#include "gpu/StartDistanceCheck.h"
 #include "gpu/TerrainGen.h"
 
 #include <optional>
@@ -25,11 +26,15 @@
 
 using namespace terracast;
 using namespace terracast::gpu;
+using terracast::test::checkCamera;
 using terracast::test::GpuTestTerrain;
+using terracast::test::Tally;
 
 namespace {
-
 constexpr float kInf = std::numeric_limits<float>::infinity();
+}  // namespace
+
+namespace {
 
 Camera lookCamera(glm::dvec3 position, glm::dvec3 forward, double fovYDeg, int width, int height,
                   double rollDeg = 0) {
@@ -47,61 +52,6 @@ Camera lookCamera(glm::dvec3 position, glm::dvec3 forward, double fovYDeg, int w
     c.width = width;
     c.height = height;
     return c;
-}
-
-bool sameHit(const Hit& a, const Hit& b) {
-    return std::memcmp(&a.t, &b.t, sizeof(float)) == 0 && a.i == b.i && a.j == b.j &&
-           a.triangle == b.triangle;
-}
-
-/// Totals over cameras, so the test can also show the starts are useful.
-struct Tally {
-    std::size_t cameras = 0, pixels = 0, hitPixels = 0, gpuSky = 0, fullscreenFrames = 0;
-    double sumStart = 0, sumHit = 0;
-};
-
-/// Checks one camera; returns a description of the first failure, or empty.
-std::string checkCamera(const Terrain& terrain, DistancePass& pass, const Camera& cam,
-                        Traversal traversal, Tally& tally) {
-    auto frame = pass.render(cam);
-    if (!frame) return "render failed: " + frame.error();
-    const DistanceFrame& f = frame.value();
-    if (f.width != cam.width || f.height != cam.height ||
-        f.startDistance.size() != std::size_t(cam.width) * std::size_t(cam.height))
-        return "bad frame size";
-    CastOptions refOptions;
-    refOptions.traversal = traversal;
-    const HitBuffer ref = castFrame(terrain, cam, refOptions);
-    CastOptions startOptions = refOptions;
-    startOptions.startDistance = f.startDistance;
-    const HitBuffer fast = castFrame(terrain, cam, startOptions);
-    ++tally.cameras;
-    if (f.stats.fullscreenBoxes > 0) ++tally.fullscreenFrames;
-    for (int y = 0; y < cam.height; ++y)
-        for (int x = 0; x < cam.width; ++x) {
-            const std::size_t p = std::size_t(y) * std::size_t(cam.width) + std::size_t(x);
-            const float start = f.startDistance[p];
-            const Hit& r = ref.hits[p];
-            ++tally.pixels;
-            std::ostringstream where;
-            where.precision(9);
-            where << "pixel (" << x << ", " << y << ") start " << start << " ref t " << r.t
-                  << " cell (" << r.i << ", " << r.j << ") fast t " << fast.hits[p].t << " boxes "
-                  << f.stats.boxesDrawn << " fullscreen " << f.stats.fullscreenBoxes;
-            if (!(start >= 0.0f)) return "negative/NaN start at " + where.str();
-            if (start == kInf) {
-                ++tally.gpuSky;
-                if (r.valid()) return "GPU sky but reference hit at " + where.str();
-            }
-            if (r.valid()) {
-                if (!(start <= r.t)) return "start beyond first hit at " + where.str();
-                ++tally.hitPixels;
-                tally.sumStart += start;
-                tally.sumHit += r.t;
-            }
-            if (!sameHit(r, fast.hits[p])) return "hit differs with start points at " + where.str();
-        }
-    return {};
 }
 
 std::string describe(const Camera& c, const std::string& kind) {

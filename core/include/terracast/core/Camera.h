@@ -5,7 +5,7 @@
 
 #include <glm/glm.hpp>
 
-#include <terracast/core/GeoReference.h>
+#include <terracast/core/World.h>
 
 namespace terracast {
 
@@ -15,8 +15,8 @@ struct WorldRay {
     glm::dvec3 dir;
 };
 
-/// A pinhole camera in the world frame (exaggerated z), the one both the CPU ray
-/// caster and the GPU box pass use.
+/// A pinhole camera in the world frame (World.h: the flat map frame or ECEF, heights
+/// exaggerated), the one both the CPU ray caster and the GPU box pass use.
 ///
 /// Pixel (x, y) has its origin at the top-left; its primary ray passes through the
 /// pixel centre (x + ½, y + ½). The field of view is vertical.
@@ -65,26 +65,21 @@ struct OrbitPose {
     double pitchDeg = -35;
 };
 
-/// True north and east as unit world directions at a world position, from the
-/// GeoReference (this is where grid convergence is corrected).
-struct LocalAxes {
-    glm::dvec3 north;
-    glm::dvec3 east;
-};
-LocalAxes localAxesAt(const GeoReference& geo, glm::dvec3 lonLatHeight);
-
-/// World direction for a heading/pitch at a place (unit vector).
+/// World direction for a heading/pitch in a local frame (unit vector).
 glm::dvec3 directionFromHeadingPitch(const LocalAxes& axes, double headingDeg, double pitchDeg);
 
-/// Builds the camera for a geodetic pose. `exaggeration` scales world z.
-Camera cameraFromPose(const GeoReference& geo, const GeodeticPose& pose, double exaggeration,
-                      double fovYDeg, int width, int height);
+/// Builds the camera for a geodetic pose: heading from true north and pitch from the
+/// local horizontal at the camera's position (on the round Earth: its east-north-up
+/// frame on WGS84).
+Camera cameraFromPose(const World& world, const GeodeticPose& pose, double fovYDeg, int width,
+                      int height);
 
-/// Converts an orbit viewpoint (focus height resolved) to a geodetic pose.
-GeodeticPose poseFromOrbit(const GeoReference& geo, const OrbitPose& orbit,
-                           double focusHeightMeters, double exaggeration);
+/// Converts an orbit viewpoint (focus height resolved) to a geodetic pose: the
+/// camera `rangeMeters` (in the exaggerated world) from the focus, looking at it
+/// with the heading and pitch of the focus's local frame.
+GeodeticPose poseFromOrbit(const World& world, const OrbitPose& orbit, double focusHeightMeters);
 
 /// The geodetic pose of a camera (inverse of cameraFromPose, up to float rounding).
-GeodeticPose poseFromCamera(const GeoReference& geo, const Camera& camera, double exaggeration);
+GeodeticPose poseFromCamera(const World& world, const Camera& camera);
 
 }  // namespace terracast

@@ -7,19 +7,21 @@
 #include <glm/glm.hpp>
 
 #include <terracast/core/Camera.h>
-#include <terracast/core/GeoReference.h>
 #include <terracast/core/Terrain.h>
+#include <terracast/core/World.h>
 
 namespace terracast {
 
-/// Camera navigation in the world frame of `terrain` (its exaggerated z). Every
+/// Camera navigation in the world frame of `terrain` (World.h, flat or round; heights
+/// exaggerated). "Up" and "horizontal" are the local vertical and the plane normal
+/// to it (on the round Earth, the ellipsoid normal where the motion happens). Every
 /// motion ends with the camera at least `clearanceMeters` above the surface below
 /// it (DESIGN.md's triangles; anywhere over the grid, holes excepted) and pitch
 /// within ±89.5°, so no control can put the camera inside the terrain or flip it.
 class CameraControls {
   public:
-    /// `home` is where reset() returns. @attention `terrain` and `geo` outlive this.
-    CameraControls(const Terrain& terrain, const GeoReference& geo, const GeodeticPose& home,
+    /// `home` is where reset() returns. @attention `terrain` and `world` outlive this.
+    CameraControls(const Terrain& terrain, const World& world, const GeodeticPose& home,
                    double fovYDeg);
 
     const GeodeticPose& pose() const { return _pose; }
@@ -37,8 +39,8 @@ class CameraControls {
     /// Rotates the camera rigidly about world point `pivot` (exaggerated frame):
     /// heading by dHeadingDeg (clockwise seen from above) about the vertical through
     /// the pivot, then pitch by dPitchDeg (positive tilts the view up) about the
-    /// horizontal axis through the pivot along the camera's right. The pivot keeps
-    /// its place in the image. A pitch step that would pass ±89.5° is cut short.
+    /// camera's horizontal right axis through the pivot. The pivot keeps its place
+    /// in the image. A pitch step that would pass ±89.5° is cut short.
     void orbit(glm::dvec3 pivot, double dHeadingDeg, double dPitchDeg);
 
     /// Grab-pan: translates the camera horizontally so that world point `anchor`
@@ -56,7 +58,7 @@ class CameraControls {
     void look(double dHeadingDeg, double dPitchDeg);
 
     /// Flies for `seconds`: `axes` x along the view direction, y to the right, z up
-    /// (world vertical), each in [-1, 1]. The speed is the height above the terrain
+    /// (the local vertical), each in [-1, 1]. The speed is the height above the terrain
     /// per second (at least 10 m/s), so flying feels the same at 50 m and at 50 km.
     void fly(glm::dvec3 axes, double seconds);
 
@@ -72,11 +74,12 @@ class CameraControls {
     void setFromCamera(const Camera& camera);
     /// Raises the pose above the terrain and limits pitch and height.
     void clamp(GeodeticPose& pose) const;
-    /// Surface height (not exaggerated) under a world x, y, or nullopt off the grid.
-    std::optional<double> groundBelow(glm::dvec2 worldXY) const;
+    /// Surface height (not exaggerated) under a longitude and latitude, or nullopt
+    /// off the grid.
+    std::optional<double> groundBelow(double lonDeg, double latDeg) const;
 
     const Terrain& _terrain;
-    const GeoReference& _geo;
+    const World& _world;
     GeodeticPose _home;
     GeodeticPose _pose;
     double _fovYDeg;

@@ -12,6 +12,7 @@
 #include <terracast/core/GeoReference.h>
 #include <terracast/core/Picking.h>
 #include <terracast/core/Terrain.h>
+#include <terracast/core/World.h>
 
 namespace terracast {
 
@@ -27,9 +28,10 @@ struct SurfaceReadout {
     double aspectDeg = 0;
 };
 
-/// The readout for a surface point of `terrain` (as surfacePoint returns it).
-/// `terrain.frame.exaggeration` is undone: slope and aspect are of the real surface.
-SurfaceReadout surfaceReadout(const Terrain& terrain, const GeoReference& geo,
+/// The readout for a surface point of `terrain` (as surfacePoint returns it), in
+/// the metric of `world`'s Earth model. The exaggeration is undone: slope and aspect
+/// are of the real surface.
+SurfaceReadout surfaceReadout(const Terrain& terrain, const World& world,
                               const SurfacePoint& point);
 
 /// A measured point: where a click hit the surface.

@@ -48,6 +48,7 @@ struct Hit {
     int i = -1;                                        ///< cell column
     int j = -1;                                        ///< cell row
     int triangle = -1;  ///< 0: u >= v half (samples 00,10,11); 1: u < v half (00,11,01)
+    int segment = -1;   ///< round Earth: the ray's segment holding the hit (castPath)
     bool valid() const { return triangle >= 0; }
 };
 
@@ -79,8 +80,40 @@ Hit intersectCell(const HeightField& heights, const GridRay& ray, int i, int j);
 /// every mode returns the same Hit for a ray whose true first hit is >= tStart.
 /// `startLevel` is the pyramid level the walk starts at (-1: the top); a ray that
 /// starts on a box of the GPU pass is already near the surface and starts at 0.
+/// Hits beyond `tEnd` are not looked for (the end of a round-Earth segment).
 Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, float tStart,
-            TraversalStats& stats, int startLevel = -1);
+            TraversalStats& stats, int startLevel = -1,
+            float tEnd = std::numeric_limits<float>::infinity());
+
+struct KnotSchedule;
+
+/// A ray of the round Earth as straight grid-space segments (EarthRays.h): segment
+/// k runs from depth schedule.depth(k) to depth(k + 1).
+class RaySegments {
+  public:
+    virtual ~RaySegments() = default;
+    /// Segment k as a grid-space ray: t = 0 at knot k, t = depth(k + 1) − depth(k)
+    /// at knot k + 1 (the direction per unit of depth). False where the curve has
+    /// no grid position (outside a projected CRS's domain): the segment is skipped.
+    virtual bool segment(int k, GridRay& ray) const = 0;
+};
+
+/// A hit of castPath with the segment it lies on.
+struct PathHit {
+    Hit hit;         ///< t: world metres along the ray (depth × dirLength)
+    GridRay ray;     ///< the segment's grid ray (on a wrapping grid, the copy hit)
+    float rayT = 0;  ///< the hit's t along `ray`
+};
+
+/// First hit of a round-Earth ray at a depth in [zStart, zEnd], walking its
+/// segments in order with `traversal` (see castRay; each segment is walked as a
+/// ray of its own from where the previous one ended). On a grid that wraps around
+/// the Earth (Globe::columnsPerTurn) a segment is walked in every copy of the grid
+/// it crosses. Same hit for every traversal and every zStart up to the hit.
+/// @attention terrain.globe is set.
+PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
+                 double dirLength, double zStart, double zEnd, Traversal traversal,
+                 TraversalStats& stats, int startLevel = -1);
 
 /// Reference: the nearest hit over every triangle of the grid (O(cells); tests only).
 Hit castBruteForce(const HeightField& heights, const GridRay& ray);

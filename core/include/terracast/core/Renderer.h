@@ -11,11 +11,19 @@
 
 namespace terracast {
 
+/// Where on its ray a round-Earth hit lies: the segment (PathHit::ray) and the t on it.
+struct HitRay {
+    GridRay ray;
+    float t = 0;
+    glm::dvec3 gridPoint() const;
+};
+
 /// Per-pixel results of casting a frame's primary rays.
 struct HitBuffer {
     int width = 0;
     int height = 0;
     std::vector<Hit> hits;                ///< row-major, row 0 at the top
+    std::vector<HitRay> hitRays;          ///< round Earth: per pixel (empty on a flat Earth)
     std::vector<float> distance() const;  ///< t per pixel, +inf for sky
 };
 
@@ -28,7 +36,8 @@ struct CastOptions {
     std::span<const float> startDistance;
     /// Pyramid level a walk from a start distance begins at (see castRay).
     int startLevel = 0;
-    int tileSize = 16;  ///< screen tile edge in pixels, scheduled dynamically
+    int tileSize = 16;  ///< screen tile edge in pixels, scheduled dynamically (flat Earth;
+                        ///< the round Earth's tiles are PrimaryEarthRays' lattice cells)
 };
 
 /// Counters and time of one frame's cast.
@@ -39,7 +48,8 @@ struct CastStats {
     double castMs = 0;
 };
 
-/// Casts every primary ray of `camera` over all cores (screen tiles, TBB).
+/// Casts every primary ray of `camera` over all cores (screen tiles, TBB). On the
+/// round Earth (terrain.globe) the rays are PrimaryEarthRays' curves.
 HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     CastStats* stats = nullptr);
 

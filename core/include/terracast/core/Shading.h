@@ -44,9 +44,14 @@ struct ShadingOptions {
     /// Aerial perspective: colours fade to the horizon's haze over this distance
     /// (world metres, e-folding); 0 turns it off.
     double hazeMeters = 0;
-    /// True north and east in the world frame (see localAxesAt), for the sun.
+    /// True north, east and up in the world frame at the camera (World::axesAt),
+    /// for the sun and the sky.
     glm::dvec3 north{0.0, 1.0, 0.0};
     glm::dvec3 east{1.0, 0.0, 0.0};
+    glm::dvec3 up{0.0, 0.0, 1.0};
+    /// The camera's height above the terrain's height reference, metres: the sky
+    /// darkens to space above the atmosphere (round Earth views from orbit).
+    double cameraHeightMeters = 0;
     double minHeight = 0;
     double maxHeight = 1;
     /// Imagery draped over the terrain, later layers on top ("over" with their

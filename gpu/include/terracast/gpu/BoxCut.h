@@ -80,7 +80,49 @@ struct CutFrame {
 
 /// Selects the cut for `camera` (frustum-culled, empty nodes skipped) and fills
 /// the per-box data. Pure CPU; the GPU pass uploads the result.
-/// @attention camera.width, height > 0, 0 < fovYDeg < 180, frame.exaggeration > 0.
+/// @attention camera.width, height > 0, 0 < fovYDeg < 180, frame.exaggeration > 0,
+/// a flat terrain (terrain.globe null).
 CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut);
+
+// ---- The round Earth ---------------------------------------------------------
+//
+// On the round Earth a pyramid box is a shell sector: the grid rect at heights
+// [min, max] on the ellipsoid. Each is drawn as an oriented box that contains it
+// (earthBox: its sampled corners and edges plus the sag between them), relative to
+// the camera in ECEF. Why the start distance along the straight unit ray through
+// the pixel centre never exceeds the CPU's hit on the same pixel: the CPU hits at
+// depth z_h on its polyline (EarthRays.h), a point of the terrain inside the
+// node's box; the straight ray's point at the same depth lies within
+//   ρ(t) = sag bound (1.1 (1 cm + 1e-6 t)) + lattice blend tolerance
+//          (1.5 (2 cm + 4e-6 t), PrimaryEarthRays.h) + the Globe's map error
+//          + float rounding (2e-6 t) + 1 mm
+// of it, plus the refraction bend b(t) = (1 − cos κt) / κ. So each box is moved
+// up by the bend at its middle distance and dilated by ρ(t_far) + half the bend's
+// range over the box + the bend's change of direction across it; the slab test of
+// the straight ray against that box is a lower bound of t_h. Rasterization pads
+// and the near-plane rule are the flat pass's.
+
+/// One oriented box as the round pass's vertex shader reads it (64 bytes): the
+/// centre relative to the camera (ECEF metres) and the raster pad, then each unit
+/// axis with the (dilated) half extent along it.
+struct ObbInstance {
+    glm::vec4 centre;  ///< xyz: centre − camera; w: raster pad (metres)
+    glm::vec4 axisX;   ///< xyz: unit axis; w: half extent (metres)
+    glm::vec4 axisY;
+    glm::vec4 axisZ;
+};
+static_assert(sizeof(ObbInstance) == 64);
+
+struct RoundCutFrame {
+    std::vector<ObbInstance> rasterBoxes;
+    std::vector<ObbInstance> fullscreenBoxes;
+    glm::mat3 viewFromWorld{1.0f};  ///< ECEF offset → (α, β, γ) with X = α·r + β·u + γ·f
+    int levelsUsedMin = 0, levelsUsedMax = 0;
+    std::size_t boxCount() const { return rasterBoxes.size() + fullscreenBoxes.size(); }
+};
+
+/// The cut of a round-Earth terrain (terrain.globe set) for `camera` (ECEF).
+/// Same refinement as buildCut.
+RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut);
 
 }  // namespace terracast::gpu

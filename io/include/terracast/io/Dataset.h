@@ -12,6 +12,7 @@
 #include <terracast/core/MinMaxPyramid.h>
 #include <terracast/core/Result.h>
 #include <terracast/core/Terrain.h>
+#include <terracast/core/World.h>
 
 namespace terracast::io {
 using terracast::Result;
@@ -74,9 +75,16 @@ class Dataset {
     /// lon/lat/height ↔ world (see GridFrame); for a DEM without CRS, "lon/lat"
     /// are pixel-unit world coordinates.
     const GeoReference& geo() const;
-    /// Grid ↔ world frame for the given vertical exaggeration.
+    /// Grid ↔ map frame (the flat Earth's world frame) for the given exaggeration.
     GridFrame gridFrame(double exaggeration) const;
-    Terrain terrain(double exaggeration) const;
+    /// The round Earth of the grid, built on first use (a few thousand PROJ calls
+    /// for a grid that is not a plain lon/lat grid); null for a DEM without CRS.
+    const Globe* globe() const;
+    /// What a view casts against: samples, pyramid, map frame and, on the round
+    /// Earth, the Globe and refraction. A DEM without CRS is always flat.
+    Terrain terrain(double exaggeration, const EarthModel& earth = {}) const;
+    /// The world frame of a view cast against `terrain` (from terrain()).
+    World world(const Terrain& terrain) const;
     /// Height of the terrain surface (the two-triangle surface of DESIGN.md) at a
     /// lon/lat, in the DEM unit; nullopt outside the grid or in a hole.
     std::optional<double> heightAt(double lonDeg, double latDeg) const;

@@ -10,6 +10,7 @@
 
 #include <terracast/core/GeoReference.h>
 #include <terracast/core/GridFrame.h>
+#include <terracast/core/GridGeography.h>
 #include <terracast/core/Result.h>
 
 class OGRSpatialReference;
@@ -41,7 +42,10 @@ CrsDescription describeCrs(const std::string& crsWkt);
 ///   these world coordinates (pixel units when there is no geotransform either).
 /// WGS84 lon/lat reach the DEM's CRS through OGRCoordinateTransformation
 /// (traditional GIS axis order: x = lon, y = lat). Thread-safe.
-class GdalGeoReference final : public GeoReference {
+///
+/// It is also the grid's GridGeography (grid ↔ WGS84 lon/lat through the
+/// geotransform and PROJ), from which the round Earth's Globe is built.
+class GdalGeoReference final : public GeoReference, public GridGeography {
   public:
     /// `crsWkt` empty: no CRS. `geoTransform` is GDAL's (pixel-is-area) for the
     /// `width` × `height` samples. Fails (naming `name`) when the CRS cannot be
@@ -66,8 +70,15 @@ class GdalGeoReference final : public GeoReference {
     /// Without CRS both are the identity on world coordinates.
     glm::dvec2 crsFromLonLat(glm::dvec2 lonLatDeg) const;
     glm::dvec2 lonLatFromCrs(glm::dvec2 crs) const;
-    /// CRS coordinates of grid space (i, j) (sample (i, j) at i, j).
+    /// CRS coordinates of grid space (i, j) (sample (i, j) at i, j), and back.
     glm::dvec2 crsFromGrid(glm::dvec2 ij) const;
+    glm::dvec2 gridFromCrs(glm::dvec2 crs) const;
+
+    // GridGeography (meaningful with a CRS only).
+    glm::dvec2 lonLatFromGrid(glm::dvec2 grid) const override;
+    glm::dvec2 gridFromLonLat(glm::dvec2 lonLatDeg) const override;
+    /// A north-up geographic grid whose CRS's lon/lat are WGS84's (to 1e-9°).
+    std::optional<LonLatAxes> lonLatAxes() const override { return _lonLatAxes; }
 
     /// Grid ↔ world map: exact affine composition of the geotransform (pixel
     /// centres) and the world mapping above.
@@ -89,6 +100,7 @@ class GdalGeoReference final : public GeoReference {
     /// Geographic CRS: CRS units in a full turn of longitude (360 for degrees);
     /// longitudes are unwrapped to within half a turn of the origin's.
     double _unitsPerTurn = 0;
+    std::optional<LonLatAxes> _lonLatAxes;
     std::unique_ptr<OGRSpatialReference> _crs;
     std::unique_ptr<OGRSpatialReference> _wgs84;
     std::unique_ptr<OGRCoordinateTransformation> _toCrs;    ///< null: identity

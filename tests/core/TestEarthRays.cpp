@@ -1,0 +1,168 @@
+// The round Earth's rays (EarthRays.h, PrimaryEarthRays.h): the knot schedule, the
+// Globe's maps against GeographicLib, and castPath against brute force over each
+// segment's cells.
+#include <cmath>
+#include <random>
+
+#include <GeographicLib/Geocentric.hpp>
+#include <catch2/catch.hpp>
+
+#include <terracast/core/EarthRays.h>
+#include <terracast/core/PrimaryEarthRays.h>
+#include <terracast/core/Renderer.h>
+#include <terracast/core/Wgs84.h>
+
+#include "TerrainFixtures.h"
+
+using namespace terracast;
+
+TEST_CASE("KnotSchedule: segmentOf finds the segment holding a depth, segments grow like sqrt",
+          "[round]") {
+    const LonLatGridGeography geography({7.0, 0.001, 46.0, -0.001}, 100);
+    const auto globe = Globe::create(geography, 100, 100);
+    for (const double maxDir : {1.0, 1.4, 6.0}) {
+        const KnotSchedule s = KnotSchedule::make(*globe, maxDir);
+        REQUIRE(s.depth(0) == 0.0);
+        for (const double z : {0.0, 1e-9, 1.0, 700.0, 712.0, 5e3, 1e5, 3e5, 1.2e7, 4e7}) {
+            const int k = s.segmentOf(z);
+            INFO("z " << z << " k " << k);
+            REQUIRE(s.depth(k) <= z);
+            REQUIRE(z < s.depth(k + 1));
+        }
+        // The sag of a segment at depth z: L² / (8 R_min) within the stated bound.
+        for (const double z : {0.0, 1e3, 1e5, 3e5}) {
+            const int k = s.segmentOf(z);
+            const double length = (s.depth(k + 1) - s.depth(k)) * maxDir;  // world metres
+            const double sag = length * length / (8.0 * 6335439.0);
+            REQUIRE(sag <= s.sagBound(s.depth(k + 1), maxDir));
+        }
+    }
+}
+
+TEST_CASE("Globe: a lon/lat grid's ECEF equals GeographicLib's, and the inverse returns it",
+          "[round]") {
+    const LonLatGridGeography geography({-180.0, 1.0, 90.0, -1.0}, 361);  // a global grid
+    const auto globe = Globe::create(geography, 361, 181);
+    REQUIRE(globe->columnsPerTurn() == 360.0);
+    REQUIRE(globe->maxAbsLatDeg() == Approx(90.0));
+    REQUIRE(globe->mapErrorMeters() == 0.0);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int k = 0; k < 2000; ++k) {
+        const glm::dvec2 g(u(rng) * 360.0, 0.5 + u(rng) * 179.0);
+        const double h = -11000.0 + u(rng) * 20000.0;
+        const glm::dvec3 p = globe->ecefAt(g, h);
+        glm::dvec3 want;
+        GeographicLib::Geocentric::WGS84().Forward(90.0 - g.y, -180.0 + g.x, h, want.x, want.y,
+                                                   want.z);
+        REQUIRE(glm::length(p - want) < 1e-6);
+        const glm::dvec3 back = globe->gridFromEcef(p, g.x);
+        REQUIRE(back.x == Approx(g.x).margin(1e-9));
+        REQUIRE(back.y == Approx(g.y).margin(1e-9));
+        REQUIRE(back.z == Approx(h).margin(1e-6));
+    }
+    // Across the antimeridian the column follows the reference column.
+    const glm::dvec3 east = globe->ecefAt({359.9, 90.0}, 0.0);
+    REQUIRE(globe->gridFromEcef(east, 1.0).x == Approx(-0.1).margin(1e-9));
+    REQUIRE(globe->gridFromEcef(east, 359.0).x == Approx(359.9).margin(1e-9));
+}
+
+namespace {
+
+/// The first hit along a round-Earth ray by brute force: for each segment in
+/// order, every cell's triangles against the segment's grid ray over its depth
+/// range (and every copy of a wrapping grid).
+Hit bruteForcePath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& s,
+                   double zStart, double zEnd, double dirLength) {
+    const double period = terrain.globe->columnsPerTurn();
+    for (int k = s.segmentOf(zStart); s.depth(k) <= zEnd; ++k) {
+        GridRay seg;
+        if (!segments.segment(k, seg)) continue;
+        const double t0 = std::max(zStart - s.depth(k), 0.0);
+        const double t1 = std::min(s.depth(k + 1), zEnd) - s.depth(k);
+        Hit best;
+        for (int n = -1; n <= (period > 0 ? 1 : -1) + 1; ++n) {
+            if (period <= 0 && n != 0) continue;
+            GridRay copy = seg;
+            copy.origin.x = float(double(seg.origin.x) - double(n) * period);
+            for (int j = 0; j < terrain.heights.cellsY(); ++j)
+                for (int i = 0; i < terrain.heights.cellsX(); ++i) {
+                    const Hit h = intersectCell(terrain.heights, copy, i, j);
+                    if (h.valid() && h.t >= float(t0) && h.t <= float(t1) && h.t < best.t) best = h;
+                }
+        }
+        if (best.valid()) {
+            best.t = float((s.depth(k) + double(best.t)) * dirLength);
+            best.segment = k;
+            return best;
+        }
+    }
+    return {};
+}
+
+}  // namespace
+
+TEST_CASE("castPath: grid and pyramid walks equal brute force over each segment's cells",
+          "[round]") {
+    // A small random terrain with holes on a lon/lat grid in the Alps, exaggerated so
+    // that rays cross many segments over it; and a wrapping global grid.
+    for (const bool global : {false, true}) {
+        INFO((global ? "global grid" : "Alps grid"));
+        const auto owned = global ? test::makeRoundTerrain(37, 19, 3, 0.05, -180.0, 90.0, 10.0)
+                                  : test::makeRoundTerrain(40, 30, 4, 0.05, 7.0, 46.0, 0.01);
+        const Terrain terrain = owned->terrain(global ? 20.0 : 5.0, 0.13);
+        const World world = owned->world(terrain);
+        std::mt19937 rng(17);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        int hits = 0;
+        for (int k = 0; k < 40; ++k) {
+            const glm::dvec2 ll = owned->lonLatAt(u(rng) * 39, u(rng) * 18);
+            const double high =
+                global ? 2e6 + 1e7 * u(rng) : terrain.pyramid.root().max * 5 + 3000 * u(rng);
+            // Heights in the exaggerated world: the pose's height is before exaggeration.
+            const GeodeticPose pose{ll.y,
+                                    ll.x,
+                                    high / terrain.frame.exaggeration,
+                                    360 * u(rng),
+                                    global ? -90 + 40 * u(rng) : -3 - 30 * u(rng),
+                                    0.0};
+            const Camera cam = cameraFromPose(world, pose, global ? 60.0 : 40.0, 8, 6);
+            const PrimaryEarthRays rays(terrain, cam);
+            for (int y = 0; y < cam.height; ++y)
+                for (int x = 0; x < cam.width; ++x) {
+                    PrimaryEarthRays::Cell cell(rays, PrimaryEarthRays::cellOf(x + 0.5),
+                                                PrimaryEarthRays::cellOf(y + 0.5));
+                    TraversalStats stats;
+                    const PathHit g =
+                        rays.cast(cell, x + 0.5, y + 0.5, 0.0, Traversal::Grid, stats);
+                    const PathHit p =
+                        rays.cast(cell, x + 0.5, y + 0.5, 0.0, Traversal::Pyramid, stats);
+                    const PrimaryEarthRays::Segments segs(rays, cell, x + 0.5, y + 0.5);
+                    double zIn = 0, zOut = 0;
+                    Hit brute;
+                    if (rays.bounds().clip(segs.ray(), cell.schedule(), zIn, zOut))
+                        brute = bruteForcePath(terrain, segs, cell.schedule(), zIn, zOut,
+                                               segs.ray().dirLength);
+                    INFO("camera " << k << " pixel " << x << "," << y);
+                    REQUIRE(g.hit.valid() == brute.valid());
+                    REQUIRE(p.hit.valid() == brute.valid());
+                    if (!brute.valid()) continue;
+                    ++hits;
+                    REQUIRE(g.hit.segment == brute.segment);
+                    REQUIRE(p.hit.segment == brute.segment);
+                    REQUIRE(g.hit.i == brute.i);
+                    REQUIRE(g.hit.j == brute.j);
+                    REQUIRE(g.hit.triangle == brute.triangle);
+                    REQUIRE(g.hit.t == Approx(brute.t).epsilon(1e-6));
+                    REQUIRE(p.hit.t == g.hit.t);
+                    // Starting from any depth up to the hit gives the same hit.
+                    const double tStart = u(rng) * double(g.hit.t);
+                    const PathHit late =
+                        rays.cast(cell, x + 0.5, y + 0.5, tStart, Traversal::Pyramid, stats, 0);
+                    REQUIRE(late.hit.t == g.hit.t);
+                    REQUIRE(late.hit.segment == g.hit.segment);
+                }
+        }
+        REQUIRE(hits > 150);
+    }
+}
