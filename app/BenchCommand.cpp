@@ -17,6 +17,8 @@
 
 #include <terracast/core/DepthCompare.h>
 
+#include <terracast/io/TextFile.h>
+
 #include "Commands.h"
 #include "FrameLoop.h"
 #include "Options.h"
@@ -250,11 +252,17 @@ void dumpFrame(const std::string& dir, const std::string& cachePath, const Terra
                    {"fov_y_deg", c.fovYDeg},     {"width", c.width},
                    {"height", c.height}};
     const std::string base = dir + "/" + cam.name;
-    std::ofstream(base + ".json") << j.dump(2) << "\n";
+    io::OutputSet outputs;
+    auto check = [](Status ok) {
+        if (!ok) throw UserError{ok.error()};
+    };
+    check(io::stageTextFile(outputs, base + ".json", j.dump(2) + "\n", "the frame dump"));
     if (!start.empty())
-        std::ofstream(base + ".start.f32", std::ios::binary)
-            .write(reinterpret_cast<const char*>(start.data()),
-                   std::streamsize(start.size() * sizeof(float)));
+        check(io::stageTextFile(
+            outputs, base + ".start.f32",
+            std::string(reinterpret_cast<const char*>(start.data()), start.size() * sizeof(float)),
+            "the start distances"));
+    check(outputs.commit());
 }
 
 void run(const BenchOptions& o) {

@@ -7,7 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <terracast/io/ImageCamera.h>
+#include <terracast/io/InputFile.h>
 #include <terracast/io/TextFile.h>
 
 namespace terracast::app {
@@ -64,6 +67,12 @@ void writeCameraFile(const std::string& path, const CameraRecord& record) {
         throw UserError{ok.error()};
 }
 
+void stageCameraFile(io::OutputSet& outputs, const std::string& path, const CameraRecord& record) {
+    if (auto ok = io::stageTextFile(outputs, path, cameraJson(record) + "\n", "the camera file");
+        !ok)
+        throw UserError{ok.error()};
+}
+
 namespace {
 
 double number(const json& j, const char* key, const std::string& where) {
@@ -72,16 +81,29 @@ double number(const json& j, const char* key, const std::string& where) {
     return j[key].get<double>();
 }
 
+/// Whether the file starts like JSON (else it may be an image with a camera).
+bool looksLikeJson(const std::string& path) {
+    auto fd = io::openRegularInput(path, "a camera file");
+    if (!fd) throw UserError{fd.error()};
+    char head[256];
+    const ssize_t n = ::read(fd->get(), head, sizeof head);
+    for (ssize_t k = 0; k < n; ++k) {
+        if (head[k] == ' ' || head[k] == '\t' || head[k] == '\r' || head[k] == '\n') continue;
+        return head[k] == '{' || head[k] == '[';
+    }
+    return n <= 0;  // empty: read as JSON, which says it is not
+}
+
 }  // namespace
 
 CameraRecord readCameraFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw UserError{path + ": cannot read camera file"};
-    std::stringstream content;
-    content << in.rdbuf();
-    std::string text = content.str();
-    const auto start = text.find_first_not_of(" \t\r\n");
-    if (start == std::string::npos || (text[start] != '{' && text[start] != '[')) {
+    // A regular file (never a FIFO or /dev/zero); JSON of at most io::kMaxTextInputBytes.
+    std::string text;
+    if (looksLikeJson(path)) {
+        auto read = io::readTextInput(path, "a camera file");
+        if (!read) throw UserError{read.error()};
+        text = std::move(read).value();
+    } else {
         // Not JSON: an image terracast rendered carries its camera in its metadata.
         auto fromImage = io::readImageCamera(path);
         if (!fromImage)

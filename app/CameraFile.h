@@ -10,6 +10,7 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/io/Dataset.h>
+#include <terracast/io/OutputSet.h>
 
 #include "Options.h"
 
@@ -41,10 +42,15 @@ CameraRecord cameraRecord(const io::Dataset& dataset, const GeodeticPose& pose, 
 /// `indent` < 0: one line; `withWkt` false leaves the CRS WKT out (image metadata).
 std::string cameraJson(const CameraRecord& record, int indent = 2, bool withWkt = true);
 
-/// Writes cameraJson to `path` (temporary name, then rename); throws UserError.
+/// Writes cameraJson to `path` (io::writeTextFile: a safe temporary, then rename);
+/// throws UserError.
 void writeCameraFile(const std::string& path, const CameraRecord& record);
 
-/// Reads a camera file, or the camera in the metadata of an image terracast
+/// writeCameraFile into `outputs` (in place at outputs.commit()); throws UserError.
+void stageCameraFile(io::OutputSet& outputs, const std::string& path, const CameraRecord& record);
+
+/// Reads a camera file (a regular file: never a FIFO or device; JSON of at most
+/// io::kMaxTextInputBytes), or the camera in the metadata of an image terracast
 /// rendered; throws UserError naming the file and what is wrong.
 CameraRecord readCameraFile(const std::string& path);
 

@@ -1,7 +1,6 @@
-#include <filesystem>
-#include <fstream>
-
 #include <nlohmann/json.hpp>
+
+#include <terracast/io/InputFile.h>
 
 #include "Options.h"
 
@@ -54,17 +53,10 @@ CameraSpec parseEntry(const json& e, double defaultFov, const std::string& where
 }  // namespace
 
 std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec))
-        throw UserError{path + ": is a directory, not a camera path file"};
-    std::ifstream in(path);
-    if (!in) throw UserError{path + ": cannot read camera path file"};
-    json doc;
-    try {
-        doc = json::parse(in, nullptr, /*allow_exceptions=*/false);
-    } catch (const std::exception& e) {  // I/O errors of the stream
-        throw UserError{path + ": cannot read camera path file (" + e.what() + ")"};
-    }
+    // A regular file of at most io::kMaxTextInputBytes: never a FIFO or /dev/zero.
+    auto text = io::readTextInput(path, "a camera path file");
+    if (!text) throw UserError{text.error()};
+    const json doc = json::parse(text.value(), nullptr, /*allow_exceptions=*/false);
     if (doc.is_discarded()) throw UserError{path + ": not valid JSON"};
     const json* list = &doc;
     if (doc.is_object() && doc.contains("cameras")) list = &doc["cameras"];

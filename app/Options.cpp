@@ -8,6 +8,8 @@
 
 #include <glm/gtc/constants.hpp>
 
+#include <terracast/io/InputFile.h>
+
 namespace terracast::app {
 
 void warn(const std::string& message) {
@@ -81,6 +83,7 @@ io::Imagery ImageryOptions::load(const io::Dataset& dataset) const {
             options.bands.push_back(int(b));
         }
     options.useCache = !dataset.info().cachePath.empty();
+    options.cacheWritable = dataset.info().cacheWritable;
     options.warn = [](const std::string& m) { warn(m); };
     auto imagery = io::Imagery::load(files, dataset, options);
     if (!imagery) throw UserError{imagery.error()};
@@ -324,15 +327,11 @@ GeodeticPose resolvePose(const io::Dataset& dataset, const CameraSpec& spec, dou
 }
 
 ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec))
-        throw UserError{path + ": is a directory, not a colour ramp"};
-    std::ifstream in(path);
-    if (!in) throw UserError{path + ": cannot read colour ramp"};
-    std::stringstream text;
-    text << in.rdbuf();
+    // A regular file of at most io::kMaxTextInputBytes: never a FIFO or /dev/zero.
+    auto text = io::readTextInput(path, "a colour ramp");
+    if (!text) throw UserError{text.error()};
     std::string error;
-    auto ramp = ColorRamp::parse(text.str(), minHeight, maxHeight, error);
+    auto ramp = ColorRamp::parse(text.value(), minHeight, maxHeight, error);
     if (!ramp) throw UserError{path + ": " + error};
     return *ramp;
 }

@@ -11,6 +11,7 @@
 
 #include <terracast/core/Renderer.h>
 #include <terracast/io/GeoTiffWriter.h>
+#include <terracast/io/MappedFile.h>
 #include <terracast/io/OrthoGrid.h>
 #include <terracast/io/Progress.h>
 
@@ -131,6 +132,8 @@ void run(const OrthoOptions& o) {
         if (auto ok = writer->writeRows(row0, rows, rgba.data()); !ok) throw UserError{ok.error()};
         progress.update(double(row0 + rows) / double(h));
     }
+    // Nothing cast from a cache that was truncated or rewritten meanwhile is kept.
+    if (auto ok = io::checkMappedFiles(); !ok) throw UserError{ok.error()};
     if (auto ok = writer->commit(); !ok) throw UserError{ok.error()};
     if (o.stats)
         std::fprintf(stderr,

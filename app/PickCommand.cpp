@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <terracast/core/Picking.h>
+#include <terracast/io/MappedFile.h>
 
 #include "CameraFile.h"
 #include "Commands.h"
@@ -87,6 +88,7 @@ void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
             out.push_back(toJson(p, pickImagePoint(terrain, dataset.geo(), camera, p.x + 0.5,
                                                    p.y + 0.5, traversal)));
     }
+    if (auto ok = io::checkMappedFiles(); !ok) throw UserError{ok.error()};
     std::printf("%s\n", out.dump(2).c_str());
 }
 

@@ -13,6 +13,7 @@
 #include <terracast/core/Renderer.h>
 #include <terracast/io/ImageOutput.h>
 #include <terracast/io/Kml.h>
+#include <terracast/io/StagedFile.h>
 
 #include "CameraFile.h"
 #include "Commands.h"
@@ -74,24 +75,21 @@ void printFrameStats(std::size_t k, const FrameStats& s, double shadeMs) {
 
 namespace fs = std::filesystem;
 
-/// The directory of `path` exists and is writable (checked before any work).
+/// `path` can be created (checked before any work): see io::checkWritableTarget.
 void checkWritableBeside(const std::string& path, const std::string& what) {
-    const fs::path p(path);
-    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        throw UserError{path + ": directory " + dir.string() + " does not exist (" + what + ")"};
-    if (::access(dir.c_str(), W_OK) != 0)
-        throw UserError{path + ": directory " + dir.string() + " is not writable (" + what + ")"};
+    if (auto ok = io::checkWritableTarget(path); !ok)
+        throw UserError{ok.error() + " (" + what + ")"};
 }
 
-/// --georef and --kml outputs of a single view.
-void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& dataset,
-                               const Terrain& terrain, const Camera& camera,
-                               const GeodeticPose& pose, const HitBuffer& hits) {
+/// --georef and --kml outputs of a single view, staged with the image.
+void stageGeoreferencedOutputs(io::OutputSet& outputs, const RenderOptions& o,
+                               const io::Dataset& dataset, const Terrain& terrain,
+                               const Camera& camera, const GeodeticPose& pose,
+                               const HitBuffer& hits) {
     const CameraRecord record = viewRecord(dataset, pose, camera, o.view.exaggeration, o.output);
     if (o.georef)
-        writeViewGeoref(o.output, dataset, terrain, pose, camera, o.view.exaggeration, hits);
+        stageViewGeoref(outputs, o.output, dataset, terrain, pose, camera, o.view.exaggeration,
+                        hits);
     if (!o.kml.empty()) {
         io::PhotoOverlay overlay;
         overlay.name = record.image;
@@ -107,7 +105,8 @@ void writeGeoreferencedOutputs(const RenderOptions& o, const io::Dataset& datase
         const auto centre =
             pickImagePoint(terrain, dataset.geo(), camera, 0.5 * camera.width, 0.5 * camera.height);
         if (centre) overlay.nearMeters = std::max(1.0, centre->distanceMeters);
-        if (auto ok = io::writePhotoOverlayKml(o.kml, overlay); !ok) throw UserError{ok.error()};
+        if (auto ok = io::stagePhotoOverlayKml(outputs, o.kml, overlay); !ok)
+            throw UserError{ok.error()};
     }
 }
 
@@ -170,15 +169,19 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
         const GeodeticPose pose =
             viewPose ? *viewPose : poseFromCamera(dataset.geo(), camera, o.view.exaggeration);
         const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
-        writeViewImage(out, dataset, pose, camera, o.view.exaggeration, image,
+        // Every output of the view is written and checked, then all are put in place
+        // together (or none: the files there before stay as they were).
+        io::OutputSet outputs;
+        stageViewImage(outputs, out, dataset, pose, camera, o.view.exaggeration, image,
                        toString(loop.mode()));
         if (viewPose && (o.georef || !o.kml.empty()))
-            writeGeoreferencedOutputs(o, dataset, terrain, camera, pose, hits);
+            stageGeoreferencedOutputs(outputs, o, dataset, terrain, camera, pose, hits);
         if (!o.depth.empty())
-            if (auto ok =
-                    io::writeFloatImage(o.depth, hits.width, hits.height, hits.distance(), "Z");
+            if (auto ok = io::stageFloatImage(outputs, o.depth, hits.width, hits.height,
+                                              hits.distance(), "Z");
                 !ok)
                 throw UserError{ok.error()};
+        commitView(outputs);
         const double shadeMs =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - shadeStart)
                 .count();

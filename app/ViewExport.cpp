@@ -6,6 +6,7 @@
 #include <terracast/core/Picking.h>
 #include <terracast/io/GeorefExport.h>
 #include <terracast/io/ImageOutput.h>
+#include <terracast/io/MappedFile.h>
 
 #include "Options.h"
 
@@ -21,9 +22,9 @@ CameraRecord viewRecord(const io::Dataset& dataset, const GeodeticPose& pose, co
     return r;
 }
 
-void writeViewImage(const std::string& path, const io::Dataset& dataset, const GeodeticPose& pose,
-                    const Camera& camera, double exaggeration, const RgbImage& image,
-                    const std::string& traversal) {
+void stageViewImage(io::OutputSet& outputs, const std::string& path, const io::Dataset& dataset,
+                    const GeodeticPose& pose, const Camera& camera, double exaggeration,
+                    const RgbImage& image, const std::string& traversal) {
     const std::string cameraText =
         cameraJson(viewRecord(dataset, pose, camera, exaggeration, path), -1, false);
     const std::map<std::string, std::string> metadata{
@@ -32,13 +33,13 @@ void writeViewImage(const std::string& path, const io::Dataset& dataset, const G
         {"terracast:fov", std::to_string(camera.fovYDeg)},
         {"terracast:traversal", traversal}};
     const io::ImageGeotag geotag{pose.latDeg, pose.lonDeg, pose.heightMeters, pose.headingDeg};
-    if (auto ok = io::writeRgbImage(path, image, metadata, geotag); !ok)
+    if (auto ok = io::stageRgbImage(outputs, path, image, metadata, &geotag); !ok)
         throw UserError{ok.error()};
 }
 
-void writeViewGeoref(const std::string& imagePath, const io::Dataset& dataset,
-                     const Terrain& terrain, const GeodeticPose& pose, const Camera& camera,
-                     double exaggeration, const HitBuffer& hits) {
+void stageViewGeoref(io::OutputSet& outputs, const std::string& imagePath,
+                     const io::Dataset& dataset, const Terrain& terrain, const GeodeticPose& pose,
+                     const Camera& camera, double exaggeration, const HitBuffer& hits) {
     const CameraRecord record = viewRecord(dataset, pose, camera, exaggeration, imagePath);
     const GeorefBands bands = georefBands(terrain, dataset.geo(), camera, hits);
     const std::map<std::string, std::string> metadata{
@@ -48,11 +49,16 @@ void writeViewGeoref(const std::string& imagePath, const io::Dataset& dataset,
         {"DISTANCE", "metres from the camera to the point, heights not exaggerated"},
         {"IMAGE", record.image}};
     const fs::path tif = io::besideImage(imagePath, ".georef.tif");
-    if (auto ok = io::writeGeorefRaster(tif, bands, metadata, dataset.info().heightUnit,
+    if (auto ok = io::stageGeorefRaster(outputs, tif, bands, metadata, dataset.info().heightUnit,
                                         dataset.geo().isGeographic());
         !ok)
         throw UserError{ok.error()};
-    writeCameraFile(io::besideImage(imagePath, ".camera.json").string(), record);
+    stageCameraFile(outputs, io::besideImage(imagePath, ".camera.json").string(), record);
+}
+
+void commitView(io::OutputSet& outputs) {
+    if (auto ok = io::checkMappedFiles(); !ok) throw UserError{ok.error()};
+    if (auto ok = outputs.commit(); !ok) throw UserError{ok.error()};
 }
 
 }  // namespace terracast::app

@@ -8,6 +8,7 @@
 #include <terracast/core/Renderer.h>
 #include <terracast/core/Terrain.h>
 #include <terracast/io/Dataset.h>
+#include <terracast/io/OutputSet.h>
 
 #include "CameraFile.h"
 
@@ -18,19 +19,25 @@ namespace terracast::app {
 CameraRecord viewRecord(const io::Dataset& dataset, const GeodeticPose& pose, const Camera& camera,
                         double exaggeration, const std::string& image);
 
-/// Writes the shaded view to `path` (format by extension) with the camera as JSON
-/// in the text metadata every format keeps (ImageDescription, terracast:camera),
-/// and the GPS position and view direction as EXIF GPS tags where the format has
-/// them (JPEG). Temporary name, then rename. Throws UserError.
-void writeViewImage(const std::string& path, const io::Dataset& dataset, const GeodeticPose& pose,
-                    const Camera& camera, double exaggeration, const RgbImage& image,
-                    const std::string& traversal);
+/// Stages the shaded view at `path` (format by extension) into `outputs`, with the
+/// camera as JSON in the text metadata every format keeps (ImageDescription,
+/// terracast:camera), and the GPS position and view direction as EXIF GPS tags
+/// where the format has them (JPEG). Written and checked now, in place at
+/// commitView. Throws UserError.
+void stageViewImage(io::OutputSet& outputs, const std::string& path, const io::Dataset& dataset,
+                    const GeodeticPose& pose, const Camera& camera, double exaggeration,
+                    const RgbImage& image, const std::string& traversal);
 
-/// Writes IMAGE.georef.tif (per pixel: longitude, latitude, elevation, distance;
-/// Float64, NaN for sky) and IMAGE.camera.json beside the image `imagePath`.
-/// Throws UserError.
-void writeViewGeoref(const std::string& imagePath, const io::Dataset& dataset,
-                     const Terrain& terrain, const GeodeticPose& pose, const Camera& camera,
-                     double exaggeration, const HitBuffer& hits);
+/// Stages IMAGE.georef.tif (per pixel: longitude, latitude, elevation, distance;
+/// Float64, NaN for sky) and IMAGE.camera.json beside the image `imagePath` into
+/// `outputs`. Throws UserError.
+void stageViewGeoref(io::OutputSet& outputs, const std::string& imagePath,
+                     const io::Dataset& dataset, const Terrain& terrain, const GeodeticPose& pose,
+                     const Camera& camera, double exaggeration, const HitBuffer& hits);
+
+/// Puts a view's outputs in place, all or none, once the mapped caches they were
+/// computed from are known to be intact (io::checkMappedFiles: a cache truncated or
+/// rewritten meanwhile discards them). Throws UserError.
+void commitView(io::OutputSet& outputs);
 
 }  // namespace terracast::app

@@ -34,6 +34,7 @@
 #include <terracast/core/Picking.h>
 #include <terracast/gpu/GlContext.h>
 #include <terracast/io/ImageOutput.h>
+#include <terracast/io/MappedFile.h>
 #include <terracast/io/TextFile.h>
 
 #include "CameraFile.h"
@@ -724,10 +725,12 @@ class Viewer {
     /// Writes the refined frame as `render -o path --georef` would.
     void writeSnapshot(const std::string& path) {
         const Frame& f = *_shown;
-        writeViewImage(path, _dataset, f.job.pose, f.camera, f.job.cast.exaggeration, f.image,
-                       toString(_worker.activeMode()));
-        writeViewGeoref(path, _dataset, _terrain, f.job.pose, f.camera, f.job.cast.exaggeration,
-                        f.hits);
+        io::OutputSet outputs;  // the image, its .georef.tif and .camera.json: all or none
+        stageViewImage(outputs, path, _dataset, f.job.pose, f.camera, f.job.cast.exaggeration,
+                       f.image, toString(_worker.activeMode()));
+        stageViewGeoref(outputs, path, _dataset, _terrain, f.job.pose, f.camera,
+                        f.job.cast.exaggeration, f.hits);
+        commitView(outputs);
         status("wrote " + path + " (+ .georef.tif, .camera.json)");
     }
 
@@ -845,6 +848,9 @@ class Viewer {
     void takeFrame() {
         auto frame = _worker.take();
         if (!frame) return;
+        // A cache truncated or rewritten under the viewer: stop, never show what was
+        // cast from it.
+        if (auto ok = io::checkMappedFiles(); !ok) throw UserError{ok.error()};
         const double pixels = double(frame->job.width) * frame->job.height;
         if (frame->job.full && pixels > 0)
             _msPerPixel = (frame->stats.castMs + frame->shadeMs) / pixels;

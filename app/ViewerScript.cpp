@@ -10,6 +10,8 @@
 
 #include <GLFW/glfw3.h>
 
+#include <terracast/io/InputFile.h>
+
 namespace terracast::app {
 
 namespace {
@@ -235,21 +237,10 @@ Result<std::vector<ScriptStep>> parseViewerScript(const std::string& text,
 }
 
 Result<std::vector<ScriptStep>> readViewerScript(const std::string& path) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
-        return Result<std::vector<ScriptStep>>::failure(
-            path + (std::filesystem::exists(path, ec)
-                        ? ": not a regular file (a script is a text file)"
-                        : ": no such file"));
-    std::ifstream f(path, std::ios::binary);
-    if (!f) return Result<std::vector<ScriptStep>>::failure(path + ": cannot open the script");
-    std::ostringstream text;
-    text << f.rdbuf();
-    if (f.bad()) return Result<std::vector<ScriptStep>>::failure(path + ": cannot read the script");
-    constexpr std::size_t kMaxScriptBytes = 16u << 20;
-    if (text.str().size() > kMaxScriptBytes)
-        return Result<std::vector<ScriptStep>>::failure(path + ": script over 16 MiB");
-    return parseViewerScript(text.str(), path);
+    // A regular file of at most io::kMaxTextInputBytes: never a FIFO or /dev/zero.
+    auto text = io::readTextInput(path, "a viewer script");
+    if (!text) return Result<std::vector<ScriptStep>>::failure(text.error());
+    return parseViewerScript(text.value(), path);
 }
 
 }  // namespace terracast::app

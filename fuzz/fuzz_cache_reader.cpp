@@ -77,8 +77,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (size >= 32) {
         std::uint32_t headerBytes = 0;
         std::memcpy(&headerBytes, bytes.data() + 12, 4);
-        if (headerBytes >= 24 && headerBytes <= size) {
-            const std::uint64_t sum = io::fnv1a64(bytes.data(), headerBytes - 8);
+        if (headerBytes >= 32 && headerBytes <= size) {
+            const std::uint64_t sum = io::cacheHash64(bytes.data(), headerBytes - 8);
             std::memcpy(bytes.data() + headerBytes - 8, &sum, 8);
         }
         std::int32_t log2 = 0;

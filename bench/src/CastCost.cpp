@@ -33,7 +33,7 @@ using namespace terracast;
     std::exit(1);
 }
 
-/// The fixed-size prefix of a cache header (io/CacheFile.h: the layout of format 1).
+/// The fixed-size prefix of a cache header (io/CacheFile.h: the layout of format 2).
 struct CachePrefix {
     char magic[8];
     std::uint32_t version, headerBytes;
@@ -44,9 +44,9 @@ struct CachePrefix {
     double nodata;
     std::uint64_t validCount;
     double minHeight, maxHeight;
-    std::uint64_t samplesOffset, pyramidOffset, fileBytes;
+    std::uint64_t samplesOffset, pyramidOffset, checksumOffset, checksumBlockBytes, fileBytes;
 };
-static_assert(sizeof(CachePrefix) == 152);
+static_assert(sizeof(CachePrefix) == 168);
 
 /// Maps a cache file read-only; the Terrain views point into the mapping.
 Terrain mapCache(const std::string& path) {
@@ -60,9 +60,9 @@ Terrain mapCache(const std::string& path) {
     if (base == MAP_FAILED) fail(path + ": mmap failed");
     CachePrefix h;
     std::memcpy(&h, base, sizeof h);
-    if (std::memcmp(h.magic, "TRCCACHE", 8) != 0 || h.version != 1 ||
+    if (std::memcmp(h.magic, "TRCCACHE", 8) != 0 || h.version != 2 ||
         h.sampleTileLog2 != HeightField::kTileLog2 || h.fileBytes != std::uint64_t(st.st_size))
-        fail(path + ": not a terracast cache of format 1");
+        fail(path + ": not a terracast cache of format 2");
     const auto* bytes = static_cast<const char*>(base);
     Terrain t;
     t.heights =

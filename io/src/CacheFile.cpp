@@ -8,12 +8,14 @@
 #include <vector>
 
 #include <fcntl.h>
-#include <signal.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <terracast/io/InputFile.h>
 #include <terracast/io/SourceFingerprint.h>
+
+#include "BlockChecksum.h"
+#include "MappedTemp.h"
 
 namespace terracast::io {
 
@@ -22,33 +24,11 @@ static_assert(sizeof(float) == 4);
 
 namespace {
 
-constexpr std::uint64_t kMaxHeaderBytes = 16u << 20;
 /// magic, version, header bytes: enough to know how much header to read.
 constexpr std::size_t kPrefixBytes = 16;
 
 std::uint64_t alignUp(std::uint64_t v) {
     return (v + kCacheAlignment - 1) / kCacheAlignment * kCacheAlignment;
-}
-
-std::string errnoText() { return std::strerror(errno); }
-
-/// Whether process `pid` may still be writing: it exists and is not a zombie (a
-/// writer killed with SIGKILL and not yet reaped by its parent writes no more).
-bool processAlive(pid_t pid) {
-    if (::kill(pid, 0) != 0) return errno != ESRCH;  // EPERM: alive, someone else's
-    char path[64];
-    std::snprintf(path, sizeof path, "/proc/%d/stat", int(pid));
-    FILE* f = std::fopen(path, "r");
-    if (!f) return true;
-    char state = 0;
-    // "pid (comm) state ...": comm may hold spaces and parentheses; the state
-    // follows the last ')'.
-    char line[512];
-    const std::size_t n = std::fread(line, 1, sizeof line - 1, f);
-    std::fclose(f);
-    line[n] = 0;
-    if (const char* close = std::strrchr(line, ')'); close && close[1] == ' ') state = close[2];
-    return state != 'Z' && state != 'X';
 }
 
 /// Appends fixed-width little-endian fields (the host is little-endian: x86-64, arm64).
@@ -95,8 +75,9 @@ class ByteReader {
     std::size_t _at = 0;
 };
 
-/// The header bytes of `meta` for `layout` (checksum included, last).
-std::vector<unsigned char> encodeHeader(const CacheMetadata& meta, const CacheLayout& layout) {
+/// The header bytes of `meta` for `layout` (checksums included, last).
+std::vector<unsigned char> encodeHeader(const CacheMetadata& meta, const CacheLayout& layout,
+                                        std::uint64_t tableHash) {
     ByteWriter w;
     for (char c : kCacheMagic) w.put(c);
     w.put(kCacheFormatVersion);
@@ -115,22 +96,29 @@ std::vector<unsigned char> encodeHeader(const CacheMetadata& meta, const CacheLa
     w.put(meta.maxHeight);
     w.put(layout.samplesOffset);
     w.put(layout.pyramidOffset);
+    w.put(layout.checksumOffset);
+    w.put(detail::kChecksumBlockBytes);
     w.put(layout.fileBytes);
     w.putString(meta.crsWkt);
     w.putString(meta.fingerprint);
     w.putString(meta.heightUnit);
     w.putString(meta.notes);
-    w.put(fnv1a64(w.bytes().data(), w.bytes().size()));
+    w.put(tableHash);
+    w.put(detail::hash64(w.bytes().data(), w.bytes().size()));
     return std::move(w.bytes());
 }
 
 /// Size of the header, which only depends on the strings.
 std::uint64_t headerBytesFor(const CacheMetadata& meta) {
     CacheLayout probe;
-    return encodeHeader(meta, probe).size();
+    return encodeHeader(meta, probe, 0).size();
 }
 
 }  // namespace
+
+std::uint64_t cacheHash64(const void* data, std::size_t bytes) {
+    return detail::hash64(data, bytes);
+}
 
 CacheLayout CacheLayout::make(const CacheMetadata& meta) {
     CacheLayout l;
@@ -139,7 +127,9 @@ CacheLayout CacheLayout::make(const CacheMetadata& meta) {
     l.sampleCount = HeightField::tiledSampleCount(meta.width, meta.height);
     l.pyramidOffset = alignUp(l.samplesOffset + l.sampleCount * sizeof(float));
     l.nodeCount = PyramidLayout::make(meta.width, meta.height, meta.pyramidTileLog2).nodeCount;
-    l.fileBytes = l.pyramidOffset + l.nodeCount * sizeof(MinMax);
+    l.checksumOffset = alignUp(l.pyramidOffset + l.nodeCount * sizeof(MinMax));
+    l.checksumCount = detail::checksumBlockCount(l.checksumOffset - l.samplesOffset);
+    l.fileBytes = l.checksumOffset + l.checksumCount * sizeof(std::uint64_t);
     return l;
 }
 
@@ -163,21 +153,21 @@ Result<CacheFile> CacheFile::map(const std::filesystem::path& path,
                                  const std::string& expectedFingerprint, int pyramidTileLog2) {
     using R = Result<CacheFile>;
     const std::string name = path.string();
-    const int fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return R::failure(name + ": cannot open: " + errnoText());
-    struct FdCloser {
-        int fd;
-        ~FdCloser() { ::close(fd); }
-    } closer{fd};
+    auto opened = openRegularInput(path, "a cache file");
+    if (!opened) return R::failure(opened.error());
+    const int fd = opened->get();
 
     struct stat st {};
-    if (::fstat(fd, &st) != 0) return R::failure(name + ": cannot stat: " + errnoText());
+    if (::fstat(fd, &st) != 0) return R::failure(name + ": cannot stat: " + std::strerror(errno));
     const auto actualBytes = std::uint64_t(st.st_size);
     if (actualBytes < kPrefixBytes) return R::failure(name + ": truncated (no header)");
+    if (actualBytes > kMaxCacheBytes)
+        return R::failure(name + ": corrupt (" + std::to_string(actualBytes) +
+                          " bytes, more than a cache can hold)");
 
     unsigned char prefix[kPrefixBytes];
     if (::pread(fd, prefix, kPrefixBytes, 0) != ssize_t(kPrefixBytes))
-        return R::failure(name + ": cannot read its header: " + errnoText());
+        return R::failure(name + ": cannot read its header: " + std::strerror(errno));
     if (std::memcmp(prefix, kCacheMagic, sizeof kCacheMagic) != 0)
         return R::failure(name + ": not a terracast cache (bad magic)");
     std::uint32_t version = 0, headerBytes = 0;
@@ -186,16 +176,17 @@ Result<CacheFile> CacheFile::map(const std::filesystem::path& path,
     if (version != kCacheFormatVersion)
         return R::failure(name + ": cache format version " + std::to_string(version) +
                           ", expected " + std::to_string(kCacheFormatVersion));
-    if (headerBytes < kPrefixBytes + 8 || headerBytes > kMaxHeaderBytes)
+    if (headerBytes < kPrefixBytes + 16 || headerBytes > kMaxCacheHeaderBytes)
         return R::failure(name + ": corrupt header (size " + std::to_string(headerBytes) + ")");
     if (actualBytes < headerBytes) return R::failure(name + ": truncated inside its header");
 
     std::vector<unsigned char> header(headerBytes);
     if (::pread(fd, header.data(), headerBytes, 0) != ssize_t(headerBytes))
-        return R::failure(name + ": cannot read its header: " + errnoText());
-    std::uint64_t storedSum = 0;
+        return R::failure(name + ": cannot read its header: " + std::strerror(errno));
+    std::uint64_t storedSum = 0, tableHash = 0;
     std::memcpy(&storedSum, header.data() + headerBytes - 8, 8);
-    if (fnv1a64(header.data(), headerBytes - 8) != storedSum)
+    std::memcpy(&tableHash, header.data() + headerBytes - 16, 8);
+    if (detail::hash64(header.data(), headerBytes - 8) != storedSum)
         return R::failure(name + ": header checksum mismatch (corrupt)");
 
     CacheFile file;
@@ -204,18 +195,18 @@ Result<CacheFile> CacheFile::map(const std::filesystem::path& path,
     std::int32_t width = 0, height = 0, sampleTileLog2 = 0, pyrTileLog2 = 0;
     std::uint32_t hasNodata = 0, reserved = 0;
     double nodata = 0;
-    std::uint64_t nodeCount = 0, samplesOffset = 0, pyramidOffset = 0, fileBytes = 0;
+    std::uint64_t nodeCount = 0, samplesOffset = 0, pyramidOffset = 0, checksumOffset = 0,
+                  blockBytes = 0, fileBytes = 0;
     bool ok = r.get(width) && r.get(height) && r.get(sampleTileLog2) && r.get(pyrTileLog2) &&
               r.get(nodeCount);
     for (double& g : m.geoTransform) ok = ok && r.get(g);
     ok = ok && r.get(hasNodata) && r.get(reserved) && r.get(nodata) && r.get(m.validCount) &&
          r.get(m.minHeight) && r.get(m.maxHeight) && r.get(samplesOffset) && r.get(pyramidOffset) &&
-         r.get(fileBytes) && r.getString(m.crsWkt) && r.getString(m.fingerprint) &&
-         r.getString(m.heightUnit) && r.getString(m.notes);
-    if (!ok || r.position() + kPrefixBytes + 8 != headerBytes)
+         r.get(checksumOffset) && r.get(blockBytes) && r.get(fileBytes) && r.getString(m.crsWkt) &&
+         r.getString(m.fingerprint) && r.getString(m.heightUnit) && r.getString(m.notes);
+    if (!ok || r.position() + kPrefixBytes + 16 != headerBytes)
         return R::failure(name + ": corrupt header (fields do not add up)");
-    if (width < 2 || height < 2 || width > 65536 || height > 65536 || pyrTileLog2 < 0 ||
-        pyrTileLog2 > 12)
+    if (!checkGridSize(name, width, height) || pyrTileLog2 < 0 || pyrTileLog2 > 12)
         return R::failure(name + ": corrupt header (grid " + std::to_string(width) + "x" +
                           std::to_string(height) + ")");
     if (sampleTileLog2 != HeightField::kTileLog2 || pyrTileLog2 != pyramidTileLog2)
@@ -229,6 +220,7 @@ Result<CacheFile> CacheFile::map(const std::filesystem::path& path,
     const CacheLayout& l = file._layout;
     if (l.headerBytes != headerBytes || l.nodeCount != nodeCount ||
         l.samplesOffset != samplesOffset || l.pyramidOffset != pyramidOffset ||
+        l.checksumOffset != checksumOffset || blockBytes != detail::kChecksumBlockBytes ||
         l.fileBytes != fileBytes)
         return R::failure(name + ": corrupt header (inconsistent layout)");
     if (actualBytes != fileBytes)
@@ -237,172 +229,95 @@ Result<CacheFile> CacheFile::map(const std::filesystem::path& path,
     if (m.fingerprint != expectedFingerprint)
         return R::failure(name + ": stale (its sources changed)");
 
-    void* base = ::mmap(nullptr, std::size_t(fileBytes), PROT_READ, MAP_SHARED, fd, 0);
-    if (base == MAP_FAILED) return R::failure(name + ": cannot map: " + errnoText());
-    file._base = base;
-    file._bytes = std::size_t(fileBytes);
+    auto mapping = MappedFile::map(fd, path, std::size_t(fileBytes), MappedFile::Access::ReadOnly);
+    if (!mapping) return R::failure(mapping.error());
+    // The body's checksums, before any sample is used: random bytes anywhere in it
+    // (or a file that shrank meanwhile: the mapping then reads zeros) are found here.
+    const unsigned char* base = mapping->data();
+    const auto* table = reinterpret_cast<const std::uint64_t*>(base + l.checksumOffset);
+    if (detail::hash64(table, l.checksumCount * sizeof(std::uint64_t)) != tableHash ||
+        !detail::blocksMatch(base + l.samplesOffset, l.checksumOffset - l.samplesOffset, table) ||
+        mapping->faulted())
+        return R::failure(name + ": corrupt (a block checksum does not match)");
+    file._mapping = std::move(mapping).value();
     file._path = path;
     file._pyramidLayout = PyramidLayout::make(m.width, m.height, m.pyramidTileLog2);
     return R(std::move(file));
 }
 
-CacheFile::CacheFile(CacheFile&& o) noexcept
-    : _path(std::move(o._path)),
-      _meta(std::move(o._meta)),
-      _layout(o._layout),
-      _pyramidLayout(std::move(o._pyramidLayout)),
-      _base(std::exchange(o._base, nullptr)),
-      _bytes(std::exchange(o._bytes, 0)) {}
-
-CacheFile& CacheFile::operator=(CacheFile&& o) noexcept {
-    if (this != &o) {
-        if (_base) ::munmap(_base, _bytes);
-        _path = std::move(o._path);
-        _meta = std::move(o._meta);
-        _layout = o._layout;
-        _pyramidLayout = std::move(o._pyramidLayout);
-        _base = std::exchange(o._base, nullptr);
-        _bytes = std::exchange(o._bytes, 0);
-    }
-    return *this;
-}
-
-CacheFile::~CacheFile() {
-    if (_base) ::munmap(_base, _bytes);
-}
-
 HeightField CacheFile::heights() const {
-    const auto* bytes = static_cast<const unsigned char*>(_base);
     return HeightField(_meta.width, _meta.height,
-                       reinterpret_cast<const float*>(bytes + _layout.samplesOffset));
+                       reinterpret_cast<const float*>(_mapping.data() + _layout.samplesOffset));
 }
 
 MinMaxPyramid CacheFile::pyramid() const {
-    const auto* bytes = static_cast<const unsigned char*>(_base);
     return MinMaxPyramid(_pyramidLayout,
-                         reinterpret_cast<const MinMax*>(bytes + _layout.pyramidOffset));
+                         reinterpret_cast<const MinMax*>(_mapping.data() + _layout.pyramidOffset));
 }
 
 // ---- CacheWriter ----------------------------------------------------------------
 
-int removeStaleTemporaries(const std::filesystem::path& path) {
-    const std::string prefix = path.filename().string() + ".tmp.";
-    std::error_code ec;
-    int removed = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(path.parent_path(), ec)) {
-        const std::string name = entry.path().filename().string();
-        if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
-        const std::string digits = name.substr(prefix.size());
-        if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
-            continue;
-        const auto pid = pid_t(std::stol(digits));
-        if (pid <= 0 || pid == ::getpid()) continue;
-        if (processAlive(pid)) continue;
-        if (::unlink(entry.path().c_str()) == 0) ++removed;
-    }
-    return removed;
-}
+CacheWriter::CacheWriter() = default;
+CacheWriter::CacheWriter(CacheWriter&&) noexcept = default;
+CacheWriter& CacheWriter::operator=(CacheWriter&&) noexcept = default;
+CacheWriter::~CacheWriter() = default;
 
 Result<CacheWriter> CacheWriter::create(const std::filesystem::path& path,
                                         const CacheMetadata& meta) {
     using R = Result<CacheWriter>;
+    if (auto ok = checkGridSize(path.string(), meta.width, meta.height); !ok)
+        return R::failure(ok.error());
     CacheWriter w;
     w._path = path;
-    w._tempPath = path;
-    w._tempPath += ".tmp." + std::to_string(::getpid());
     w._layout = CacheLayout::make(meta);
-    const std::string temp = w._tempPath.string();
+    if (w._layout.fileBytes > kMaxCacheBytes || w._layout.headerBytes > kMaxCacheHeaderBytes)
+        return R::failure(path.string() + ": a cache of " + std::to_string(w._layout.fileBytes) +
+                          " bytes is over the limit");
     removeStaleTemporaries(path);
-
-    w._fd = ::open(temp.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (w._fd < 0) return R::failure(temp + ": cannot create: " + errnoText());
-    w._bytes = std::size_t(w._layout.fileBytes);
-    // Reserve the blocks now so a full disk fails here, not as SIGBUS while writing.
-    if (const int e = ::posix_fallocate(w._fd, 0, off_t(w._bytes)); e != 0) {
-        w.discard();
-        return R::failure(temp + ": cannot reserve " + std::to_string(w._bytes) +
-                          " bytes: " + std::strerror(e));
-    }
-    void* base = ::mmap(nullptr, w._bytes, PROT_READ | PROT_WRITE, MAP_SHARED, w._fd, 0);
-    if (base == MAP_FAILED) {
-        const std::string why = errnoText();
-        w.discard();
-        return R::failure(temp + ": cannot map: " + why);
-    }
-    w._base = base;
+    auto temp = detail::MappedTemp::create(path, w._layout.fileBytes, "the cache");
+    if (!temp) return R::failure(temp.error());
+    w._temp = std::make_unique<detail::MappedTemp>(std::move(temp).value());
+    w._tempPath = w._temp->tempPath();
     return R(std::move(w));
 }
 
-CacheWriter::CacheWriter(CacheWriter&& o) noexcept
-    : _path(std::move(o._path)),
-      _tempPath(std::move(o._tempPath)),
-      _layout(o._layout),
-      _fd(std::exchange(o._fd, -1)),
-      _base(std::exchange(o._base, nullptr)),
-      _bytes(std::exchange(o._bytes, 0)) {}
-
-CacheWriter& CacheWriter::operator=(CacheWriter&& o) noexcept {
-    if (this != &o) {
-        discard();
-        _path = std::move(o._path);
-        _tempPath = std::move(o._tempPath);
-        _layout = o._layout;
-        _fd = std::exchange(o._fd, -1);
-        _base = std::exchange(o._base, nullptr);
-        _bytes = std::exchange(o._bytes, 0);
-    }
-    return *this;
-}
-
-CacheWriter::~CacheWriter() { discard(); }
-
-void CacheWriter::discard() {
-    if (_base) ::munmap(_base, _bytes);
-    _base = nullptr;
-    if (_fd >= 0) {
-        ::close(_fd);
-        ::unlink(_tempPath.c_str());
-    }
-    _fd = -1;
-}
-
 float* CacheWriter::samples() {
-    return reinterpret_cast<float*>(static_cast<unsigned char*>(_base) + _layout.samplesOffset);
+    return reinterpret_cast<float*>(_temp->data() + _layout.samplesOffset);
 }
 
 MinMax* CacheWriter::nodes() {
-    return reinterpret_cast<MinMax*>(static_cast<unsigned char*>(_base) + _layout.pyramidOffset);
+    return reinterpret_cast<MinMax*>(_temp->data() + _layout.pyramidOffset);
 }
 
-Status CacheWriter::commit(const CacheMetadata& meta) {
+Status CacheWriter::checkIntact() const {
+    return _temp ? _temp->checkIntact() : Status::failure(_tempPath.string() + ": not open");
+}
+
+Result<CacheFile> CacheWriter::commit(const CacheMetadata& meta) {
+    using R = Result<CacheFile>;
     const std::string temp = _tempPath.string();
-    if (!_base) return Status::failure(temp + ": nothing to commit");
+    if (!_temp) return R::failure(temp + ": nothing to commit");
     const CacheLayout check = CacheLayout::make(meta);
     if (check.fileBytes != _layout.fileBytes || check.samplesOffset != _layout.samplesOffset)
-        return Status::failure(temp + ": header does not match the file's layout");
-    const auto header = encodeHeader(meta, _layout);
-    std::memcpy(_base, header.data(), header.size());
-    if (::msync(_base, _bytes, MS_SYNC) != 0 || ::fsync(_fd) != 0) {
-        const std::string why = errnoText();
-        discard();
-        return Status::failure(temp + ": cannot write: " + why);
-    }
-    ::munmap(_base, _bytes);
-    _base = nullptr;
-    ::close(_fd);
-    _fd = -1;
-    if (::rename(temp.c_str(), _path.c_str()) != 0) {
-        const std::string why = errnoText();
-        ::unlink(temp.c_str());
-        return Status::failure(_path.string() + ": cannot rename the new cache into place: " + why);
-    }
-    // Make the rename itself durable.
-    const int dir = ::open(_path.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dir >= 0) {
-        ::fsync(dir);
-        ::close(dir);
-    }
-    return success();
+        return R::failure(temp + ": header does not match the file's layout");
+    unsigned char* base = _temp->data();
+    const auto sums = detail::blockChecksums(base + _layout.samplesOffset,
+                                             _layout.checksumOffset - _layout.samplesOffset);
+    std::memcpy(base + _layout.checksumOffset, sums.data(), sums.size() * sizeof(std::uint64_t));
+    const auto header = encodeHeader(
+        meta, _layout, detail::hash64(sums.data(), sums.size() * sizeof(std::uint64_t)));
+    std::memcpy(base, header.data(), header.size());
+    auto committed = _temp->commit();
+    _temp.reset();
+    if (!committed) return R::failure(committed.error());
+    CacheFile file;
+    file._path = committed->saved ? _path : _tempPath;
+    file._unsavedReason = committed->whyNotSaved;
+    file._meta = meta;
+    file._layout = _layout;
+    file._pyramidLayout = PyramidLayout::make(meta.width, meta.height, meta.pyramidTileLog2);
+    file._mapping = std::move(committed->mapping);
+    return R(std::move(file));
 }
 
 }  // namespace terracast::io

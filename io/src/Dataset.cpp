@@ -10,15 +10,21 @@
 #include <vector>
 
 #include <gdal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <terracast/io/CacheDirectory.h>
 #include <terracast/io/CacheFile.h>
 #include <terracast/io/GdalError.h>
 #include <terracast/io/GdalGeoReference.h>
+#include <terracast/io/Limits.h>
 #include <terracast/io/Mosaic.h>
 #include <terracast/io/Progress.h>
 #include <terracast/io/SourceFingerprint.h>
+
+#include "IoSupport.h"
 
 namespace terracast::io {
 
@@ -31,14 +37,12 @@ struct Dataset::Impl {
     MinMaxPyramid pyramid;
     // Storage behind the views: a cache mapping, or memory (--no-cache).
     std::optional<CacheFile> cache;
-    std::vector<float> samples;
+    detail::AnonymousMemory samples;
     std::optional<OwnedPyramid> ownedPyramid;
 };
 
 namespace {
 
-constexpr std::uint64_t kMaxSamples = std::uint64_t(65536) * 65536;
-constexpr int kMaxSide = 1 << 20;
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 
 std::string gib(std::uint64_t bytes) {
@@ -58,26 +62,11 @@ std::optional<std::uint64_t> freeDiskBytes(const fs::path& dir) {
     return std::uint64_t(st.f_bavail) * std::uint64_t(st.f_frsize);
 }
 
-fs::path defaultCacheDir() {
-    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
-        return fs::path(xdg) / "terracast";
-    if (const char* home = std::getenv("HOME"); home && *home)
-        return fs::path(home) / ".cache" / "terracast";
-    return fs::temp_directory_path() / "terracast-cache";
-}
-
-/// The cache directory, created if needed; nullopt (after a warning) when unusable.
-std::optional<fs::path> usableCacheDir(const OpenOptions& options,
-                                       const std::function<void(const std::string&)>& warn) {
-    const fs::path dir = options.cacheDir ? *options.cacheDir : defaultCacheDir();
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec || !fs::is_directory(dir) || ::access(dir.c_str(), W_OK | X_OK) != 0) {
-        warn("cache directory " + dir.string() + " is not writable" +
-             (ec ? " (" + ec.message() + ")" : std::string()) + ": keeping the data in memory");
-        return std::nullopt;
-    }
-    return dir;
+/// The address space this process may still map (ulimit -v), if limited.
+std::optional<std::uint64_t> addressSpaceLimit() {
+    rlimit limit{};
+    if (::getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return std::nullopt;
+    return std::uint64_t(limit.rlim_cur);
 }
 
 /// Heights beyond this (DEM unit) are fill values such as ±1e30 or −3.4e38, not
@@ -93,8 +82,11 @@ struct SampleStats {
 
 /// Streams band 1 of the mosaic, one tile row (32 raster rows) at a time, into
 /// `tiled` (HeightField's layout, tiledSampleCount floats; padding becomes NaN).
-/// Nodata values, non-finite and implausible samples become NaN.
-Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool showProgress) {
+/// Nodata values, non-finite and implausible samples become NaN. `intact` is asked
+/// after every tile row whether the storage is still sound (a cache temporary
+/// truncated by someone else is not).
+Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool showProgress,
+                                     const std::function<Status()>& intact) {
     using R = Result<SampleStats>;
     GdalErrorCapture errors;
     const int w = mosaic.width, h = mosaic.height;
@@ -136,6 +128,7 @@ Result<SampleStats> readTiledSamples(const Mosaic& mosaic, float* tiled, bool sh
                 tiled[HeightField::tiledIndex(i, j, tilesX)] = v;
             }
         }
+        if (auto ok = intact(); !ok) return R::failure(ok.error());
         progress.update(double(row0 + count) / double(h));
     }
     if (stats.valid == 0)
@@ -223,15 +216,20 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
     if (options.pyramidTileLog2 < 0 || options.pyramidTileLog2 > 12)
         return R::failure("pyramid tile size 2^" + std::to_string(options.pyramidTileLog2) +
                           " is out of range (2^0 .. 2^12)");
+    // 1. Every file GDAL will read: sources, sidecars, VRT members (none of them a
+    //    FIFO or device), with size, times and inode.
     auto fp = fingerprintSources(files);
     if (!fp) return R::failure(fp.error());
 
     auto impl = std::make_unique<Impl>();
     impl->info.sources = files;
+    std::optional<CacheDirectory> cacheDir;
+    if (options.useCache) cacheDir = openCacheDirectory(options.cacheDir, warn);
     std::optional<fs::path> cachePath;
-    if (options.useCache)
-        if (const auto dir = usableCacheDir(options, warn))
-            cachePath = cacheFilePath(*dir, fp->canonicalPaths, options.pyramidTileLog2);
+    if (cacheDir)
+        cachePath = cacheFilePath(cacheDir->path, fp->canonicalPaths, options.pyramidTileLog2);
+    bool canWrite = cacheDir && cacheDir->writable;
+    bool warned = false;  // one warning per open about the cache
 
     auto finish = [&](const CacheMetadata& meta) -> R {
         const std::string name = files.size() == 1 ? files.front() : files.front() + " (mosaic)";
@@ -245,97 +243,130 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         return R(Dataset(std::move(impl)));
     };
-
-    // Writers killed before their commit leave `<cache>.tmp.<pid>` files: remove them.
-    if (cachePath) removeStaleTemporaries(*cachePath);
-
-    // 1. An existing cache that checks out.
-    std::error_code ec;
-    if (cachePath && fs::exists(*cachePath, ec)) {
-        auto mapped = CacheFile::map(*cachePath, fp->text, options.pyramidTileLog2);
-        if (mapped) {
-            impl->cache.emplace(std::move(mapped).value());
-            impl->heights = impl->cache->heights();
-            impl->pyramid = impl->cache->pyramid();
-            impl->info.cachePath = cachePath->string();
-            impl->info.cacheHit = true;
-            const CacheMetadata meta = impl->cache->metadata();
-            for (std::size_t at = 0; at < meta.notes.size();) {
-                const auto end = meta.notes.find('\n', at);
-                warn(meta.notes.substr(at, end - at));
-                at = end == std::string::npos ? meta.notes.size() : end + 1;
-            }
-            return finish(meta);
+    auto useCache = [&](CacheFile file, bool hit) {
+        impl->cache.emplace(std::move(file));
+        impl->heights = impl->cache->heights();
+        impl->pyramid = impl->cache->pyramid();
+        if (impl->cache->unsavedReason().empty()) {
+            impl->info.cachePath = impl->cache->path().string();
+            impl->info.cacheWritable = canWrite;
         }
-        warn("cache " + cachePath->string() + " was corrupt/stale, rebuilding (" + mapped.error() +
-             ")");
-    }
+        impl->info.cacheHit = hit;
+    };
 
-    // 2. Read the sources.
+    // 2. An existing cache that checks out (a read-only directory is fine). Only a
+    //    regular file is opened: a directory, FIFO or device there is not a cache.
+    if (cachePath) {
+        struct stat st {};
+        if (::stat(cachePath->c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+            warn("cache path " + cachePath->string() + " is " +
+                 (S_ISDIR(st.st_mode) ? "a directory" : "not a regular file") +
+                 ", not a cache: keeping the data in memory");
+            warned = true;
+            canWrite = false;
+        } else if (::lstat(cachePath->c_str(), &st) == 0) {
+            auto mapped = CacheFile::map(*cachePath, fp->text, options.pyramidTileLog2);
+            if (mapped) {
+                useCache(std::move(mapped).value(), true);
+                const CacheMetadata meta = impl->cache->metadata();
+                for (std::size_t at = 0; at < meta.notes.size();) {
+                    const auto end = meta.notes.find('\n', at);
+                    warn(meta.notes.substr(at, end - at));
+                    at = end == std::string::npos ? meta.notes.size() : end + 1;
+                }
+                return finish(meta);
+            }
+            warn("cache " + cachePath->string() + " was corrupt/stale, " +
+                 (canWrite ? "rebuilding (" + mapped.error() + ")"
+                           : "and its directory " + cacheDir->whyNotWritable + " (" +
+                                 mapped.error() + "): keeping the data in memory"));
+            warned = true;
+        }
+    }
+    // Writers killed before their commit leave temporaries beside the cache.
+    if (cachePath && canWrite) removeStaleTemporaries(*cachePath);
+
+    // 3. Read the sources.
     auto mosaicResult = openMosaic(files);
     if (!mosaicResult) return R::failure(mosaicResult.error());
     const Mosaic& mosaic = mosaicResult.value();
     for (const auto& note : mosaic.notes) warn(note);
     const int w = mosaic.width, h = mosaic.height;
-    if (w < 2 || h < 2)
-        return R::failure(mosaic.name + ": " + std::to_string(w) + "x" + std::to_string(h) +
-                          " samples; a DEM needs at least 2x2");
-    if (w > kMaxSide || h > kMaxSide || std::uint64_t(w) * std::uint64_t(h) > kMaxSamples)
-        return R::failure(mosaic.name + ": " + std::to_string(w) + "x" + std::to_string(h) +
-                          " samples is too large (at most 65536x65536 samples, 2^20 per side)");
+    if (auto ok = checkGridSize(mosaic.name, w, h); !ok) return R::failure(ok.error());
     CacheMetadata meta = metadataFor(mosaic, fp.value(), options.pyramidTileLog2);
     const CacheLayout layout = CacheLayout::make(meta);
 
-    if (cachePath) {
+    if (cacheDir && !canWrite && !warned) {
+        warn("cache directory " + cacheDir->path.string() + " " + cacheDir->whyNotWritable +
+             ": keeping the data in memory");
+        warned = true;
+    }
+    if (cachePath && canWrite) {
         const auto freeBytes = freeDiskBytes(cachePath->parent_path());
         if (freeBytes && *freeBytes < layout.fileBytes + (64u << 20)) {
             warn("cache directory " + cachePath->parent_path().string() + " has " +
                  gib(*freeBytes) + " free, the cache needs " + gib(layout.fileBytes) +
                  ": keeping the data in memory");
-            cachePath.reset();
+            canWrite = false;
         }
     }
-    if (cachePath) {
+    // 4. Build the cache: filled in place, committed, and used as mapped.
+    if (cachePath && canWrite) {
         auto writer = CacheWriter::create(*cachePath, meta);
         if (!writer) {
             warn("cannot write cache (" + writer.error() + "): keeping the data in memory");
-            cachePath.reset();
         } else {
-            auto stats = readTiledSamples(mosaic, writer->samples(), options.showProgress);
-            if (!stats) return R::failure(stats.error());  // the writer removes its temp file
-            warnImplausible(mosaic, stats.value(), warn);
-            meta.validCount = stats->valid;
-            meta.minHeight = stats->min;
-            meta.maxHeight = stats->max;
-            const HeightField written(w, h, writer->samples());
-            const PyramidLayout pyramidLayout = PyramidLayout::make(w, h, options.pyramidTileLog2);
-            const std::vector<MinMax> nodes = buildPyramidNodes(written, pyramidLayout);
-            std::memcpy(writer->nodes(), nodes.data(), nodes.size() * sizeof(MinMax));
-            if (auto committed = writer->commit(meta); !committed)
-                return R::failure(committed.error());
-            auto mapped = CacheFile::map(*cachePath, fp->text, options.pyramidTileLog2);
-            if (!mapped) return R::failure(mapped.error());
-            impl->cache.emplace(std::move(mapped).value());
-            impl->heights = impl->cache->heights();
-            impl->pyramid = impl->cache->pyramid();
-            impl->info.cachePath = cachePath->string();
-            return finish(meta);
+            auto stats = readTiledSamples(mosaic, writer->samples(), options.showProgress,
+                                          [&] { return writer->checkIntact(); });
+            if (!stats && writer->checkIntact()) return R::failure(stats.error());
+            if (stats) {
+                warnImplausible(mosaic, stats.value(), warn);
+                meta.validCount = stats->valid;
+                meta.minHeight = stats->min;
+                meta.maxHeight = stats->max;
+                const HeightField written(w, h, writer->samples());
+                const PyramidLayout pyramidLayout =
+                    PyramidLayout::make(w, h, options.pyramidTileLog2);
+                const std::vector<MinMax> nodes = buildPyramidNodes(written, pyramidLayout);
+                std::memcpy(writer->nodes(), nodes.data(), nodes.size() * sizeof(MinMax));
+                auto committed = writer->commit(meta);
+                if (committed) {
+                    if (!committed->unsavedReason().empty())
+                        warn("cannot save the cache (" + committed->unsavedReason() +
+                             "): keeping the data in memory");
+                    useCache(std::move(committed).value(), false);
+                    return finish(meta);
+                }
+                warn("cannot write cache (" + committed.error() + "): keeping the data in memory");
+            } else {
+                warn("cannot write cache (" + stats.error() + "): keeping the data in memory");
+            }
         }
     }
 
-    // 3. In memory (--no-cache, or no usable cache directory).
+    // 5. In memory (--no-cache, or no usable cache directory). The buffer's pages
+    //    cost nothing until a read fills them.
+    const std::uint64_t sampleBytes = layout.sampleCount * sizeof(float);
     const std::uint64_t memory = physicalMemoryBytes();
     if (memory && layout.fileBytes > memory / 10 * 8)
         return R::failure(mosaic.name + ": its samples need " + gib(layout.fileBytes) +
                           ", more than this machine's memory (" + gib(memory) + ")");
-    impl->samples.assign(layout.sampleCount, kNaNf);
-    auto stats = readTiledSamples(mosaic, impl->samples.data(), options.showProgress);
+    if (const auto limit = addressSpaceLimit(); limit && sampleBytes > *limit)
+        return R::failure(
+            mosaic.name + ": its samples need " + gib(sampleBytes) +
+            ", more than the address space this process may use (ulimit -v: " + gib(*limit) + ")");
+    impl->samples = detail::AnonymousMemory(std::size_t(sampleBytes));
+    if (!impl->samples.data())
+        return R::failure(mosaic.name + ": cannot allocate " + gib(sampleBytes) +
+                          " for its samples");
+    auto* samples = static_cast<float*>(impl->samples.data());
+    auto stats = readTiledSamples(mosaic, samples, options.showProgress, [] { return success(); });
     if (!stats) return R::failure(stats.error());
     warnImplausible(mosaic, stats.value(), warn);
     meta.validCount = stats->valid;
     meta.minHeight = stats->min;
     meta.maxHeight = stats->max;
-    impl->heights = HeightField(w, h, impl->samples.data());
+    impl->heights = HeightField(w, h, samples);
     impl->ownedPyramid.emplace(impl->heights, options.pyramidTileLog2);
     impl->pyramid = impl->ownedPyramid->view();
     return finish(meta);

@@ -1,9 +1,14 @@
 #include <terracast/io/GdalError.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
+#include <string>
 
+#include <sys/resource.h>
+
+#include <cpl_conv.h>
 #include <cpl_error.h>
 #include <gdal.h>
 
@@ -11,7 +16,19 @@ namespace terracast::io {
 
 void ensureGdalRegistered() {
     static std::once_flag once;
-    std::call_once(once, [] { GDALAllRegister(); });
+    std::call_once(once, [] {
+        // Mosaics name their sources and GDAL opens them through its dataset pool
+        // (default 100 open at once): keep the pool well inside `ulimit -n`.
+        if (!CPLGetConfigOption("GDAL_MAX_DATASET_POOL_SIZE", nullptr)) {
+            rlimit files{};
+            if (::getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur != RLIM_INFINITY &&
+                files.rlim_cur < 512) {
+                const auto pool = std::max<rlim_t>(8, files.rlim_cur / 4);
+                CPLSetConfigOption("GDAL_MAX_DATASET_POOL_SIZE", std::to_string(pool).c_str());
+            }
+        }
+        GDALAllRegister();
+    });
 }
 
 namespace {

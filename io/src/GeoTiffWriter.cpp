@@ -2,8 +2,6 @@
 
 #include "IoSupport.h"
 
-#include <unistd.h>
-
 #include <cpl_string.h>
 #include <gdal.h>
 #include <ogr_srs_api.h>
@@ -19,23 +17,20 @@ Status checkGeoTiffPath(const fs::path& path) {
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
     if (ext != ".tif" && ext != ".tiff")
         return Status::failure(path.string() + ": an ortho map is a GeoTIFF; name it .tif");
-    return detail::checkWritableFile(path);
+    return checkWritableTarget(path);
 }
 
 RgbaGeoTiffWriter::RgbaGeoTiffWriter(RgbaGeoTiffWriter&& o) noexcept
     : _path(std::move(o._path)),
-      _tmp(std::move(o._tmp)),
       _width(o._width),
+      _height(o._height),
+      _staged(std::move(o._staged)),
       _dataset(std::move(o._dataset)) {
-    o._tmp.clear();
+    o._staged.reset();
 }
 
 RgbaGeoTiffWriter::~RgbaGeoTiffWriter() {
-    if (_dataset) {
-        _dataset.reset();
-        std::error_code ec;
-        fs::remove(_tmp, ec);
-    }
+    _dataset.reset();  // then _staged removes the private directory
 }
 
 Result<RgbaGeoTiffWriter> RgbaGeoTiffWriter::create(const fs::path& path, int width, int height,
@@ -47,10 +42,13 @@ Result<RgbaGeoTiffWriter> RgbaGeoTiffWriter::create(const fs::path& path, int wi
     GdalErrorCapture errors;
     RgbaGeoTiffWriter w;
     w._path = path;
-    w._tmp = path;
-    w._tmp.replace_extension();
-    w._tmp += ".tmp." + std::to_string(::getpid()) + path.extension().string();
     w._width = width;
+    w._height = height;
+    // GDAL writes by path: into a private directory of ours, never through a name
+    // someone else could have planted.
+    auto staged = StagedFile::create(path, StagedFile::Kind::PrivateDirectory, "the GeoTIFF");
+    if (!staged) return R::failure(staged.error());
+    w._staged.emplace(std::move(staged).value());
     GDALDriverH driver = GDALGetDriverByName("GTiff");
     if (!driver) return R::failure(path.string() + ": GDAL has no GTiff driver");
     CPLStringList options;
@@ -60,8 +58,8 @@ Result<RgbaGeoTiffWriter> RgbaGeoTiffWriter::create(const fs::path& path, int wi
     options.AddString("PHOTOMETRIC=RGB");
     options.AddString("ALPHA=UNASSOCIATED");
     options.AddString("BIGTIFF=IF_SAFER");
-    w._dataset.reset(
-        GDALCreate(driver, w._tmp.c_str(), width, height, 4, GDT_Byte, options.List()));
+    w._dataset.reset(GDALCreate(driver, w._staged->writePath().c_str(), width, height, 4, GDT_Byte,
+                                options.List()));
     auto* ds = static_cast<GDALDatasetH>(w._dataset.get());
     if (!ds) return R::failure(path.string() + ": cannot create the GeoTIFF" + errors.detail());
     GDALSetGeoTransform(ds, const_cast<double*>(gt.data()));
@@ -76,6 +74,7 @@ Result<RgbaGeoTiffWriter> RgbaGeoTiffWriter::create(const fs::path& path, int wi
 Status RgbaGeoTiffWriter::writeRows(int row0, int rows, const std::uint8_t* rgba) {
     GdalErrorCapture errors;
     auto* ds = static_cast<GDALDatasetH>(_dataset.get());
+    if (!ds) return Status::failure(_path.string() + ": cannot write the GeoTIFF: not open");
     if (GDALDatasetRasterIO(ds, GF_Write, 0, row0, _width, rows, const_cast<std::uint8_t*>(rgba),
                             _width, rows, GDT_Byte, 4, nullptr, 4, 4 * _width, 1) != CE_None)
         return Status::failure(_path.string() + ": cannot write the GeoTIFF" + errors.detail());
@@ -85,15 +84,14 @@ Status RgbaGeoTiffWriter::writeRows(int row0, int rows, const std::uint8_t* rgba
 Status RgbaGeoTiffWriter::commit() {
     GdalErrorCapture errors;
     auto* ds = static_cast<GDALDatasetH>(_dataset.release());
+    if (!ds || !_staged) return Status::failure(_path.string() + ": cannot write the GeoTIFF");
     GDALFlushCache(ds);
     GDALClose(ds);
-    const bool flushed = CPLGetLastErrorType() < CE_Failure;
-    std::error_code ec;
-    if (!flushed || !errors.lastError().empty()) {
-        fs::remove(_tmp, ec);
-        return Status::failure(_path.string() + ": cannot write the GeoTIFF" + errors.detail());
-    }
-    return detail::moveIntoPlace(_tmp, _path, "the GeoTIFF");
+    if (!errors.lastError().empty())
+        return Status::failure(_staged->failureText("GDAL: " + errors.lastError()));
+    if (auto ok = _staged->finish(); !ok) return ok;
+    if (auto ok = detail::verifyGdalRaster(*_staged, _width, _height, 4); !ok) return ok;
+    return _staged->commit();
 }
 
 }  // namespace terracast::io

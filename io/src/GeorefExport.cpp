@@ -1,7 +1,5 @@
 #include <terracast/io/GeorefExport.h>
 
-#include <unistd.h>
-
 #include <array>
 #include <limits>
 #include <vector>
@@ -11,6 +9,8 @@
 #include <ogr_spatialref.h>
 
 #include <terracast/io/GdalError.h>
+
+#include "IoSupport.h"
 
 namespace terracast::io {
 
@@ -38,7 +38,7 @@ std::string wgs84Wkt() {
 
 }  // namespace
 
-Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
+Status stageGeorefRaster(OutputSet& outputs, const fs::path& path, const GeorefBands& bands,
                          const std::map<std::string, std::string>& metadata,
                          const std::string& elevationUnit, bool wgs84) {
     ensureGdalRegistered();
@@ -47,15 +47,13 @@ Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
     if (bands.width <= 0 || bands.height <= 0 || bands.lonDeg.size() != n ||
         bands.latDeg.size() != n || bands.elevation.size() != n || bands.distanceMeters.size() != n)
         return Status::failure(path.string() + ": georeference bands do not match the image size");
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        return Status::failure(path.string() + ": directory " + dir.string() + " does not exist");
-
     GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
     if (!driver) return Status::failure(path.string() + ": GDAL has no GTiff driver");
-    fs::path tmp = path;
-    tmp += ".tmp." + std::to_string(::getpid());
+    // GDAL writes by path: into a private directory of ours (StagedFile.h).
+    auto staged =
+        outputs.stage(path, StagedFile::Kind::PrivateDirectory, "the georeferenced raster");
+    if (!staged) return Status::failure(staged.error());
+    StagedFile& file = *staged.value();
     CPLStringList options;
     options.SetNameValue("COMPRESS", "DEFLATE");
     options.SetNameValue("PREDICTOR", "3");
@@ -63,12 +61,10 @@ Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
     options.SetNameValue("INTERLEAVE", "BAND");
     options.SetNameValue("BIGTIFF", "IF_SAFER");
     auto fail = [&](const std::string& what) {
-        VSIUnlink(tmp.c_str());
-        return Status::failure(path.string() + ": cannot write the georeferenced raster: " + what +
-                               errors.detail());
+        return Status::failure(file.failureText(what + errors.detail()));
     };
-    GDALDataset* ds =
-        driver->Create(tmp.c_str(), bands.width, bands.height, 4, GDT_Float64, options.List());
+    GDALDataset* ds = driver->Create(file.writePath().c_str(), bands.width, bands.height, 4,
+                                     GDT_Float64, options.List());
     if (!ds) return fail("cannot create it");
 
     if (wgs84) {
@@ -106,9 +102,17 @@ Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
     GDALClose(ds);  // flushes; a failure shows up as a captured error
     if (!errors.lastError().empty()) ok = false;
     if (!ok) return fail("GDAL failed");
-    fs::rename(tmp, path, ec);
-    if (ec) return fail(ec.message());
-    return success();
+    if (auto done = file.finish(); !done) return done;
+    return detail::verifyGdalRaster(file, bands.width, bands.height, 4);
+}
+
+Status writeGeorefRaster(const fs::path& path, const GeorefBands& bands,
+                         const std::map<std::string, std::string>& metadata,
+                         const std::string& elevationUnit, bool wgs84) {
+    OutputSet outputs;
+    if (auto ok = stageGeorefRaster(outputs, path, bands, metadata, elevationUnit, wgs84); !ok)
+        return ok;
+    return outputs.commit();
 }
 
 }  // namespace terracast::io

@@ -2,10 +2,14 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <terracast/io/InputFile.h>
+
 namespace terracast::io {
 
 Result<std::string> readImageCamera(const std::filesystem::path& path) {
     using R = Result<std::string>;
+    // OpenImageIO opens by name: make sure first that it is a regular file.
+    if (auto ok = checkRegularInput(path, "an image"); !ok) return R::failure(ok.error());
     auto in = OIIO::ImageInput::open(path.string());
     if (!in) {
         (void)OIIO::geterror();  // clear OIIO's pending error message

@@ -13,7 +13,6 @@
 #include <optional>
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -25,10 +24,16 @@
 
 #include <terracast/io/GdalError.h>
 
+#include <terracast/io/InputFile.h>
+#include <terracast/io/MappedFile.h>
 #include <terracast/io/Mosaic.h>
 #include <terracast/io/Progress.h>
 #include <terracast/io/SourceFingerprint.h>
+#include <terracast/io/StagedFile.h>
+
+#include "BlockChecksum.h"
 #include "IoSupport.h"
+#include "MappedTemp.h"
 
 namespace terracast::io {
 
@@ -37,11 +42,13 @@ namespace fs = std::filesystem;
 namespace {
 
 /// Imagery cache file: magic "TRCIMAGE", u32 version, u32 header bytes, i32 width,
-/// i32 height, f64 geotransform[6], u64 pixel offset, u64 file bytes, string
-/// fingerprint (u32 length + bytes), u64 FNV-1a of the header bytes before it; then
-/// RGBA8 samples row-major at a 4096-aligned offset.
+/// i32 height, f64 geotransform[6], u64 pixel offset, u64 checksum offset, u64 file
+/// bytes, string fingerprint (u32 length + bytes), u64 XXH3 of the checksum table,
+/// u64 XXH3 of the header bytes before it; then RGBA8 samples row-major at a
+/// 4096-aligned offset; then at a 4096-aligned offset the XXH3 of each 1 MiB block
+/// of the pixels (BlockChecksum.h), all verified before the pixels are used.
 constexpr char kImageryMagic[8] = {'T', 'R', 'C', 'I', 'M', 'A', 'G', 'E'};
-constexpr std::uint32_t kImageryFormatVersion = 1;
+constexpr std::uint32_t kImageryFormatVersion = 2;
 constexpr std::uint64_t kAlignment = 4096;
 /// The warped grid is capped: a 1 m image over a continent would not fit anywhere.
 constexpr int kMaxSide = 16384;
@@ -270,22 +277,35 @@ struct TargetGrid {
 /// One RGBA8 image, mapped from a cache file or owned.
 struct Pixels {
     std::vector<std::uint8_t> owned;
-    void* map = nullptr;
-    std::size_t mapBytes = 0;
+    MappedFile map;
     const std::uint8_t* data = nullptr;
-    Pixels() = default;
-    Pixels(const Pixels&) = delete;
-    Pixels& operator=(const Pixels&) = delete;
-    ~Pixels() {
-        if (map) ::munmap(map, mapBytes);
-    }
 };
 
-std::vector<unsigned char> encodeHeader(int w, int h, const std::array<double, 6>& gt,
-                                        std::uint64_t pixelOffset, std::uint64_t fileBytes,
-                                        const std::string& fingerprint, std::uint32_t headerBytes) {
+/// Where the blocks of an imagery cache file sit.
+struct ImageryLayout {
+    std::uint32_t headerBytes = 0;
+    std::uint64_t pixelOffset = 0;
+    std::uint64_t pixelBytes = 0;
+    std::uint64_t checksumOffset = 0;
+    std::uint64_t checksumCount = 0;
+    std::uint64_t fileBytes = 0;
+};
+
+ImageryLayout imageryLayout(const std::string& fingerprint, const TargetGrid& grid) {
+    ImageryLayout l;
+    l.headerBytes = std::uint32_t(8 + 4 + 4 + 8 + 48 + 8 + 8 + 8 + 4 + fingerprint.size() + 16);
+    l.pixelOffset = alignUp(l.headerBytes);
+    l.pixelBytes = 4ull * std::uint64_t(grid.width) * std::uint64_t(grid.height);
+    l.checksumOffset = alignUp(l.pixelOffset + l.pixelBytes);
+    l.checksumCount = detail::checksumBlockCount(l.pixelBytes);
+    l.fileBytes = l.checksumOffset + 8 * l.checksumCount;
+    return l;
+}
+
+std::vector<unsigned char> encodeHeader(const TargetGrid& grid, const ImageryLayout& l,
+                                        const std::string& fingerprint, std::uint64_t tableHash) {
     std::vector<unsigned char> b;
-    b.reserve(headerBytes);
+    b.reserve(l.headerBytes);
     auto put = [&b](const void* p, std::size_t n) {
         const std::size_t at = b.size();
         b.resize(at + n);
@@ -293,91 +313,79 @@ std::vector<unsigned char> encodeHeader(int w, int h, const std::array<double, 6
     };
     put(kImageryMagic, 8);
     put(&kImageryFormatVersion, 4);
-    put(&headerBytes, 4);
-    const std::int32_t wh[2] = {w, h};
+    put(&l.headerBytes, 4);
+    const std::int32_t wh[2] = {grid.width, grid.height};
     put(wh, 8);
-    put(gt.data(), 48);
-    put(&pixelOffset, 8);
-    put(&fileBytes, 8);
+    put(grid.gt.data(), 48);
+    put(&l.pixelOffset, 8);
+    put(&l.checksumOffset, 8);
+    put(&l.fileBytes, 8);
     const auto n = std::uint32_t(fingerprint.size());
     put(&n, 4);
     put(fingerprint.data(), fingerprint.size());
-    const std::uint64_t sum = fnv1a64(b.data(), b.size());
+    put(&tableHash, 8);
+    const std::uint64_t sum = detail::hash64(b.data(), b.size());
     put(&sum, 8);
     return b;
 }
 
-std::uint32_t headerBytesFor(const std::string& fingerprint) {
-    return std::uint32_t(8 + 4 + 4 + 8 + 48 + 8 + 8 + 4 + fingerprint.size() + 8);
-}
-
-/// Maps a cache file when its header, size and fingerprint check out.
+/// Maps a cache file when its header, size, fingerprint and checksums check out.
 bool mapCache(const fs::path& path, const std::string& fingerprint, const TargetGrid& grid,
               Pixels& out) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return false;
-    struct Closer {
-        int fd;
-        ~Closer() { ::close(fd); }
-    } closer{fd};
+    struct stat named {};
+    if (::stat(path.c_str(), &named) != 0 || !S_ISREG(named.st_mode)) return false;
+    auto fd = openRegularInput(path, "an imagery cache");
+    if (!fd) return false;
+    const ImageryLayout l = imageryLayout(fingerprint, grid);
     struct stat st {};
-    if (::fstat(fd, &st) != 0) return false;
-    const std::uint32_t headerBytes = headerBytesFor(fingerprint);
-    const std::uint64_t pixelOffset = alignUp(headerBytes);
-    const std::uint64_t pixelBytes = 4ull * std::uint64_t(grid.width) * std::uint64_t(grid.height);
-    const std::uint64_t fileBytes = pixelOffset + pixelBytes;
-    if (std::uint64_t(st.st_size) != fileBytes) return false;
-    std::vector<unsigned char> header(headerBytes);
-    if (::pread(fd, header.data(), headerBytes, 0) != ssize_t(headerBytes)) return false;
-    if (header != encodeHeader(grid.width, grid.height, grid.gt, pixelOffset, fileBytes,
-                               fingerprint, headerBytes))
+    if (::fstat(fd->get(), &st) != 0 || std::uint64_t(st.st_size) != l.fileBytes) return false;
+    std::vector<unsigned char> header(l.headerBytes);
+    if (::pread(fd->get(), header.data(), l.headerBytes, 0) != ssize_t(l.headerBytes)) return false;
+    std::uint64_t tableHash = 0;
+    std::memcpy(&tableHash, header.data() + l.headerBytes - 16, 8);
+    if (header != encodeHeader(grid, l, fingerprint, tableHash)) return false;
+    auto mapping =
+        MappedFile::map(fd->get(), path, std::size_t(l.fileBytes), MappedFile::Access::ReadOnly);
+    if (!mapping) return false;
+    const unsigned char* base = mapping->data();
+    const auto* table = reinterpret_cast<const std::uint64_t*>(base + l.checksumOffset);
+    if (detail::hash64(table, 8 * l.checksumCount) != tableHash ||
+        !detail::blocksMatch(base + l.pixelOffset, l.pixelBytes, table) || mapping->faulted())
         return false;
-    void* base = ::mmap(nullptr, fileBytes, PROT_READ, MAP_SHARED, fd, 0);
-    if (base == MAP_FAILED) return false;
-    out.map = base;
-    out.mapBytes = fileBytes;
-    out.data = static_cast<const std::uint8_t*>(base) + pixelOffset;
+    out.map = std::move(mapping).value();
+    out.data = out.map.data() + l.pixelOffset;
     return true;
 }
 
-/// Writes `rgba` as a cache file: temporary name, fsync, rename. False on failure.
+/// Writes `rgba` as a cache file (a safe temporary, checksums, fsync, rename) and
+/// maps it into `out`. False, with `why`, on failure (the caller keeps `rgba`).
 bool writeCache(const fs::path& path, const std::string& fingerprint, const TargetGrid& grid,
-                const std::vector<std::uint8_t>& rgba, std::string& why) {
-    const std::uint32_t headerBytes = headerBytesFor(fingerprint);
-    const std::uint64_t pixelOffset = alignUp(headerBytes);
-    const std::uint64_t fileBytes = pixelOffset + rgba.size();
-    const auto header = encodeHeader(grid.width, grid.height, grid.gt, pixelOffset, fileBytes,
-                                     fingerprint, headerBytes);
-    const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-    const int fd = ::open(tmp.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        why = tmp.string() + ": " + std::strerror(errno);
+                const std::vector<std::uint8_t>& rgba, Pixels& out, std::string& why) {
+    const ImageryLayout l = imageryLayout(fingerprint, grid);
+    if (rgba.size() != l.pixelBytes) {
+        why = path.string() + ": pixel count does not match the grid";
         return false;
     }
-    auto writeAll = [fd](const void* p, std::size_t n, std::uint64_t at) {
-        const auto* c = static_cast<const unsigned char*>(p);
-        while (n > 0) {
-            const ssize_t k = ::pwrite(fd, c, n, off_t(at));
-            if (k <= 0) return false;
-            c += k;
-            n -= std::size_t(k);
-            at += std::uint64_t(k);
-        }
-        return true;
-    };
-    // Pixels first, header last: a file without its header never checks out.
-    const bool ok = ::ftruncate(fd, off_t(fileBytes)) == 0 &&
-                    writeAll(rgba.data(), rgba.size(), pixelOffset) &&
-                    writeAll(header.data(), header.size(), 0) && ::fsync(fd) == 0;
-    if (!ok) why = tmp.string() + ": " + std::strerror(errno);
-    ::close(fd);
-    std::error_code ec;
-    if (ok) fs::rename(tmp, path, ec);
-    if (!ok || ec) {
-        if (ec) why = path.string() + ": " + ec.message();
-        fs::remove(tmp, ec);
+    removeStaleTemporaries(path);
+    auto temp = detail::MappedTemp::create(path, l.fileBytes, "the imagery cache");
+    if (!temp) {
+        why = temp.error();
         return false;
     }
+    unsigned char* base = temp->data();
+    std::memcpy(base + l.pixelOffset, rgba.data(), rgba.size());
+    const auto sums = detail::blockChecksums(base + l.pixelOffset, l.pixelBytes);
+    std::memcpy(base + l.checksumOffset, sums.data(), 8 * sums.size());
+    const auto header =
+        encodeHeader(grid, l, fingerprint, detail::hash64(sums.data(), 8 * sums.size()));
+    std::memcpy(base, header.data(), header.size());
+    auto committed = temp->commit();
+    if (!committed || !committed->saved) {
+        why = committed ? committed->whyNotSaved : committed.error();
+        return false;
+    }
+    out.map = std::move(committed->mapping);
+    out.data = out.map.data() + l.pixelOffset;
     return true;
 }
 
@@ -798,14 +806,12 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryOptions
             !ok)
             return ok;
         if (covered == 0) return skipNoOverlap();
-        if (cachePath) {
+        if (cachePath && options.cacheWritable) {
             std::string why;
-            if (writeCache(*cachePath, fingerprint, grid, rgba, why) &&
-                mapCache(*cachePath, fingerprint, grid, *pixels)) {
+            if (writeCache(*cachePath, fingerprint, grid, rgba, *pixels, why))
                 source.cachePath = cachePath->string();
-            } else {
+            else
                 warn("cannot write imagery cache (" + why + "): keeping it in memory");
-            }
         }
         if (!pixels->data) {
             pixels->owned = std::move(rgba);

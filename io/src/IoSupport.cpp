@@ -1,8 +1,17 @@
 #include "IoSupport.h"
 
+#include <sys/mman.h>
 #include <unistd.h>
 
+#include <utility>
+
+#include <vector>
+
 #include <cpl_conv.h>
+#include <gdal.h>
+
+#include <terracast/io/GdalError.h>
+#include <terracast/io/Mosaic.h>
 
 namespace terracast::io::detail {
 
@@ -17,23 +26,48 @@ std::string toWkt(const OGRSpatialReference& srs) {
     return out;
 }
 
-Status moveIntoPlace(const fs::path& tmp, const fs::path& path, const std::string& what) {
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (!ec) return success();
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    return Status::failure(path.string() + ": cannot write " + what + ": " + ec.message());
+AnonymousMemory::AnonymousMemory(std::size_t bytes) {
+    void* p = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p == MAP_FAILED) return;
+    _data = p;
+    _bytes = bytes;
 }
 
-Status checkWritableFile(const fs::path& path) {
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        return Status::failure(path.string() + ": directory " + dir.string() + " does not exist");
-    if (fs::is_directory(path, ec)) return Status::failure(path.string() + ": is a directory");
-    if (::access(dir.c_str(), W_OK) != 0)
-        return Status::failure(path.string() + ": directory " + dir.string() + " is not writable");
+AnonymousMemory::AnonymousMemory(AnonymousMemory&& o) noexcept
+    : _data(std::exchange(o._data, nullptr)), _bytes(std::exchange(o._bytes, 0)) {}
+
+AnonymousMemory& AnonymousMemory::operator=(AnonymousMemory&& o) noexcept {
+    if (this != &o) {
+        if (_data) ::munmap(_data, _bytes);
+        _data = std::exchange(o._data, nullptr);
+        _bytes = std::exchange(o._bytes, 0);
+    }
+    return *this;
+}
+
+AnonymousMemory::~AnonymousMemory() {
+    if (_data) ::munmap(_data, _bytes);
+}
+
+Status verifyGdalRaster(const StagedFile& staged, int width, int height, int bands) {
+    GdalErrorCapture errors;
+    GdalDatasetPtr ds(GDALOpenEx(staged.writePath().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY,
+                                 nullptr, nullptr, nullptr));
+    auto* h = static_cast<GDALDatasetH>(ds.get());
+    if (!h)
+        return Status::failure(
+            staged.failureText("what was written does not open" + errors.detail()));
+    if (GDALGetRasterXSize(h) != width || GDALGetRasterYSize(h) != height ||
+        GDALGetRasterCount(h) != bands)
+        return Status::failure(staged.failureText("what was written reads back as another raster"));
+    std::vector<double> row(static_cast<std::size_t>(width));
+    for (int b = 1; b <= bands; ++b)
+        for (int y : {0, height - 1})
+            if (GDALRasterIO(GDALGetRasterBand(h, b), GF_Read, 0, y, width, 1, row.data(), width, 1,
+                             GDT_Float64, 0, 0) != CE_None)
+                return Status::failure(
+                    staged.failureText("what was written does not read back" + errors.detail()));
     return success();
 }
 

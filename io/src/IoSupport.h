@@ -1,25 +1,42 @@
 #pragma once
 // Small helpers shared by io's sources (not part of its API).
 
+#include <cstddef>
 #include <filesystem>
 #include <string>
 
 #include <ogr_spatialref.h>
 
 #include <terracast/core/Result.h>
+#include <terracast/io/StagedFile.h>
 
 namespace terracast::io::detail {
 
 /// The CRS as one-line WKT2 (2019); empty when GDAL cannot export it.
 std::string toWkt(const OGRSpatialReference& srs);
 
-/// Checks that `path` names a file that can be created: its directory exists and
-/// is writable, and it is not itself a directory. The message names the path.
-Status checkWritableFile(const std::filesystem::path& path);
+/// Re-opens a raster GDAL wrote into `staged` (finished) and reads its first and
+/// last row of every band: a file cut short, or one GDAL could not finish, fails
+/// with staged's "<target>: cannot write <what>: ..." message.
+Status verifyGdalRaster(const StagedFile& staged, int width, int height, int bands);
 
-/// Renames the finished temporary file `tmp` over `path`; on failure removes `tmp`
-/// and says "<path>: cannot write <what>: <why the rename failed>".
-Status moveIntoPlace(const std::filesystem::path& tmp, const std::filesystem::path& path,
-                     const std::string& what);
+/// Zero-filled anonymous memory whose pages cost nothing until written (mmap,
+/// MAP_NORESERVE): a buffer sized from a header that lies is never touched past
+/// the data that are really there. Move-only.
+class AnonymousMemory {
+  public:
+    AnonymousMemory() = default;
+    /// Nullopt-like empty object (data() == nullptr) when the address space is short.
+    explicit AnonymousMemory(std::size_t bytes);
+    AnonymousMemory(AnonymousMemory&& other) noexcept;
+    AnonymousMemory& operator=(AnonymousMemory&& other) noexcept;
+    ~AnonymousMemory();
+    void* data() const { return _data; }
+    std::size_t size() const { return _bytes; }
+
+  private:
+    void* _data = nullptr;
+    std::size_t _bytes = 0;
+};
 
 }  // namespace terracast::io::detail

@@ -87,4 +87,8 @@ Status writePhotoOverlayKml(const fs::path& path, const PhotoOverlay& overlay) {
     return writeTextFile(path, photoOverlayKml(overlay), "the KML file");
 }
 
+Status stagePhotoOverlayKml(OutputSet& outputs, const fs::path& path, const PhotoOverlay& overlay) {
+    return stageTextFile(outputs, path, photoOverlayKml(overlay), "the KML file");
+}
+
 }  // namespace terracast::io

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 
 #include <cpl_string.h>
 #include <cpl_vsi.h>
@@ -24,10 +25,7 @@ void GdalDatasetCloser::operator()(void* dataset) const {
     if (dataset) GDALClose(static_cast<GDALDatasetH>(dataset));
 }
 
-Mosaic::~Mosaic() {
-    dataset.reset();
-    while (!parts.empty()) parts.pop_back();
-}
+Mosaic::~Mosaic() { dataset.reset(); }
 
 Mosaic::MemFiles::~MemFiles() {
     for (const auto& name : names) VSIUnlink(name.c_str());
@@ -65,7 +63,42 @@ struct Source {
     std::string wkt;
     std::optional<double> nodata;
     GDALDataType type = GDT_Unknown;
+    std::string unit;
 };
+
+/// Whether a header's size claim fits the file behind it, before anything reads a
+/// sample: a text grid (.asc) needs at least two bytes per sample, an uncompressed
+/// raw or GeoTIFF file its samples' bytes. A 60-byte .asc declaring 65536 x 65536
+/// fails here, not after allocating 16 GiB. Compressed files cannot be bounded this
+/// way; their reads fail when the data run out.
+Status checkDeclaredSize(GDALDatasetH ds, const std::string& file) {
+    if (file.rfind("/vsi", 0) == 0) return success();
+    std::error_code ec;
+    const auto fileBytes = std::filesystem::file_size(file, ec);
+    if (ec) return success();
+    const std::string driver = GDALGetDriverShortName(GDALGetDatasetDriver(ds));
+    const std::uint64_t samples =
+        std::uint64_t(GDALGetRasterXSize(ds)) * std::uint64_t(GDALGetRasterYSize(ds));
+    const std::uint64_t sampleBytes =
+        std::uint64_t(GDALGetDataTypeSizeBytes(GDALGetRasterDataType(GDALGetRasterBand(ds, 1))));
+    static const char* const kText[] = {"AAIGrid", "GRASSASCIIGrid", "XYZ", "GSAG", "ISG"};
+    static const char* const kRaw[] = {"EHdr",    "ENVI", "GenBin", "ISIS2",  "ISIS3",
+                                       "PDS",     "BT",   "ERS",    "MFF",    "LAN",
+                                       "SRTMHGT", "DTED", "GSBG",   "RRASTER"};
+    std::uint64_t least = 0;
+    for (const char* d : kText)
+        if (driver == d) least = 2 * samples - 1;
+    for (const char* d : kRaw)
+        if (driver == d) least = samples * sampleBytes;
+    if (driver == "GTiff" && !GDALGetMetadataItem(ds, "COMPRESSION", "IMAGE_STRUCTURE"))
+        least = samples * sampleBytes;
+    if (least <= fileBytes) return success();
+    return Status::failure(file + ": its header declares " +
+                           std::to_string(GDALGetRasterXSize(ds)) + "x" +
+                           std::to_string(GDALGetRasterYSize(ds)) + " samples (at least " +
+                           std::to_string(least) + " bytes) but the file holds " +
+                           std::to_string(fileBytes) + " bytes (truncated or corrupt)");
+}
 
 Result<Source> openSource(const std::string& file) {
     using R = Result<Source>;
@@ -96,6 +129,9 @@ Result<Source> openSource(const std::string& file) {
     int hasNodata = 0;
     const double nodata = GDALGetRasterNoDataValue(band, &hasNodata);
     if (hasNodata) s.nodata = nodata;
+    if (path.rfind("/vsi", 0) != 0)  // an archive member: its size is not the file's
+        if (auto ok = checkDeclaredSize(ds, file); !ok) return R::failure(ok.error());
+    if (const char* unit = GDALGetRasterUnitType(band); unit && *unit) s.unit = unit;
     return R(std::move(s));
 }
 
@@ -191,38 +227,40 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
     using R = Result<Mosaic>;
     ensureGdalRegistered();
     if (files.empty()) return R::failure("no DEM files given");
-    std::vector<Source> sources;
-    for (const auto& file : files) {
-        auto s = openSource(file);
-        if (!s) return R::failure(s.error());
-        sources.push_back(std::move(s).value());
-    }
+    auto first = openSource(files.front());
+    if (!first) return R::failure(first.error());
+    Source ref = std::move(first).value();
     Mosaic m;
-    const Source& ref = sources.front();
     m.name = files.size() == 1
                  ? ref.file
                  : ref.file + " (mosaic of " + std::to_string(files.size()) + " files)";
     m.crsWkt = ref.wkt;
     m.declaredNodata = ref.nodata;
-    if (const char* unit = GDALGetRasterUnitType(
-            GDALGetRasterBand(static_cast<GDALDatasetH>(ref.dataset.get()), 1));
-        unit && *unit)
-        m.heightUnit = unit;
+    if (!ref.unit.empty()) m.heightUnit = ref.unit;
 
-    if (sources.size() == 1) {
-        m.dataset = std::move(sources.front().dataset);
+    if (files.size() == 1) {
+        m.dataset = std::move(ref.dataset);
     } else {
         GdalErrorCapture errors;
         OGRSpatialReference refSrs;
         if (!ref.wkt.empty()) refSrs.importFromWkt(ref.wkt.c_str());
-        std::vector<GDALDatasetH> handles;
         auto memName = [&m](const char* what) {
             static std::atomic<unsigned> counter{0};
             m.memFiles.names.push_back("/vsimem/terracast/" + std::string(what) + "-" +
                                        std::to_string(counter++) + ".vrt");
             return m.memFiles.names.back();
         };
-        for (auto& s : sources) {
+        // One source at a time: opened, described, turned into a /vsimem/ VRT that
+        // names it, and closed again before the next one is opened.
+        std::vector<std::string> parts;
+        for (std::size_t k = 0; k < files.size(); ++k) {
+            std::optional<Source> opened;
+            if (k > 0) {
+                auto s = openSource(files[k]);
+                if (!s) return R::failure(s.error());
+                opened.emplace(std::move(s).value());
+            }
+            Source& s = k == 0 ? ref : *opened;
             if (!s.hasGeoTransform)
                 return R::failure(s.file + ": has no geotransform, so it cannot join a mosaic");
             if (s.wkt.empty() != ref.wkt.empty())
@@ -233,21 +271,27 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
                 return R::failure(s.file + ": its grid is rotated; mosaics need north-up grids");
             OGRSpatialReference srs;
             if (!s.wkt.empty()) srs.importFromWkt(s.wkt.c_str());
-            m.parts.push_back(std::move(s.dataset));
-            if (&s != &ref && !s.wkt.empty() && !srs.IsSame(&refSrs)) {
-                auto warped = warpTo(static_cast<GDALDatasetH>(m.parts.back().get()), s, ref,
-                                     memName("warped"));
-                if (!warped) return R::failure(warped.error());
+            GdalDatasetPtr warped;
+            if (k > 0 && !s.wkt.empty() && !srs.IsSame(&refSrs)) {
+                auto w =
+                    warpTo(static_cast<GDALDatasetH>(s.dataset.get()), s, ref, memName("warped"));
+                if (!w) return R::failure(w.error());
                 m.notes.push_back(s.file + " is in " + crsLabel(s.wkt) + ", warped to " +
                                   crsLabel(ref.wkt));
-                m.parts.push_back(std::move(warped).value());
+                warped = std::move(w).value();
             }
-            auto part = normalized(static_cast<GDALDatasetH>(m.parts.back().get()), s.file,
-                                   memName("source"));
+            auto part =
+                normalized(static_cast<GDALDatasetH>(warped ? warped.get() : s.dataset.get()),
+                           s.file, memName("source"));
             if (!part) return R::failure(part.error());
-            m.parts.push_back(std::move(part).value());
-            handles.push_back(static_cast<GDALDatasetH>(m.parts.back().get()));
+            parts.push_back(m.memFiles.names.back());
+            // Closing writes the VRTs to /vsimem/ and releases the source.
+            part.value().reset();
+            warped.reset();
+            s.dataset.reset();
         }
+        std::vector<const char*> names;
+        for (const auto& p : parts) names.push_back(p.c_str());
         Args args;
         args.add("-b").add("1").add("-resolution").add("user");
         args.add("-tr").add(std::abs(ref.gt[1])).add(std::abs(ref.gt[5]));
@@ -255,7 +299,7 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
         GDALBuildVRTOptions* options = GDALBuildVRTOptionsNew(args.get(), nullptr);
         int usageError = 0;
         m.dataset.reset(
-            GDALBuildVRT("", int(handles.size()), handles.data(), nullptr, options, &usageError));
+            GDALBuildVRT("", int(names.size()), nullptr, names.data(), options, &usageError));
         GDALBuildVRTOptionsFree(options);
         if (!m.dataset) return R::failure(m.name + ": cannot build the mosaic" + errors.detail());
     }

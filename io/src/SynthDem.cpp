@@ -74,10 +74,10 @@ Status writeSynthDem(const fs::path& path, const SynthOptions& o) {
     if (o.size < 2 || o.size > 65536)
         return Status::failure(path.string() + ": --size must be in 2..65536, got " +
                                std::to_string(o.size));
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    if (!fs::is_directory(dir))
-        return Status::failure(path.string() + ": directory does not exist");
-    const fs::path tmp = fs::path(path.string() + ".tmp." + std::to_string(::getpid()));
+    // GDAL writes by path: into a private directory of ours (StagedFile.h).
+    auto staged = StagedFile::create(path, StagedFile::Kind::PrivateDirectory, "the DEM");
+    if (!staged) return Status::failure(staged.error());
+    const fs::path tmp = staged->writePath();
 
     GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
     char** create = nullptr;
@@ -120,12 +120,10 @@ Status writeSynthDem(const fs::path& path, const SynthOptions& o) {
     }
     GDALClose(ds);
     if (!capture.lastError().empty()) ok = false;
-    std::error_code ec;
-    if (!ok) {
-        fs::remove(tmp, ec);
-        return Status::failure(path.string() + ": writing failed" + capture.detail());
-    }
-    return detail::moveIntoPlace(tmp, path, "the DEM");
+    if (!ok) return Status::failure(path.string() + ": writing failed" + capture.detail());
+    if (auto done = staged->finish(); !done) return done;
+    if (auto done = detail::verifyGdalRaster(staged.value(), o.size, o.size, 1); !done) return done;
+    return staged->commit();
 }
 
 }  // namespace terracast::io

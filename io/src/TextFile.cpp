@@ -1,29 +1,21 @@
 #include <terracast/io/TextFile.h>
 
-#include <unistd.h>
-
-#include <fstream>
-
-#include "IoSupport.h"
-
 namespace terracast::io {
 
 namespace fs = std::filesystem;
 
+Status stageTextFile(OutputSet& outputs, const fs::path& path, const std::string& text,
+                     const std::string& what) {
+    auto staged = outputs.stage(path, StagedFile::Kind::Descriptor, what);
+    if (!staged) return Status::failure(staged.error());
+    if (auto ok = staged.value()->write(text.data(), text.size()); !ok) return ok;
+    return staged.value()->finish(text.size());
+}
+
 Status writeTextFile(const fs::path& path, const std::string& text, const std::string& what) {
-    fs::path tmp = path;
-    tmp += ".tmp." + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << text;
-        out.close();
-        if (!out) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            return Status::failure(path.string() + ": cannot write " + what);
-        }
-    }
-    return detail::moveIntoPlace(tmp, path, what);
+    OutputSet outputs;
+    if (auto ok = stageTextFile(outputs, path, text, what); !ok) return ok;
+    return outputs.commit();
 }
 
 }  // namespace terracast::io

@@ -19,7 +19,8 @@ using terracast::Status;
 
 /// How a dataset is opened.
 struct OpenOptions {
-    /// Cache directory; default $XDG_CACHE_HOME/terracast, else ~/.cache/terracast.
+    /// Cache directory; default $XDG_CACHE_HOME/terracast, else ~/.cache/terracast,
+    /// else $TMPDIR/terracast-cache-<uid> (see CacheDirectory.h).
     std::optional<std::filesystem::path> cacheDir;
     bool useCache = true;  ///< false: --no-cache, everything in memory
     int pyramidTileLog2 = kDefaultPyramidTileLog2;
@@ -50,9 +51,10 @@ struct DatasetInfo {
     std::optional<double> nodata;  ///< declared nodata value of the first source
     double nodataFraction = 0;     ///< fraction of samples that are holes (nodata or NaN)
     std::string heightUnit = "m";
-    std::string cachePath;      ///< empty with --no-cache
-    bool cacheHit = false;      ///< true when an existing cache was mapped
-    double prepareSeconds = 0;  ///< load + cache + pyramid
+    std::string cachePath;       ///< empty with --no-cache, or when no cache could be saved
+    bool cacheHit = false;       ///< true when an existing cache was mapped
+    bool cacheWritable = false;  ///< whether new caches (imagery) may go beside it
+    double prepareSeconds = 0;   ///< load + cache + pyramid
 };
 
 /// An opened elevation dataset: a memory-mapped (or in-memory) height field with

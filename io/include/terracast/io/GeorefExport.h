@@ -6,6 +6,7 @@
 
 #include <terracast/core/Picking.h>
 #include <terracast/core/Result.h>
+#include <terracast/io/OutputSet.h>
 
 namespace terracast::io {
 
@@ -22,9 +23,15 @@ std::filesystem::path besideImage(const std::filesystem::path& image, const std:
 /// (GDAL and QGIS would place pixel indices as degrees): EPSG:4326 is recorded in
 /// the metadata (LONLAT_CRS, and each band's own CRS item), with `metadata` (the
 /// camera). `wgs84` false (a DEM without CRS): bands 1-2 hold world x/y in the
-/// DEM's pixel units, and the metadata says so instead. Written to a temporary name
-/// beside `path` and renamed.
+/// DEM's pixel units, and the metadata says so instead. Written by GDAL in a private
+/// temporary directory beside `path`, checked (re-opened, read back) and renamed.
 Status writeGeorefRaster(const std::filesystem::path& path, const GeorefBands& bands,
+                         const std::map<std::string, std::string>& metadata,
+                         const std::string& elevationUnit = "m", bool wgs84 = true);
+
+/// writeGeorefRaster into `outputs`: written and checked, in place at outputs.commit().
+Status stageGeorefRaster(OutputSet& outputs, const std::filesystem::path& path,
+                         const GeorefBands& bands,
                          const std::map<std::string, std::string>& metadata,
                          const std::string& elevationUnit = "m", bool wgs84 = true);
 

@@ -25,6 +25,9 @@ struct ImageryOptions {
     double stretchHighPercent = 98.0;
     /// Cache the warped RGBA beside the DEM's cache file (none when the DEM has none).
     bool useCache = true;
+    /// Whether a missing or stale imagery cache may be written there (else only an
+    /// existing one is used): DatasetInfo::cacheWritable.
+    bool cacheWritable = true;
     bool showProgress = true;
     /// One-line notices: a source that does not overlap the DEM, a missing CRS, ...
     std::function<void(const std::string&)> warn;

@@ -5,6 +5,7 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/Result.h>
+#include <terracast/io/OutputSet.h>
 
 namespace terracast::io {
 
@@ -24,7 +25,11 @@ struct PhotoOverlay {
 /// half-angles from the vertical field of view and the aspect ratio), <Icon>.
 std::string photoOverlayKml(const PhotoOverlay& overlay);
 
-/// Writes photoOverlayKml to `path` (temporary name, then rename).
+/// Writes photoOverlayKml to `path` (writeTextFile: a safe temporary, then rename).
 Status writePhotoOverlayKml(const std::filesystem::path& path, const PhotoOverlay& overlay);
+
+/// writePhotoOverlayKml into `outputs`, in place at outputs.commit().
+Status stagePhotoOverlayKml(OutputSet& outputs, const std::filesystem::path& path,
+                            const PhotoOverlay& overlay);
 
 }  // namespace terracast::io

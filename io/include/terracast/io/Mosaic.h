@@ -19,9 +19,14 @@ using GdalDatasetPtr = std::unique_ptr<void, GdalDatasetCloser>;
 /// The single raster a list of DEM files forms: the file itself, or an in-memory
 /// VRT mosaic (GDALBuildVRT) of them, where files in another CRS than the first
 /// were warped (bilinear) to the first's CRS and grid. Band 1 is the elevation.
+///
+/// A mosaic holds no source open: each file is opened once to be described, then
+/// closed, and the VRT names it; GDAL opens the sources as they are read, through
+/// its dataset pool (GDAL_MAX_DATASET_POOL_SIZE, sized from `ulimit -n` when not
+/// set), so thousands of tiles need no more file descriptors than the pool holds.
 struct Mosaic {
-    /// /vsimem/ files holding warped VRTs (GDALBuildVRT refers to sources by name);
-    /// unlinked last.
+    /// /vsimem/ files holding the per-source VRTs (GDALBuildVRT refers to sources
+    /// by name); unlinked last.
     struct MemFiles {
         std::vector<std::string> names;
         MemFiles() = default;
@@ -29,9 +34,8 @@ struct Mosaic {
         MemFiles& operator=(MemFiles&&) = delete;
         ~MemFiles();
     } memFiles;
-    std::vector<GdalDatasetPtr> parts;  ///< sources and the VRTs over them, in build order
-    GdalDatasetPtr dataset;             ///< the raster to read
-    std::string name;                   ///< for messages: the file, or "FIRST (mosaic of N files)"
+    GdalDatasetPtr dataset;  ///< the raster to read
+    std::string name;        ///< for messages: the file, or "FIRST (mosaic of N files)"
     int width = 0;
     int height = 0;
     std::array<double, 6> geoTransform{0, 1, 0, 0, 0, -1};  ///< GDAL's; pixel units if none
@@ -44,7 +48,7 @@ struct Mosaic {
     Mosaic() = default;
     Mosaic(Mosaic&&) noexcept = default;
     Mosaic& operator=(Mosaic&&) = delete;
-    ~Mosaic();  ///< closes `dataset`, then `parts` newest first (VRTs hold their sources)
+    ~Mosaic();  ///< closes `dataset`, then unlinks `memFiles`
 };
 
 /// How GDAL should open `file`: `.zip` archives become `/vsizip/ARCHIVE/MEMBER` for
@@ -52,7 +56,8 @@ struct Mosaic {
 std::string gdalPathFor(const std::string& file);
 
 /// Opens `files` as one raster. Errors name the file: missing, a directory, not a
-/// raster, no band, a CRS that does not mix with the first file's, ...
+/// raster, no band, a CRS that does not mix with the first file's, a header that
+/// declares more samples than an uncompressed file holds, ...
 Result<Mosaic> openMosaic(const std::vector<std::string>& files);
 
 /// "EPSG:4326", else the CRS name, else "an unknown CRS".

@@ -19,15 +19,22 @@ inline std::uint64_t fnv1a64(std::string_view text, std::uint64_t seed = kFnvOff
 
 /// The identity of the files a dataset is made of, as a cache file records it.
 struct SourceFingerprint {
-    /// Canonical absolute paths, in the order given.
+    /// Canonical absolute paths of the sources, in the order given.
     std::vector<std::string> canonicalPaths;
-    /// One line per source: "path<TAB>size bytes<TAB>mtime ns", then "GDAL <version>".
-    /// Changes whenever a source is rewritten or touched, or GDAL is upgraded.
+    /// One line per file GDAL reads for the sources: each source, the sidecars
+    /// beside it that exist (.aux.xml, .aux, .ovr, .msk, .prj, .hdr, world files)
+    /// and, for a VRT, every member file (recursively) with its own sidecars:
+    /// "path<TAB>size<TAB>mtime ns<TAB>ctime ns<TAB>inode"; then "GDAL <version>".
+    /// Changes when any of them is rewritten, touched, replaced (even by a file of
+    /// the same size with its mtime restored: the ctime and inode move), appears or
+    /// goes, or when GDAL is upgraded.
     std::string text;
 };
 
-/// Fingerprints `files` (stat only, no GDAL open). Fails naming the file when one
-/// is missing or is a directory.
+/// Fingerprints `files` (stat and VRT parsing only, no GDAL open). Fails naming the
+/// file when a source is missing, a directory, or not a regular file (a FIFO, socket
+/// or device would block or stream forever inside GDAL), when a sidecar or a VRT
+/// member is not a regular file, or when a VRT member is a network source.
 Result<SourceFingerprint> fingerprintSources(const std::vector<std::string>& files);
 
 }  // namespace terracast::io
