@@ -17,6 +17,7 @@
 #include <terracast/io/GdalError.h>
 
 #include <terracast/io/GdalGeoReference.h>
+#include <terracast/io/Limits.h>
 #include "IoSupport.h"
 
 namespace terracast::io {
@@ -129,6 +130,12 @@ Result<Source> openSource(const std::string& file) {
     int hasNodata = 0;
     const double nodata = GDALGetRasterNoDataValue(band, &hasNodata);
     if (hasNodata) s.nodata = nodata;
+    // Past the limits already (a header may claim anything): say so before any
+    // other check of its size.
+    const std::int64_t width = GDALGetRasterXSize(ds), height = GDALGetRasterYSize(ds);
+    if (width > kMaxGridSide || height > kMaxGridSide ||
+        std::uint64_t(width) * std::uint64_t(height) > kMaxGridSamples)
+        return R::failure(checkGridSize(file, width, height).error());
     if (path.rfind("/vsi", 0) != 0)  // an archive member: its size is not the file's
         if (auto ok = checkDeclaredSize(ds, file); !ok) return R::failure(ok.error());
     if (const char* unit = GDALGetRasterUnitType(band); unit && *unit) s.unit = unit;
