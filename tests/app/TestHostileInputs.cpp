@@ -20,34 +20,13 @@
 #include <catch2/catch.hpp>
 
 #include "CliSupport.h"
+#include "HostileSupport.h"
 #include "io/IoTestSupport.h"
 
 using namespace terracast::test;
 namespace fs = std::filesystem;
 
 namespace {
-
-/// Every run is killed after this long: a hang is a failure (exit 124 or 137).
-constexpr int kTimeLimitSeconds = 120;
-
-CommandResult runBounded(const std::string& args, const std::string& environment = "",
-                         const std::string& wrapper = "") {
-    return runTerracast(
-        args, environment + " timeout -k 5 " + std::to_string(kTimeLimitSeconds) + " " + wrapper);
-}
-
-int countOf(const std::string& text, const std::string& needle) {
-    int n = 0;
-    for (auto p = text.find(needle); p != std::string::npos; p = text.find(needle, p + 1)) ++n;
-    return n;
-}
-
-bool hasTempFiles(const fs::path& dir) {
-    std::error_code ec;
-    for (const auto& e : fs::recursive_directory_iterator(dir, ec))
-        if (e.path().filename().string().find(".tmp.") != std::string::npos) return true;
-    return false;
-}
 
 /// The cache directory holds no temporary leftovers and still serves a good open:
 /// the sample is built (or mapped) and then mapped.
@@ -65,98 +44,6 @@ void requireCacheStillGood(const fs::path& cacheDir) {
     REQUIRE(second.output.find("\"cache_hit\": true") != std::string::npos);
     CHECK_FALSE(hasTempFiles(cacheDir));
 }
-
-/// Exit 1, exactly one error line that mentions `needle`, nothing at `output` and no
-/// temporary files beside it or in the cache.
-void requireCleanFailure(const CommandResult& r, const std::string& needle, const fs::path& output,
-                         const fs::path& cacheDir) {
-    INFO(r.output);
-    REQUIRE(r.exitCode == 1);
-    REQUIRE(countOf(r.output, "terracast: error:") == 1);
-    REQUIRE(r.output.find(needle) != std::string::npos);
-    REQUIRE_FALSE(fs::exists(output));
-    CHECK_FALSE(hasTempFiles(output.parent_path()));
-    CHECK_FALSE(hasTempFiles(cacheDir));
-}
-
-/// The command succeeded and wrote `output`.
-void requireRendered(const CommandResult& r, const fs::path& output) {
-    INFO(r.output);
-    REQUIRE(r.exitCode == 0);
-    REQUIRE(countOf(r.output, "terracast: error:") == 0);
-    REQUIRE(fs::exists(output));
-    CHECK_FALSE(hasTempFiles(output.parent_path()));
-}
-
-/// A smooth 64 x 48 hill, metres.
-std::vector<float> hill(int w = 64, int h = 48) {
-    std::vector<float> v(std::size_t(w) * std::size_t(h));
-    for (int j = 0; j < h; ++j)
-        for (int i = 0; i < w; ++i) {
-            const double x = (i - w / 2.0) / w, y = (j - h / 2.0) / h;
-            v[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
-                float(500.0 + 800.0 * std::exp(-8.0 * (x * x + y * y)));
-        }
-    return v;
-}
-
-std::vector<unsigned char> readBytes(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void writeBytes(const std::string& path, const std::vector<unsigned char>& bytes) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-}
-
-/// A classic little-endian TIFF whose header declares `width` x `height` Float32
-/// pixels in one strip, with only 16 bytes of data behind it.
-std::vector<unsigned char> tinyTiffClaiming(std::uint32_t width, std::uint32_t height) {
-    std::vector<unsigned char> b = {'I', 'I', 42, 0, 8, 0, 0, 0};
-    auto put16 = [&](std::uint16_t v) {
-        b.push_back(std::uint8_t(v & 0xff));
-        b.push_back(std::uint8_t(v >> 8));
-    };
-    auto put32 = [&](std::uint32_t v) {
-        for (int k = 0; k < 4; ++k) b.push_back(std::uint8_t(v >> (8 * k)));
-    };
-    struct Entry {
-        std::uint16_t tag, type;
-        std::uint32_t value;
-    };
-    constexpr std::uint16_t kShort = 3, kLong = 4;
-    const std::uint32_t dataAt = 8 + 2 + 10 * 12 + 4;
-    const Entry entries[] = {{256, kLong, width}, {257, kLong, height}, {258, kShort, 32},
-                             {259, kShort, 1},    {262, kShort, 1},     {273, kLong, dataAt},
-                             {277, kShort, 1},    {278, kLong, height}, {279, kLong, 16},
-                             {339, kShort, 3}};
-    put16(10);
-    for (const Entry& e : entries) {
-        put16(e.tag);
-        put16(e.type);
-        put32(1);
-        if (e.type == kShort) {
-            put16(std::uint16_t(e.value));
-            put16(0);
-        } else {
-            put32(e.value);
-        }
-    }
-    put32(0);
-    b.resize(b.size() + 16, 0);
-    return b;
-}
-
-bool runningAsRoot() { return ::geteuid() == 0; }
-
-/// Runs the command as user nobody when we are root (root reads and writes
-/// anything, so permission cases need an ordinary user), else as ourselves.
-std::string unprivileged() {
-    return runningAsRoot() ? "setpriv --reuid=65534 --regid=65534 --clear-groups" : "";
-}
-
-void openUp(const fs::path& p) { fs::permissions(p, fs::perms::all, fs::perm_options::replace); }
 
 }  // namespace
 

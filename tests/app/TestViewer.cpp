@@ -1,6 +1,7 @@
 // terracast view, driven by --script under Xvfb: the controls move the camera as
 // they should, clicks measure what `terracast pick` and GeographicLib say, the
 // camera stays above the terrain, screenshots show something.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -311,6 +312,20 @@ TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear err
         CHECK(r.exitCode == 1);
         CHECK(r.output.find("xvfb-run") != std::string::npos);
         CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+    }
+    SECTION("load-camera from a FIFO or a device: one error, no hang") {
+        if (!haveXvfb()) {
+            WARN("SKIPPED: no Xvfb, the viewer cannot run");
+            return;
+        }
+        const std::string fifo = dir.file("cam.pipe");
+        REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+        for (const std::string& input : {fifo, std::string("/dev/zero")}) {
+            const auto r = runViewer(dir, dem, "size 320 180\nload-camera " + input + "\n");
+            INFO(r.output);
+            CHECK(r.exitCode == 1);
+            CHECK(r.output.find(input + ": is not a regular file") != std::string::npos);
+        }
     }
     SECTION("a fly-to off the dataset, an export into a missing directory") {
         if (!haveXvfb()) return;
