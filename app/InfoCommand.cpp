@@ -61,7 +61,7 @@ void printText(const io::DatasetInfo& info) {
         std::printf("nodata       none declared, %.3f %% of samples are holes (NaN)\n",
                     100.0 * info.nodataFraction);
     if (info.cachePath.empty())
-        std::printf("cache        none (--no-cache)\n");
+        std::printf("cache        none (in memory)\n");
     else
         std::printf("cache        %s (%s)\n", info.cachePath.c_str(),
                     info.cacheHit ? "mapped" : "built");

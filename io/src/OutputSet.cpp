@@ -20,6 +20,7 @@ Result<StagedFile*> OutputSet::stage(const fs::path& target, StagedFile::Kind ki
 }
 
 Status OutputSet::commit() {
+    const CommitGuard guard;  // a SIGTERM now waits until every rename is done or undone
     // Backups of the regular files about to be replaced: hard links beside them
     // (cheap, same directory), registered like any temporary.
     struct Backup {

@@ -7,6 +7,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -49,11 +50,32 @@ void removeDirectory(const char* path) {
     ::rmdir(path);
 }
 
-void onSignal(int signal) {
+constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGXCPU};
+
+std::atomic<int> gCommitting{0};     ///< live CommitGuards
+std::atomic<int> gPendingSignal{0};  ///< what arrived while one lived
+
+/// Removes the temporaries, then ends the process as `signal` would have.
+void dieOf(int signal) {
     removeRegisteredTemporaries();
-    // SA_RESETHAND restored the default action: this ends the process with `signal`
-    // once the handler returns.
+    struct sigaction fallback {};
+    fallback.sa_handler = SIG_DFL;
+    sigemptyset(&fallback.sa_mask);
+    ::sigaction(signal, &fallback, nullptr);
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, signal);
+    ::pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
     ::raise(signal);
+}
+
+void onSignal(int signal) {
+    if (gCommitting.load() > 0) {
+        int none = 0;
+        gPendingSignal.compare_exchange_strong(none, signal);
+        return;
+    }
+    dieOf(signal);
 }
 
 }  // namespace
@@ -101,17 +123,23 @@ void removeRegisteredTemporaries() {
 }
 
 void installSignalCleanup() {
-    for (int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    for (int signal : kSignals) {
         struct sigaction current {};
         if (::sigaction(signal, nullptr, &current) != 0 || current.sa_handler == SIG_IGN) continue;
         struct sigaction action {};
         action.sa_handler = onSignal;
         sigemptyset(&action.sa_mask);
         // A second signal during the cleanup waits for it (then ends the process).
-        for (int other : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&action.sa_mask, other);
-        action.sa_flags = SA_RESETHAND;
+        for (int other : kSignals) sigaddset(&action.sa_mask, other);
         ::sigaction(signal, &action, nullptr);
     }
+}
+
+CommitGuard::CommitGuard() { gCommitting.fetch_add(1); }
+
+CommitGuard::~CommitGuard() {
+    if (gCommitting.fetch_sub(1) == 1)
+        if (const int signal = gPendingSignal.exchange(0); signal != 0) dieOf(signal);
 }
 
 }  // namespace terracast::io

@@ -1,7 +1,9 @@
 #pragma once
 // Temporary files and private directories that an interrupted command must not
-// leave behind. SIGINT, SIGTERM and SIGHUP remove every registered temporary,
-// then end the process with the same signal (so the shell still sees 130, 143...).
+// leave behind. SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE and SIGXCPU remove every
+// registered temporary, then end the process with the same signal (so the shell
+// still sees 130, 143, ...). While a CommitGuard lives (the renames of an output
+// set), such a signal waits for it: a set is never left half renamed.
 
 #include <filesystem>
 
@@ -26,9 +28,20 @@ class TempRegistration {
     int _slot = -1;
 };
 
-/// Installs the handlers for SIGINT, SIGTERM and SIGHUP (a signal that is ignored,
-/// e.g. SIGHUP under nohup, stays ignored). Call once, early in main.
+/// Installs the handlers for SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE and SIGXCPU
+/// (a signal that is ignored, e.g. SIGHUP under nohup, stays ignored). Call once,
+/// early in main.
 void installSignalCleanup();
+
+/// Holds those signals back while it lives (any thread may take one); the last
+/// guard to go delivers what arrived meanwhile. Not copyable.
+class CommitGuard {
+  public:
+    CommitGuard();
+    ~CommitGuard();
+    CommitGuard(const CommitGuard&) = delete;
+    CommitGuard& operator=(const CommitGuard&) = delete;
+};
 
 /// What the handlers do before re-raising: removes every registered temporary.
 /// Async-signal-safe.
