@@ -283,9 +283,6 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
             warned = true;
         }
     }
-    // Writers killed before their commit leave temporaries beside the cache.
-    if (cachePath && canWrite) removeStaleTemporaries(*cachePath);
-
     // 3. Read the sources.
     auto mosaicResult = openMosaic(files);
     if (!mosaicResult) return R::failure(mosaicResult.error());

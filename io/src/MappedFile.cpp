@@ -31,7 +31,7 @@ struct BusSlot {
     std::atomic<int> prot{PROT_READ};
     std::atomic<int> faulted{0};
 };
-constexpr int kBusSlots = 64;
+constexpr int kBusSlots = 256;
 BusSlot gBusSlots[kBusSlots];
 struct sigaction gPreviousBus {};
 

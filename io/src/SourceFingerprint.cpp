@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include <terracast/io/InputFile.h>
+#include <terracast/io/Limits.h>
 
 namespace terracast::io {
 
@@ -123,7 +124,7 @@ struct Walker {
         if (depth > kMaxVrtDepth)
             return Status::failure(vrt.string() + ": VRTs nested more than " +
                                    std::to_string(kMaxVrtDepth) + " deep");
-        auto text = readTextInput(vrt, "a VRT file");
+        auto text = readTextInput(vrt, "a VRT file", kMaxVrtBytes);
         if (!text) return Status::failure(text.error());
         CPLXMLNode* root = CPLParseXMLString(text->c_str());
         if (!root) return success();  // not XML: GDAL reports it when it opens the file

@@ -132,7 +132,8 @@ class CacheFile {
 /// its temporary file. Move-only.
 class CacheWriter {
   public:
-    /// Creates and sizes the temporary file for `meta`'s grid and strings (the
+    /// Removes the temporaries that killed writers left (removeStaleTemporaries),
+    /// then creates and sizes the temporary file for `meta`'s grid and strings (the
     /// statistics may still change before commit). Fails when the grid breaks the
     /// limits, the directory is not writable or the disk is too small.
     static Result<CacheWriter> create(const std::filesystem::path& path, const CacheMetadata& meta);

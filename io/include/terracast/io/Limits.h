@@ -21,8 +21,10 @@ inline constexpr std::uint64_t kMaxCacheBytes = std::uint64_t(24) << 30;
 /// Bytes of a cache header (CRS WKT, fingerprint of up to thousands of sources).
 inline constexpr std::uint64_t kMaxCacheHeaderBytes = std::uint64_t(64) << 20;
 /// Bytes of one text input: camera path JSON, --camera-file, --color-ramp, viewer
-/// scripts, load-camera, VRT files read for their member list.
+/// scripts, load-camera.
 inline constexpr std::uint64_t kMaxTextInputBytes = std::uint64_t(16) << 20;
+/// Bytes of a VRT read for its member list (a mosaic of 100 000 tiles fits).
+inline constexpr std::uint64_t kMaxVrtBytes = std::uint64_t(256) << 20;
 
 /// Checks a grid size against kMaxGridSide and kMaxGridSamples (and at least 2x2).
 /// The message, after `name: `, says which limit a size breaks.

@@ -18,7 +18,9 @@
 //    size, e.g. `cp` of another cache over it) is caught the same way.
 //
 // A fault outside every registered mapping keeps its usual meaning (the handler
-// that was installed before, or the default action).
+// that was installed before, or the default action). The handler's table holds 256
+// live mappings (a DEM cache and one per imagery file); a mapping past that is not
+// covered: a SIGBUS in it ends the process as it would without terracast.
 
 #include <cstddef>
 #include <filesystem>
