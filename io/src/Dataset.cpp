@@ -45,9 +45,16 @@ namespace {
 
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 
+/// "1.5 GiB", "12.0 MiB", "48.0 KiB": enough digits to tell sizes apart.
 std::string gib(std::uint64_t bytes) {
     char text[32];
-    std::snprintf(text, sizeof text, "%.1f GiB", double(bytes) / double(1ull << 30));
+    const double b = double(bytes);
+    if (b >= double(1ull << 30))
+        std::snprintf(text, sizeof text, "%.1f GiB", b / double(1ull << 30));
+    else if (b >= double(1ull << 20))
+        std::snprintf(text, sizeof text, "%.1f MiB", b / double(1ull << 20));
+    else
+        std::snprintf(text, sizeof text, "%.1f KiB", b / 1024.0);
     return text;
 }
 

@@ -2,7 +2,10 @@
 // Helpers of the hostile-input tests (TestHostileInputs.cpp, TestHostileFilesystem.cpp):
 // time-bounded runs of the real binary, and what a clean failure or success looks like.
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include <cmath>
 #include <cstdint>
@@ -26,6 +29,21 @@ inline CommandResult runBounded(const std::string& args, const std::string& envi
                                 const std::string& wrapper = "", int seconds = kTimeLimitSeconds) {
     return runTerracast(args,
                         environment + " timeout -k 5 " + std::to_string(seconds) + " " + wrapper);
+}
+
+/// Runs `bash SCRIPT` under `timeout` (and `wrapper`, e.g. "unshare -m"), stdout and
+/// stderr together.
+inline CommandResult runScript(const std::string& script, const std::string& wrapper = "") {
+    CommandResult r;
+    const std::string cmd = "timeout -k 5 " + std::to_string(kTimeLimitSeconds) + " " + wrapper +
+                            " bash " + quote(script) + " 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    REQUIRE(pipe);
+    char buf[4096];
+    while (std::fgets(buf, sizeof buf, pipe)) r.output += buf;
+    const int status = pclose(pipe);
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return r;
 }
 
 /// `wrapper` that runs the command under a shell limit, e.g. ulimit("-f 20").

@@ -376,6 +376,33 @@ TEST_CASE("hostile fs: a file size limit fails every output format cleanly, all 
     }
 }
 
+TEST_CASE("hostile fs: a full disk fails every output format cleanly", "[cli][hostile][fs]") {
+    TempDir dir;
+    const fs::path full = dir.path() / "full";
+    fs::create_directories(full);
+    // A 48 KiB tmpfs, mounted in a mount namespace of its own (gone when it ends):
+    // each run reports its exit code and what it left on the disk.
+    const std::string bin = terracastBinary();
+    std::string script =
+        "set -u; mount -t tmpfs -o size=48k none " + quote(full.string()) + " || exit 77\n";
+    for (const char* ext : {"png", "jpg", "tif", "exr"})
+        script += "'" + bin + "' render " + quote(samplePath()) + " --size 640x480 --cache-dir " +
+                  quote((full / "cache").string()) + " -o " + quote((full / "o.").string()) + ext +
+                  " 2>&1; echo \"rc=$? left=$(ls -A " + quote(full.string()) +
+                  " | tr '\\n' ' ')$(ls -A " + quote((full / "cache").string()) + ")\"\n";
+    std::ofstream(dir.file("full.sh")) << script;
+    const auto r = runScript(dir.file("full.sh"), "unshare -m");
+    INFO(r.output);
+    if (r.exitCode == 77) {
+        WARN("SKIPPED: cannot mount a tmpfs in a private mount namespace here");
+        return;
+    }
+    REQUIRE(r.exitCode == 0);
+    CHECK(countOf(r.output, "rc=1 left=cache \n") == 4);
+    CHECK(countOf(r.output, "terracast: error:") == 4);
+    CHECK(countOf(r.output, "No space left on device") == 4);
+}
+
 TEST_CASE("hostile fs: stdout that cannot be written is an error", "[cli][hostile][fs]") {
     TempDir dir;
     const auto r = runBounded(
