@@ -42,7 +42,7 @@ bool haveXvfb() {
 /// server. Xvfb picks a free display itself (-displayfd), so parallel ctest
 /// processes never race for one.
 CommandResult runViewer(const TempDir& dir, const std::string& dem, const std::string& script,
-                        const std::string& extra = "") {
+                        const std::string& extra = "", const std::string& wrapper = "") {
     const std::string path = dir.file("view.script");
     std::ofstream(path) << script;
     const std::string display = dir.file("display");
@@ -53,9 +53,9 @@ CommandResult runViewer(const TempDir& dir, const std::string& dem, const std::s
         quote(display) +
         " ] && break; sleep 0.1; done; "
         "DISPLAY=:$(cat " +
-        quote(display) + ") timeout 300 '" + terracastBinary() + "' view " + quote(dem) +
-        " --cache-dir " + quote(dir.file("cache")) + " --script " + quote(path) + " " + extra +
-        " 2>&1; rc=$?; kill $x; wait $x 2>/dev/null; exit $rc";
+        quote(display) + ") timeout 300 " + wrapper + " '" + terracastBinary() + "' view " +
+        quote(dem) + " --cache-dir " + quote(dir.file("cache")) + " --script " + quote(path) + " " +
+        extra + " 2>&1; rc=$?; kill $x; wait $x 2>/dev/null; exit $rc";
     const std::string runner = dir.file("run.sh");
     std::ofstream(runner) << cmd << "\n";
     CommandResult r;
@@ -326,6 +326,26 @@ TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear err
             CHECK(r.exitCode == 1);
             CHECK(r.output.find(input + ": is not a regular file") != std::string::npos);
         }
+    }
+    SECTION("save-camera past a file size limit: one error, no file, no temporary") {
+        if (!haveXvfb()) {
+            WARN("SKIPPED: no Xvfb, the viewer cannot run");
+            return;
+        }
+        // The cache first, without the limit; the camera file (~1.7 kB with the CRS
+        // WKT) does not fit in bash's one 1024-byte block.
+        REQUIRE(runTerracast("info " + quote(dem) + " --cache-dir " + quote(dir.file("cache")))
+                    .exitCode == 0);
+        const std::string cam = dir.file("cam.json");
+        const auto r = runViewer(dir, dem, "size 320 180\nsave-camera " + cam + "\n", "",
+                                 "bash -c 'ulimit -f 1; exec \"$0\" \"$@\"'");
+        INFO(r.output);
+        CHECK(r.exitCode == 1);
+        CHECK(r.output.find("cam.json: cannot write the camera file: File too large") !=
+              std::string::npos);
+        CHECK_FALSE(std::filesystem::exists(cam));
+        for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+            CHECK(e.path().filename().string().find(".tmp.") == std::string::npos);
     }
     SECTION("a fly-to off the dataset, an export into a missing directory") {
         if (!haveXvfb()) return;
