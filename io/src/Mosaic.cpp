@@ -71,7 +71,8 @@ struct Source {
 /// sample: a text grid (.asc) needs at least two bytes per sample, an uncompressed
 /// raw or GeoTIFF file its samples' bytes. A 60-byte .asc declaring 65536 x 65536
 /// fails here, not after allocating 16 GiB. Compressed files cannot be bounded this
-/// way; their reads fail when the data run out.
+/// way; their reads fail when the data run out. (XYZ files may leave cells out, so
+/// they are not bounded either.)
 Status checkDeclaredSize(GDALDatasetH ds, const std::string& file) {
     if (file.rfind("/vsi", 0) == 0) return success();
     std::error_code ec;
@@ -82,7 +83,7 @@ Status checkDeclaredSize(GDALDatasetH ds, const std::string& file) {
         std::uint64_t(GDALGetRasterXSize(ds)) * std::uint64_t(GDALGetRasterYSize(ds));
     const std::uint64_t sampleBytes =
         std::uint64_t(GDALGetDataTypeSizeBytes(GDALGetRasterDataType(GDALGetRasterBand(ds, 1))));
-    static const char* const kText[] = {"AAIGrid", "GRASSASCIIGrid", "XYZ", "GSAG", "ISG"};
+    static const char* const kText[] = {"AAIGrid", "GRASSASCIIGrid", "GSAG", "ISG"};
     static const char* const kRaw[] = {"EHdr",    "ENVI", "GenBin", "ISIS2",  "ISIS3",
                                        "PDS",     "BT",   "ERS",    "MFF",    "LAN",
                                        "SRTMHGT", "DTED", "GSBG",   "RRASTER"};
