@@ -1,5 +1,9 @@
 #include <terracast/io/OrthoGrid.h>
 
+#include <sys/stat.h>
+
+#include <terracast/io/InputFile.h>
+
 #include <cmath>
 #include <limits>
 
@@ -48,8 +52,22 @@ Result<OrthoGrid> orthoGridFor(const Dataset& dem, const OrthoGridRequest& reque
     OrthoGrid grid;
     grid.crsWkt = info.crsWkt;
     if (!request.targetCrs.empty()) {
+        // GDAL would read a file named here itself, FIFOs and /dev/zero included:
+        // a file is read as any text input, then GDAL sees only its text.
+        std::string definition = request.targetCrs;
+        struct stat st {};
+        if (::stat(definition.c_str(), &st) == 0) {
+            auto text = readTextInput(definition, "a CRS definition");
+            if (!text) return R::failure("--t_srs: " + text.error());
+            definition = std::move(text).value();
+            const auto first = definition.find_first_not_of(" \t\r\n");
+            const auto last = definition.find_last_not_of(" \t\r\n");
+            definition = first == std::string::npos ? std::string()
+                                                    : definition.substr(first, last - first + 1);
+        }
+        const char* const noAccess[] = {"ALLOW_FILE_ACCESS=NO", "ALLOW_NETWORK_ACCESS=NO", nullptr};
         OGRSpatialReference srs;
-        if (srs.SetFromUserInput(request.targetCrs.c_str()) != OGRERR_NONE)
+        if (srs.SetFromUserInput(definition.c_str(), noAccess) != OGRERR_NONE)
             return R::failure("--t_srs '" + request.targetCrs + "': not a CRS GDAL/PROJ knows" +
                               errors.detail());
         grid.crsWkt = toWkt(srs);

@@ -716,7 +716,7 @@ TEST_CASE("hostile fs: FIFOs, devices and oversized files as inputs never block 
         return runBounded(args, env, "", 30);
     };
 
-    SECTION("as the camera path, camera file, ramp, imagery, DEM, pick camera, viewer script") {
+    SECTION("as camera path, camera file, ramp, imagery, DEM, pick camera, --t_srs, script") {
         for (const std::string& input : {fifo, std::string("/dev/zero")}) {
             INFO(input);
             requireCleanFailure(
@@ -733,6 +733,11 @@ TEST_CASE("hostile fs: FIFOs, devices and oversized files as inputs never block 
             requireCleanFailure(
                 bounded("pick " + quote(dem) + " --camera-file " + quote(input) + " --pixel 1,1"),
                 input, out, cache);
+            const std::string map = dir.file("map.tif");
+            requireCleanFailure(
+                bounded("ortho " + quote(dem) + " --cache-dir " + quote(cache.string()) +
+                        " --t_srs " + quote(input) + " -o " + quote(map)),
+                input, map, cache);
             const auto script =
                 bounded("view " + quote(dem) + " --script " + quote(input), "DISPLAY=");
             INFO(script.output);
