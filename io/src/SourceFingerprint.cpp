@@ -4,7 +4,9 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <set>
+#include <vector>
 
 #include <cpl_conv.h>
 #include <cpl_minixml.h>
@@ -78,6 +80,35 @@ std::vector<std::string> sidecarCandidates(const fs::path& path) {
 struct Walker {
     SourceFingerprint& fp;
     std::set<std::string> seen;
+    /// Per directory: the names of its entries that are not regular files or
+    /// directories (FIFOs, sockets, devices, links to them), listed once.
+    std::map<std::string, std::vector<std::string>> oddEntries;
+
+    /// GDAL's metadata readers look for more names beside a file than any list
+    /// holds (_rpc.txt, .RPB, .IMD, _MTL.txt, ...), nearly all starting with its
+    /// stem: none of those may be a FIFO or device.
+    Status checkNeighbours(const fs::path& path) {
+        const std::string dir = path.parent_path().string();
+        auto [at, fresh] = oddEntries.try_emplace(dir);
+        if (fresh) {
+            std::error_code ec;
+            for (const auto& e : fs::directory_iterator(dir.empty() ? "." : dir, ec)) {
+                std::error_code typeError;
+                const auto type = e.status(typeError).type();
+                if (!typeError && type != fs::file_type::regular &&
+                    type != fs::file_type::directory && type != fs::file_type::not_found)
+                    at->second.push_back(e.path().filename().string());
+            }
+        }
+        const std::string stem = lower(path.stem().string());
+        for (const std::string& name : at->second)
+            if (lower(name).rfind(stem, 0) == 0 && name != path.filename().string())
+                return Status::failure((path.parent_path() / name).string() +
+                                       ": is not a regular file (a pipe, socket or device), and "
+                                       "GDAL may read it beside " +
+                                       path.string());
+        return success();
+    }
 
     /// Adds the present sidecars of `path`; a sidecar that is not a regular file
     /// would block GDAL's open, so it is an error.
@@ -177,6 +208,7 @@ struct Walker {
         if (!seen.insert(name).second) return success();
         fp.text += statLine(name, st);
         if (auto ok = addSidecars(path); !ok) return ok;
+        if (auto ok = checkNeighbours(path); !ok) return ok;
         const std::string ext = lower(path.extension().string());
         if (ext == ".vrt") return addVrtMembers(path, depth);
         return success();
@@ -188,7 +220,7 @@ struct Walker {
 Result<SourceFingerprint> fingerprintSources(const std::vector<std::string>& files) {
     using R = Result<SourceFingerprint>;
     SourceFingerprint fp;
-    Walker walker{fp, {}};
+    Walker walker{fp, {}, {}};
     for (const auto& file : files) {
         if (file.rfind("/vsimem/", 0) == 0) {  // GDAL's in-memory files (tests, fuzzing)
             VSIStatBufL vst{};

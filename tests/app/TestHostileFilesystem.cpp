@@ -759,6 +759,11 @@ TEST_CASE("hostile fs: FIFOs, devices and oversized files as inputs never block 
         REQUIRE(::mkfifo((tif + ".aux.xml").c_str(), 0644) == 0);
         requireCleanFailure(bounded("render " + quote(tif) + " --size 32x18" + o), "aux.xml", out,
                             cache);
+        // Beyond the known sidecars: any FIFO named after the source (_rpc.txt, ...).
+        fs::remove(tif + ".aux.xml");
+        REQUIRE(::mkfifo(dir.file("t_rpc.txt").c_str(), 0644) == 0);
+        requireCleanFailure(bounded("render " + quote(tif) + " --size 32x18" + o), "t_rpc.txt", out,
+                            cache);
     }
     SECTION("a FIFO or device at the cache path is not opened: memory, one warning") {
         fs::create_directories(cache);
