@@ -134,7 +134,10 @@ Result<MappedFile> MappedFile::map(int fd, const fs::path& path, std::size_t byt
     if (!state->fd) return R::failure(name + ": cannot map: " + std::strerror(errno));
     state->path = path;
     state->access = access;
-    if (access == Access::ReadOnly && ::flock(state->fd.get(), LOCK_SH | LOCK_NB) != 0)
+    // Held exclusively: someone is changing it. No locks on this file system
+    // (ENOLCK, ENOSYS): mapped all the same, the SIGBUS handler still covers it.
+    if (access == Access::ReadOnly && ::flock(state->fd.get(), LOCK_SH | LOCK_NB) != 0 &&
+        errno == EWOULDBLOCK)
         return R::failure(name + ": locked by a program that is changing it");
     installBusHandler();
     const int prot = access == Access::ReadOnly ? PROT_READ : PROT_READ | PROT_WRITE;

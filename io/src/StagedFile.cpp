@@ -157,9 +157,11 @@ Result<StagedFile> StagedFile::create(const fs::path& target, Kind kind, const s
         // Locked while written: removeStaleTemporaries leaves a locked file alone.
         struct stat opened {
         }, named{};
-        const bool mine = ::flock(fd.get(), LOCK_EX | LOCK_NB) == 0 &&
-                          ::fstat(fd.get(), &opened) == 0 && ::lstat(temp.c_str(), &named) == 0 &&
-                          opened.st_dev == named.st_dev && opened.st_ino == named.st_ino;
+        // A file system without locks (ENOLCK, ENOSYS) cannot be swept either: go on.
+        const bool locked = ::flock(fd.get(), LOCK_EX | LOCK_NB) == 0 || errno != EWOULDBLOCK;
+        const bool mine = locked && ::fstat(fd.get(), &opened) == 0 &&
+                          ::lstat(temp.c_str(), &named) == 0 && opened.st_dev == named.st_dev &&
+                          opened.st_ino == named.st_ino;
         if (!mine) continue;  // swept before the lock: that name is gone, take another
         f._temp = temp;
         f._writePath = temp;
@@ -293,7 +295,8 @@ int removeStaleTemporaries(const fs::path& path) {
         if (!fd || ::fstat(fd.get(), &opened) != 0 || opened.st_ino != named.st_ino ||
             opened.st_dev != named.st_dev)
             continue;
-        if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) continue;  // a live writer holds it
+        // Held by a live writer, or a file system without locks: leave it.
+        if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) continue;
         if (::unlink(entry.path().c_str()) == 0) ++removed;
     }
     return removed;
