@@ -34,6 +34,7 @@
 #include <terracast/core/Picking.h>
 #include <terracast/gpu/GlContext.h>
 #include <terracast/io/ImageOutput.h>
+#include <terracast/io/MappedFile.h>
 #include <terracast/io/TextFile.h>
 
 #include "CameraFile.h"
@@ -727,9 +728,11 @@ class Viewer {
         const Frame& f = *_shown;
         const Terrain terrain =
             _dataset.terrain(f.job.cast.exaggeration, _setup.view.earth.model());
-        writeViewImage(path, _dataset, terrain, f.job.pose, f.camera, f.image,
+        io::OutputSet outputs;  // the image, its .georef.tif and .camera.json: all or none
+        stageViewImage(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.image,
                        toString(_worker.activeMode()));
-        writeViewGeoref(path, _dataset, terrain, f.job.pose, f.camera, f.hits);
+        stageViewGeoref(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.hits);
+        commitView(outputs);
         status("wrote " + path + " (+ .georef.tif, .camera.json)");
     }
 
@@ -848,6 +851,9 @@ class Viewer {
     void takeFrame() {
         auto frame = _worker.take();
         if (!frame) return;
+        // A cache truncated or rewritten under the viewer: stop, never show what was
+        // cast from it.
+        if (auto ok = io::checkMappedFiles(); !ok) throw UserError{ok.error()};
         const double pixels = double(frame->job.width) * frame->job.height;
         if (frame->job.full && pixels > 0)
             _msPerPixel = (frame->stats.castMs + frame->shadeMs) / pixels;
