@@ -38,6 +38,8 @@ struct BenchOptions {
     double peerMemoryGiB = 0;  ///< 0: 60 % of physical memory
     bool json = false;
     std::string dumpDir;  ///< --dump-frames: each camera and its start distances, for castcost
+    std::string earth = "round,flat";  ///< the Earth models to time, side by side
+    double refraction = 0.13;
 };
 
 struct NamedCamera {
@@ -109,6 +111,7 @@ std::pair<double, double> memoryMiB() {
 }
 
 struct Row {
+    std::string earth;  ///< "round" or "flat"
     std::string camera, mode;
     double frameMs = 0, gpuMs = 0, castMs = 0, mrays = 0, cellsPerRay = 0, cellsPerPixel = 0,
            nodesPerRay = 0, skyPercent = 0, speedup = 0;
@@ -219,6 +222,7 @@ void runEmbreePeers(const BenchOptions& o, const Terrain& terrain,
                     ratios.push_back(t / stats.castMs);
                 }
                 Row r;
+                r.earth = "flat";
                 r.camera = cameras[c].name;
                 r.mode = summary.name + " " + bench::toString(query);
                 r.frameMs = r.castMs = r.castAloneMs = median(ms);
@@ -266,24 +270,32 @@ void dumpFrame(const std::string& dir, const std::string& cachePath, const Terra
     check(outputs.commit());
 }
 
-void run(const BenchOptions& o) {
-    if (o.frames < 1 || o.frames > 1000) throw UserError{"--frames must be in 1..1000"};
-    ViewOptions view;
-    view.size = o.size;
-    view.exaggeration = o.exaggeration;
-    const auto [w, h] = view.imageSize();
-    std::vector<Mode> modes;
-    for (const std::string& m : splitList(o.modes)) modes.push_back(parseMode(m));
-    const BoxChoice boxes = parseBoxes(o.boxes);
-
-    const io::Dataset ds = o.dataset.open();
-    const Terrain terrain = view.terrain(ds);
-    const World world = ds.world(terrain);
-    const auto cameras = benchCameras(ds, world, w, h);
-    std::vector<Row> rows;
-    std::string gpuSummary;
+/// One Earth model's part of the bench: its terrain, cameras, and every mode's rows.
+struct ModelRun {
+    std::string earth;
+    Terrain terrain;
+    std::vector<NamedCamera> cameras;
     ReferenceDistances reference;
-    std::vector<std::vector<float>> pairedStart(cameras.size());
+    std::vector<std::vector<float>> pairedStart;  ///< raster+pyramid's starts per camera
+};
+
+ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel& earth,
+                  const std::vector<Mode>& modes, const BoxChoice& boxes, int w, int h,
+                  std::vector<Row>& rows, std::string& gpuSummary) {
+    ViewOptions view;
+    view.exaggeration = o.exaggeration;
+    view.earth.earth = earth.round ? "round" : "flat";
+    view.earth.refraction = earth.refraction;
+    ModelRun run;
+    run.terrain = view.terrain(ds);
+    run.earth = run.terrain.round() ? "round" : "flat";
+    const Terrain& terrain = run.terrain;
+    const World world = ds.world(terrain);
+    run.cameras = benchCameras(ds, world, w, h);
+    const auto& cameras = run.cameras;
+    auto& reference = run.reference;
+    auto& pairedStart = run.pairedStart;
+    pairedStart.resize(cameras.size());
     for (std::size_t c = 0; c < cameras.size(); ++c) {
         const NamedCamera& cam = cameras[c];
         double gridMs = 0;
@@ -304,7 +316,9 @@ void run(const BenchOptions& o) {
                 const double wall = std::chrono::duration<double, std::milli>(now - last).count();
                 last = now;
                 if (k == 0) {  // warm-up: page faults, first GL compile
-                    if (!o.dumpDir.empty() && (requested == Mode::RasterPyramid || firstMode))
+                    // castcost replays the flat Earth's grid rays.
+                    if (!o.dumpDir.empty() && !terrain.round() &&
+                        (requested == Mode::RasterPyramid || firstMode))
                         dumpFrame(o.dumpDir, ds.info().cachePath, terrain, cam,
                                   requested == Mode::RasterPyramid ? s.startDistance
                                                                    : std::span<const float>{});
@@ -327,6 +341,7 @@ void run(const BenchOptions& o) {
                     lastStart.assign(s.startDistance.begin(), s.startDistance.end());
             });
             Row r;
+            r.earth = run.earth;
             r.camera = cam.name;
             r.mode = toString(requested);
             r.frameMs = median(frame);
@@ -358,10 +373,46 @@ void run(const BenchOptions& o) {
             rows.push_back(r);
         }
     }
+    return run;
+}
+
+void run(const BenchOptions& o) {
+    if (o.frames < 1 || o.frames > 1000) throw UserError{"--frames must be in 1..1000"};
+    ViewOptions view;
+    view.size = o.size;
+    const auto [w, h] = view.imageSize();
+    std::vector<Mode> modes;
+    for (const std::string& m : splitList(o.modes)) modes.push_back(parseMode(m));
+    const BoxChoice boxes = parseBoxes(o.boxes);
+    std::vector<EarthModel> earths;
+    for (const std::string& e : splitList(o.earth)) {
+        EarthOptions options;
+        options.earth = e;
+        options.refraction = o.refraction;
+        earths.push_back(options.model());
+    }
+    if (earths.empty()) throw UserError{"--earth: give round, flat or round,flat"};
+
+    const io::Dataset ds = o.dataset.open();
+    std::vector<Row> rows;
+    std::string gpuSummary;
+    std::vector<ModelRun> runs;
+    for (const EarthModel& earth : earths)
+        runs.push_back(runModel(o, ds, earth, modes, boxes, w, h, rows, gpuSummary));
+    // The peers build their scenes in the flat map frame: they run beside the flat
+    // Earth's rows, on its cameras.
+    const ModelRun* flat = nullptr;
+    for (const ModelRun& r : runs)
+        if (r.earth == "flat") flat = &r;
+    const auto& cameras = runs.front().cameras;
     const auto [rss, peak] = memoryMiB();
     std::vector<PeerSummary> peers;
 #ifdef TERRACAST_HAVE_EMBREE
-    runEmbreePeers(o, terrain, cameras, reference, pairedStart, rows, peers);
+    if (flat)
+        runEmbreePeers(o, flat->terrain, flat->cameras, flat->reference, flat->pairedStart, rows,
+                       peers);
+    else if (o.peers != "none")
+        peers.push_back({"embree", 0, 0, 0, "not run: the peers cast the flat Earth (--earth flat)"});
 #else
     if (o.peers != "none")
         peers.push_back({"embree", 0, 0, 0, "not built: install libembree-dev and reconfigure"});
@@ -394,7 +445,8 @@ void run(const BenchOptions& o) {
                                   {"rss_mib", p.rssMiB},
                                   {"note", p.note}});
         for (const Row& r : rows)
-            j["rows"].push_back({{"camera", r.camera},
+            j["rows"].push_back({{"earth", r.earth},
+                                 {"camera", r.camera},
                                  {"mode", r.mode},
                                  {"frame_ms", r.frameMs},
                                  {"gpu_ms", r.gpuMs},
@@ -428,10 +480,11 @@ void run(const BenchOptions& o) {
     }
     if (!peers.empty()) std::printf("peak resident memory with peers: %.0f MiB\n", peakAll);
     std::printf(
-        "| camera | mode | frame ms | GPU pass ms | CPU cast ms | CPU cast alone ms | Mrays/s | "
-        "cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | agree "
-        "| raster+pyramid faster, paired |\n");
-    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        "| earth | camera | mode | frame ms | GPU pass ms | CPU cast ms | CPU cast alone ms | "
+        "Mrays/s | cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | "
+        "agree | raster+pyramid faster, paired |\n");
+    std::printf(
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const Row& r : rows) {
         char speedup[32] = "-", agree[32] = "-";
         if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
@@ -441,14 +494,15 @@ void run(const BenchOptions& o) {
         const bool peer = r.mode.rfind("embree", 0) == 0;
         if (peer)
             std::printf(
-                "| %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s | %s |\n",
-                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.castAloneMs, r.mrays,
+                "| %s | %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s | %s "
+                "|\n",
+                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.castAloneMs, r.mrays,
                 speedup, agree, paired);
         else
             std::printf(
-                "| %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
+                "| %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
                 "%zu | %s | %s | - |\n",
-                r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.castAloneMs,
+                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.castAloneMs,
                 r.mrays, r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes,
                 speedup, agree);
     }
@@ -458,6 +512,22 @@ void run(const BenchOptions& o) {
         "with no GPU pass (here llvmpipe, on the same cores) running beside the cast;\n"
         "raster+pyramid faster, paired: median over frames of the peer's frame ms over "
         "raster+pyramid's cast alone timed right after it\n");
+    // The round Earth's cost: its rows against the flat Earth's, camera by camera.
+    bool header = false;
+    for (const Row& r : rows) {
+        if (r.earth != "round" || r.mode.rfind("embree", 0) == 0) continue;
+        for (const Row& f : rows) {
+            if (f.earth != "flat" || f.camera != r.camera || f.mode != r.mode) continue;
+            if (!header) {
+                std::printf("\n| camera | mode | round / flat, CPU cast alone | round / flat, frame "
+                            "| cells/ray round, flat |\n|---|---|---:|---:|---:|\n");
+                header = true;
+            }
+            std::printf("| %s | %s | %.3f | %.3f | %.2f, %.2f |\n", r.camera.c_str(),
+                        r.mode.c_str(), r.castAloneMs / f.castAloneMs, r.frameMs / f.frameMs,
+                        r.cellsPerRay, f.cellsPerRay);
+        }
+    }
 }
 
 }  // namespace
@@ -473,6 +543,12 @@ void addBenchCommand(CLI::App& app) {
     cmd->add_option("--boxes", o->boxes, "GPU pass: pyramid level of the boxes, or auto")
         ->capture_default_str();
     cmd->add_option("--exaggeration", o->exaggeration, "vertical exaggeration")
+        ->capture_default_str();
+    cmd->add_option("--earth", o->earth,
+                    "Earth models timed side by side: round, flat or round,flat (the peers run "
+                    "beside the flat Earth)")
+        ->capture_default_str();
+    cmd->add_option("--refraction", o->refraction, "refraction coefficient of the round Earth")
         ->capture_default_str();
     cmd->add_option("--peers", o->peers,
                     "peers cast on the same cameras: embree-grid, embree-triangles, none")
