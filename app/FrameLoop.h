@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 
 namespace terracast::app {
 

@@ -9,7 +9,7 @@
 #include <optional>
 #include <sstream>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 #include <terracast/io/GeoTiffWriter.h>
 #include <terracast/io/MappedFile.h>
 #include <terracast/io/OrthoGrid.h>

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include <terracast/core/Picking.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 #include <terracast/io/ImageOutput.h>
 #include <terracast/io/Kml.h>
 #include <terracast/io/StagedFile.h>

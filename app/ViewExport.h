@@ -5,7 +5,7 @@
 #include <string>
 
 #include <terracast/core/Camera.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 #include <terracast/core/Terrain.h>
 #include <terracast/io/Dataset.h>
 #include <terracast/io/OutputSet.h>

@@ -7,7 +7,7 @@ add_library(terracast_core STATIC
   src/Camera.cpp
   src/DepthCompare.cpp
   src/RayCaster.cpp
-  src/Renderer.cpp
+  src/FrameCast.cpp
   src/Shading.cpp
   src/Imagery.cpp
   src/Picking.cpp

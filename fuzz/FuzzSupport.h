@@ -10,7 +10,7 @@
 #include <string>
 
 #include <terracast/core/Camera.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 #include <terracast/core/Terrain.h>
 
 namespace terracast::fuzz {

@@ -22,7 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 
 namespace {
 

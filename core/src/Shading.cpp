@@ -1,5 +1,10 @@
 #include <terracast/core/Shading.h>
 
+#include <tbb/parallel_for.h>
+#include <glm/gtc/constants.hpp>
+
+#include <terracast/core/PrimaryEarthRays.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -145,6 +150,131 @@ glm::vec3 ColorRamp::colorAt(double height) const {
     const double span = hi->height - lo->height;
     const float f = span > 0 ? float((height - lo->height) / span) : 0.0f;
     return glm::vec3(glm::mix(lo->rgba, hi->rgba, f));
+}
+
+namespace {
+
+const glm::vec3 kHorizon(0.86f, 0.90f, 0.95f);
+
+/// The sky seen along unit direction `dir`: a gradient from the horizon's haze to
+/// the zenith's blue over the elevation angle (against `up`), fading to the dark
+/// of space for a camera above the atmosphere.
+glm::vec3 skyColor(const glm::dvec3& dir, const ShadingOptions& options) {
+    const float e = float(std::clamp(glm::dot(dir, options.up), 0.0, 1.0));
+    const glm::vec3 horizon = kHorizon, zenith(0.30f, 0.50f, 0.82f);
+    const glm::vec3 sky = glm::mix(horizon, zenith, std::pow(e, 0.6f));
+    constexpr double kAtmosphereMeters = 100e3;
+    if (!(options.cameraHeightMeters > kAtmosphereMeters)) return sky;
+    const float space = float(std::min(1.0, options.cameraHeightMeters / kAtmosphereMeters - 1.0));
+    return glm::mix(sky, glm::vec3(0.02f, 0.03f, 0.06f), space);
+}
+
+/// World-space normal of the hit triangle (unit, pointing up).
+glm::dvec3 triangleNormal(const Terrain& terrain, const Hit& hit) {
+    const HeightField& hf = terrain.heights;
+    const int i = hit.i, j = hit.j;
+    const Globe* globe = terrain.globe;
+    const double zx = terrain.frame.exaggeration;
+    auto corner = [&](int di, int dj) {
+        const glm::dvec3 g(double(i + di), double(j + dj), double(hf.at(i + di, j + dj)));
+        return globe ? globe->ecefAt(glm::dvec2(g), g.z * zx) : terrain.frame.worldFromGrid(g);
+    };
+    const glm::dvec3 p00 = corner(0, 0), p11 = corner(1, 1);
+    const glm::dvec3 other = hit.triangle == 0 ? corner(1, 0) : corner(0, 1);
+    glm::dvec3 n = glm::cross(other - p00, p11 - p00);
+    const glm::dvec3 up = globe ? globe->normalAt({i + 0.5, j + 0.5}) : glm::dvec3(0, 0, 1);
+    if (glm::dot(n, up) < 0) n = -n;
+    const double len = glm::length(n);
+    return len > 0 ? n / len : up;
+}
+
+std::uint8_t toByte(float v) {
+    return std::uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+}
+
+}  // namespace
+
+RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
+                    const ShadingOptions& options) {
+    const PrimaryGridRays rays(camera, terrain.frame);
+    const PixelRays pixelRays{[&](int x, int y) { return rays(x, y); },
+                              [&](int x, int y) { return rays.worldDir(x, y); }};
+    return shadeHits(terrain, pixelRays, hits, options);
+}
+
+RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffer& hits,
+                   const ShadingOptions& options) {
+    RgbImage img;
+    img.width = hits.width;
+    img.height = hits.height;
+    img.rgb.resize(std::size_t(img.width) * std::size_t(img.height) * 3);
+    const ColorRamp ramp =
+        options.ramp ? *options.ramp : ColorRamp::hypsometric(options.minHeight, options.maxHeight);
+    const double az = glm::radians(options.sunAzimuthDeg);
+    const double alt = glm::radians(options.sunAltitudeDeg);
+    const glm::dvec3 sun = glm::normalize(
+        std::cos(alt) * (std::cos(az) * options.north + std::sin(az) * options.east) +
+        std::sin(alt) * options.up);
+    const glm::dvec3 sunGrid = terrain.frame.gridDirFromWorld(sun);
+    const bool round = !hits.hitRays.empty();
+    std::optional<EarthRayContext> earthRays;
+    if (round && options.shadows) earthRays = earthRayContext(terrain);
+
+    tbb::parallel_for(0, img.height, [&](int y) {
+        TraversalStats unused;
+        for (int x = 0; x < img.width; ++x) {
+            const std::size_t p = std::size_t(y) * std::size_t(img.width) + std::size_t(x);
+            const Hit& hit = hits.hits[p];
+            glm::vec3 c;
+            if (!hit.valid()) {
+                c = skyColor(rays.worldDir(x, y), options);
+            } else {
+                const glm::dvec3 g =
+                    round ? hits.hitRays[p].gridPoint() : hitPointGrid(rays.grid(x, y), hit);
+                const glm::dvec3 n = triangleNormal(terrain, hit);
+                double light = std::max(0.0, glm::dot(n, sun));
+                if (options.shadows && light > 0.0) {
+                    // Secondary ray towards the sun from just above the hit point.
+                    const double lift = 1e-3 * (1.0 + std::abs(g.z));
+                    if (round) {
+                        const glm::dvec3 from =
+                            terrain.globe->ecefAt(glm::dvec2(g), g.z * terrain.frame.exaggeration) +
+                            (lift * terrain.frame.exaggeration) * n;
+                        const CurvedRay ray = CurvedRay::make(from, sun, n, 0.0);
+                        if (castEarthRay(terrain, *earthRays, ray, g.x, 0.0, Traversal::Pyramid,
+                                         unused)
+                                .hit.valid())
+                            light = 0.0;
+                    } else {
+                        GridRay shadow;
+                        shadow.origin = glm::vec3(g + glm::dvec3(0, 0, lift));
+                        shadow.dir = glm::vec3(sunGrid);
+                        if (castRay(terrain, shadow, Traversal::Pyramid, 0.0f, unused).valid())
+                            light = 0.0;
+                    }
+                }
+                const float shade = float(0.30 + 0.70 * light);
+                c = ramp.colorAt(g.z) * shade;
+                if (!options.imagery.empty()) {
+                    const glm::dvec3 w = terrain.frame.worldFromGrid(g);
+                    const glm::vec4 drape = compositeImagery(options.imagery, glm::dvec2(w.x, w.y));
+                    if (drape.w > 0.0f) {
+                        const float imageShade = glm::mix(
+                            1.0f, shade, float(std::clamp(options.imageryShade, 0.0, 1.0)));
+                        c = drape.w >= 1.0f ? glm::vec3(drape) * imageShade
+                                            : glm::mix(c, glm::vec3(drape) * imageShade, drape.w);
+                    }
+                }
+                if (options.hazeMeters > 0.0)
+                    c = glm::mix(c, kHorizon,
+                                 float(1.0 - std::exp(-double(hit.t) / options.hazeMeters)));
+            }
+            img.rgb[3 * p + 0] = toByte(c.x);
+            img.rgb[3 * p + 1] = toByte(c.y);
+            img.rgb[3 * p + 2] = toByte(c.z);
+        }
+    });
+    return img;
 }
 
 }  // namespace terracast

@@ -4,7 +4,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/core/World.h>
 #include <terracast/io/Dataset.h>
 

@@ -6,7 +6,7 @@
 
 #include <terracast/bench/EmbreePeer.h>
 #include <terracast/core/DepthCompare.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 
 #include "core/TerrainFixtures.h"
 

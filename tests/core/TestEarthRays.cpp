@@ -9,7 +9,7 @@
 
 #include <terracast/core/EarthRays.h>
 #include <terracast/core/PrimaryEarthRays.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/core/Wgs84.h>
 
 #include "TerrainFixtures.h"

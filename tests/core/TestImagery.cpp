@@ -4,7 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <terracast/core/Imagery.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 #include <terracast/core/Shading.h>
 
 #include "core/TerrainFixtures.h"

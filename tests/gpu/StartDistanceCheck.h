@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/gpu/DistancePass.h>
 
 namespace terracast::test {

@@ -11,7 +11,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/gpu/BoxCut.h>
 #include <terracast/gpu/DistancePass.h>
 

@@ -11,7 +11,7 @@
 
 #include <terracast/core/EarthRays.h>
 #include <terracast/core/Globe.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/core/World.h>
 #include <terracast/gpu/DistancePass.h>
 #include <terracast/io/Dataset.h>

@@ -2,7 +2,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/gpu/DistancePass.h>
 #include <terracast/gpu/StartPointPipeline.h>
 

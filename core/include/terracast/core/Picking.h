@@ -7,7 +7,7 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/RayCaster.h>
-#include <terracast/core/Renderer.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/core/Terrain.h>
 #include <terracast/core/World.h>
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -7,7 +9,10 @@
 
 #include <glm/glm.hpp>
 
+#include <terracast/core/Camera.h>
+#include <terracast/core/FrameCast.h>
 #include <terracast/core/Imagery.h>
+#include <terracast/core/Terrain.h>
 
 namespace terracast {
 
@@ -66,5 +71,28 @@ struct ShadingOptions {
 /// The imagery layers composited at a world position (later layers over earlier
 /// ones): colour in 0..1 and total alpha; alpha 0 where no layer covers it.
 glm::vec4 compositeImagery(const std::vector<ImageryLayer>& layers, glm::dvec2 worldXY);
+
+/// An 8-bit RGB image, row-major, row 0 at the top.
+struct RgbImage {
+    int width = 0;
+    int height = 0;
+    std::vector<std::uint8_t> rgb;
+};
+
+/// Where each pixel's ray comes from, for shading: its grid-space ray (the one the
+/// hit was cast along) and its unit world direction (for the sky colour).
+struct PixelRays {
+    std::function<GridRay(int x, int y)> grid;
+    std::function<glm::dvec3(int x, int y)> worldDir;
+};
+
+/// Shades cast hits: tint, hillshade, optional cast shadows (secondary rays via
+/// the pyramid walk), aerial perspective, sky gradient. Any projection.
+RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffer& hits,
+                   const ShadingOptions& options);
+
+/// shadeHits for the primary rays of a perspective camera.
+RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
+                    const ShadingOptions& options);
 
 }  // namespace terracast

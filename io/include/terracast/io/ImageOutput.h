@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include <terracast/core/Renderer.h>
+#include <terracast/core/Shading.h>
 #include <terracast/core/Result.h>
 #include <terracast/io/OutputSet.h>
 

@@ -1,4 +1,7 @@
 #pragma once
+// Casting a frame's rays (DESIGN.md "CPU traversal"): every primary ray of a
+// camera over all cores in screen tiles, or straight down for an ortho grid, with
+// optional GPU start distances. What the hits look like is Shading.h's.
 
 #include <cstdint>
 #include <functional>
@@ -7,7 +10,7 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/RayCaster.h>
-#include <terracast/core/Shading.h>
+#include <terracast/core/Terrain.h>
 
 namespace terracast {
 
@@ -66,28 +69,5 @@ GridRay orthoRay(const Terrain& terrain, glm::dvec2 gridXY);
 HitBuffer castOrtho(const Terrain& terrain, int width, int height,
                     const std::function<glm::dvec2(int x, int y)>& gridXY,
                     Traversal traversal = Traversal::Pyramid, CastStats* stats = nullptr);
-
-/// An 8-bit RGB image, row-major, row 0 at the top.
-struct RgbImage {
-    int width = 0;
-    int height = 0;
-    std::vector<std::uint8_t> rgb;
-};
-
-/// Where each pixel's ray comes from, for shading: its grid-space ray (the one the
-/// hit was cast along) and its unit world direction (for the sky colour).
-struct PixelRays {
-    std::function<GridRay(int x, int y)> grid;
-    std::function<glm::dvec3(int x, int y)> worldDir;
-};
-
-/// Shades cast hits: tint, hillshade, optional cast shadows (secondary rays via
-/// the pyramid walk), aerial perspective, sky gradient. Any projection.
-RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffer& hits,
-                   const ShadingOptions& options);
-
-/// shadeHits for the primary rays of a perspective camera.
-RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
-                    const ShadingOptions& options);
 
 }  // namespace terracast
