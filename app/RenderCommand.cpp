@@ -63,12 +63,14 @@ void printFrameStats(std::size_t k, const FrameStats& s, double shadeMs) {
         stderr,
         "frame %zu: gpu %.2f ms, readback %.2f ms, wait %.2f ms, cast %.2f ms, shade+write "
         "%.2f ms, frame %.2f ms; boxes %zu, sky skipped %.1f %%, cells/ray %.2f, "
-        "nodes/ray %.2f\n",
+        "nodes/ray %.2f, segments/ray %.2f\n",
         k, s.gpuMs, s.readbackMs, s.waitMs, s.castMs, shadeMs, s.frameMs, s.boxes,
         100.0 * s.skyFraction(), s.cellsPerRay(),
         s.cast.traversal.rays
             ? double(s.cast.traversal.nodesVisited) / double(s.cast.traversal.rays)
-            : 0.0);
+            : 0.0,
+        s.cast.traversal.rays ? double(s.cast.traversal.segments) / double(s.cast.traversal.rays)
+                              : 0.0);
 }
 
 namespace fs = std::filesystem;

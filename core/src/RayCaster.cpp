@@ -19,6 +19,7 @@
 #include <terracast/core/RayCaster.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include <terracast/core/Check.h>
@@ -412,68 +413,180 @@ Hit castRay(const Terrain& terrain, const GridRay& ray, Traversal traversal, flo
     return walk(terrain, ray, traversal, tStart, tEnd, stats, startLevel);
 }
 
-PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
-                 double dirLength, double zStart, double zEnd, Traversal traversal,
-                 TraversalStats& stats, int startLevel) {
+glm::dvec2 PathWalk::runMargin(const KnotSchedule& schedule, int k, int n, double dirLength,
+                               double tFar) const {
+    // The curve's sag over the run (curvature at most (1 + tan φ) / R_min, φ the grid's
+    // highest latitude, uncapped here), the knots' errors (a knot between and the
+    // chord's two ends, each within 1.5 × the lattice check's tolerance; the maps), in
+    // metres; in cells by the smallest sample spacing.
+    const double length = (schedule.depth(k + n) - schedule.depth(k)) * dirLength;
+    const double metres = length * length * curvature / 8.0 + 4.5 * (0.02 + 4e-6 * tFar) +
+                          mapError + 1e-6 * tFar + 0.01;
+    return {metres / minSpacing, metres * invExaggeration};
+}
+
+PathWalk PathWalk::of(const Terrain& terrain) {
     TERRACAST_DCHECK(terrain.globe != nullptr);
-    ++stats.rays;
-    PathHit out;
-    if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return out;
-    const double period = terrain.globe->columnsPerTurn();
+    PathWalk w;
+    const Globe& globe = *terrain.globe;
+    const double phi = std::min(globe.maxAbsLatDeg(), 89.9) * 3.14159265358979323846 / 180.0;
+    constexpr double kMinRadius = 6356752.314245 * 6356752.314245 / 6378137.0;
+    w.curvature = (1.0 + std::tan(phi)) / kMinRadius;
+    w.mapError = globe.mapErrorMeters();
+    w.minSpacing = globe.minSampleSpacingMeters();
+    w.terrain = &terrain;
+    w.period = terrain.globe->columnsPerTurn();
     const MinMax root = terrain.pyramid.root();
-    if (root.empty()) return out;
-    for (int k = schedule.segmentOf(std::max(zStart, 0.0));; ++k) {
-        const double z0 = schedule.depth(k);
-        if (!(z0 <= zEnd)) break;
-        GridRay seg;
-        if (!segments.segment(k, seg)) continue;
-        const float t0 = float(std::max(zStart - z0, 0.0));
-        const double length = schedule.depth(k + 1) - z0;
-        const float t1 = float(std::min(schedule.depth(k + 1), zEnd) - z0);
-        // A ray's height over the ellipsoid is convex in its length (straight, or bent
-        // less than the Earth: |k| <= 1), so once it rises above the highest sample it
-        // never comes down again. The slack covers the knots' errors (their lattice
-        // blend and the maps, PrimaryEarthRays.h) in grid heights.
-        const double endZ = double(seg.origin.z) + length * double(seg.dir.z);
-        const double slack =
-            (0.05 + 1e-5 * schedule.depth(k + 1) * dirLength) / terrain.frame.exaggeration;
-        const bool leaving = endZ > double(root.max) + slack && endZ - double(seg.origin.z) > slack;
-        auto found = [&](const GridRay& ray, const Hit& hit) {
-            out.hit = hit;
-            out.hit.t = float((z0 + double(hit.t)) * dirLength);
-            out.hit.segment = k;
-            out.ray = ray;
-            out.rayT = hit.t;
-        };
-        if (period <= 0.0) {
-            const Hit hit = walk(terrain, seg, traversal, t0, t1, stats, startLevel);
-            if (hit.valid()) {
-                found(seg, hit);
-                return out;
-            }
-            if (leaving) break;
-            continue;
+    w.empty = root.empty();
+    w.rootMax = double(root.max);
+    w.top = terrain.pyramid.topLevel();
+    w.tileCells = double(1 << terrain.pyramid.tileLog2());
+    w.invExaggeration = 1.0 / terrain.frame.exaggeration;
+    return w;
+}
+
+PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
+                          double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+                          int startLevel, bool& leaving) const {
+    ++stats.segments;
+    PathHit out;
+    const double z0 = schedule.depth(k), z1 = schedule.depth(k + 1);
+    const double length = z1 - z0;
+    const float t0 = float(std::max(zStart - z0, 0.0));
+    const float t1 = float(std::min(z1, zEnd) - z0);
+    // A ray's height over the ellipsoid is convex in its length (straight, or bent
+    // less than the Earth: |k| <= 1), so once it rises above the highest sample it
+    // never comes down again. The slack covers the knots' errors (their lattice
+    // blend and the maps, PrimaryEarthRays.h) in grid heights.
+    const double startZ = double(seg.origin.z), endZ = startZ + length * double(seg.dir.z);
+    const double slack = (0.05 + 1e-5 * z1 * dirLength) * invExaggeration;
+    leaving = endZ > rootMax + slack && endZ - startZ > slack;
+    // The pyramid walk starts at the level of a box about the segment's length (any
+    // start level gives the same hit; the top would be a descent per segment).
+    int level = startLevel;
+    if (level < 0) {
+        const double dx = double(seg.dir.x), dy = double(seg.dir.y);
+        const double boxes = length * std::sqrt(dx * dx + dy * dy) / tileCells;
+        level = boxes >= 2.0
+                    ? std::min(top, int(std::bit_width(unsigned(std::min(boxes, 1e9)))) - 1)
+                    : 0;
+    }
+    auto found = [&](const GridRay& ray, const Hit& hit) {
+        out.hit = hit;
+        out.hit.t = float((z0 + double(hit.t)) * dirLength);
+        out.hit.segment = k;
+        out.ray = ray;
+        out.rayT = hit.t;
+    };
+    if (period <= 0.0) {
+        // Most segments of a ray from the camera pass far above the terrain beneath
+        // them: a pyramid box or four over the segment's footprint say so before the
+        // walk's setup. (Conservative: the segment is straight, its lowest point one
+        // of its ends, its cells inside the footprint's box.)
+        if (startLevel < 0) {
+            const float zA = seg.origin.z + t0 * seg.dir.z, zB = seg.origin.z + t1 * seg.dir.z;
+            if (aboveFootprint(seg, t0, t1, double(std::min(zA, zB)), 0.0, 0.0)) return out;
         }
-        // Copy n of a wrapping grid holds x in [n·P, (n + 1)·P]; walk the copies
-        // the segment crosses in the order it meets them.
-        const double xa = double(seg.origin.x) + double(t0) * double(seg.dir.x);
-        const double xb = double(seg.origin.x) + double(t1) * double(seg.dir.x);
-        const int nLo = int(std::floor(std::min(xa, xb) / period));
-        const int nHi = int(std::floor(std::max(xa, xb) / period));
-        if (nHi - nLo > 3) continue;  // a segment this long in i is not a ray of this grid
-        for (int c = 0; c <= nHi - nLo; ++c) {
-            const int n = seg.dir.x >= 0.0f ? nLo + c : nHi - c;
-            GridRay copy = seg;
-            copy.origin.x = float(double(seg.origin.x) - double(n) * period);
-            const Hit hit = walk(terrain, copy, traversal, t0, t1, stats, startLevel);
-            if (hit.valid()) {
-                found(copy, hit);
-                return out;
-            }
+        const Hit hit = walk(*terrain, seg, traversal, t0, t1, stats, level);
+        if (hit.valid()) found(seg, hit);
+        return out;
+    }
+    // Copy n of a wrapping grid holds x in [n·P, (n + 1)·P]; walk the copies the
+    // segment crosses in the order it meets them.
+    const double xa = double(seg.origin.x) + double(t0) * double(seg.dir.x);
+    const double xb = double(seg.origin.x) + double(t1) * double(seg.dir.x);
+    const int nLo = int(std::floor(std::min(xa, xb) / period));
+    const int nHi = int(std::floor(std::max(xa, xb) / period));
+    if (nHi - nLo > 3) return out;  // a segment this long in i is not a ray of this grid
+    for (int c = 0; c <= nHi - nLo; ++c) {
+        const int n = seg.dir.x >= 0.0f ? nLo + c : nHi - c;
+        GridRay copy = seg;
+        copy.origin.x = float(double(seg.origin.x) - double(n) * period);
+        const Hit hit = walk(*terrain, copy, traversal, t0, t1, stats, level);
+        if (hit.valid()) {
+            found(copy, hit);
+            return out;
         }
-        if (leaving) break;
     }
     return out;
+}
+
+bool PathWalk::aboveFootprint(const GridRay& seg, float t0, float t1, double low,
+                              double marginCells, double marginZ) const {
+    const HeightField& hf = terrain->heights;
+    const MinMaxPyramid& pyr = terrain->pyramid;
+    const double ox = seg.origin.x, oy = seg.origin.y;
+    const double xa = ox + double(t0) * double(seg.dir.x), xb = ox + double(t1) * double(seg.dir.x);
+    const double ya = oy + double(t0) * double(seg.dir.y), yb = oy + double(t1) * double(seg.dir.y);
+    // The cells the segment can touch, a cell of slack on each side.
+    const double m = 1.0 + marginCells;
+    const double iLo = std::floor(std::min(xa, xb) - m), iHi = std::floor(std::max(xa, xb) + m);
+    const double jLo = std::floor(std::min(ya, yb) - m), jHi = std::floor(std::max(ya, yb) + m);
+    if (!(iHi >= 0.0 && jHi >= 0.0 && iLo < double(hf.cellsX()) && jLo < double(hf.cellsY())))
+        return true;  // off the grid: nothing to hit (NaN: never)
+    const int i0 = int(std::max(iLo, 0.0)), i1 = int(std::min(iHi, double(hf.cellsX() - 1)));
+    const int j0 = int(std::max(jLo, 0.0)), j1 = int(std::min(jHi, double(hf.cellsY() - 1)));
+    // The level whose boxes are at least as wide as the footprint: it overlaps at
+    // most 2 × 2 of them.
+    const int span = std::max(i1 - i0, j1 - j0) + 1;
+    const int level = std::clamp(int(std::bit_width(unsigned(span - 1))) - pyr.tileLog2(), 0, top);
+    const int shift = pyr.layout().cellLog2(level);
+    float highest = -std::numeric_limits<float>::infinity();
+    for (int ny = j0 >> shift; ny <= (j1 >> shift); ++ny)
+        for (int nx = i0 >> shift; nx <= (i1 >> shift); ++nx)
+            highest = std::max(highest, pyr.node(level, nx, ny).max);
+    return low - marginZ > double(highest) + 1e-3 + 1e-6 * std::abs(low);
+}
+
+PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
+                 double dirLength, double zStart, double zEnd, Traversal traversal,
+                 TraversalStats& stats, int startLevel, int firstSegment) {
+    ++stats.rays;
+    if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return {};
+    const PathWalk path = PathWalk::of(terrain);
+    if (path.empty) return {};
+    const int first = firstSegment >= 0 ? firstSegment : schedule.segmentOf(std::max(zStart, 0.0));
+    int retry16 = 0, retry4 = 0;
+    for (int k = first;; ++k) {
+        const double z0 = schedule.depth(k);
+        if (!(z0 < zEnd) && !(k == first && z0 <= zEnd)) break;
+        // Past the first segment, runs of 16, then 4, segments far above the terrain
+        // are passed over as one: the chord from the run's first knot to its last
+        // lies within the curve's sag over the run plus the knots' errors of every
+        // knot between (PathWalk::runMargin), so if it clears the terrain under its
+        // footprint with that margin, so does every segment of the run.
+        // A run that failed is not tried again until the walk has passed it.
+        if (k > first && path.period <= 0.0) {
+            bool skipped = false;
+            for (int n = 16; n >= 4 && !skipped; n /= 4) {
+                int& retry = n == 16 ? retry16 : retry4;
+                if (k < retry || !(schedule.depth(k + n) <= zEnd)) continue;
+                GridRay a, b;
+                if (!segments.segment(k, a) || !segments.segment(k + n, b)) continue;
+                const glm::vec3 d = b.origin - a.origin;
+                const GridRay chord{a.origin, d};
+                const double low = double(std::min(a.origin.z, b.origin.z));
+                const double tFar = schedule.depth(k + n) * dirLength;
+                const glm::dvec2 margin = path.runMargin(schedule, k, n, dirLength, tFar);
+                if (path.aboveFootprint(chord, 0.0f, 1.0f, low, margin.x, margin.y)) {
+                    stats.segments += std::uint64_t(n);
+                    k += n - 1;
+                    skipped = true;
+                } else {
+                    retry = k + n;
+                }
+            }
+            if (skipped) continue;
+        }
+        GridRay seg;
+        if (!segments.segment(k, seg)) continue;
+        bool leaving = false;
+        const PathHit hit = path.segment(seg, k, schedule, dirLength, zStart, zEnd, traversal,
+                                         stats, k == first ? startLevel : -1, leaving);
+        if (hit.hit.valid()) return hit;
+        if (leaving) break;
+    }
+    return {};
 }
 
 Hit castBruteForce(const HeightField& hf, const GridRay& ray) {

@@ -23,12 +23,14 @@
 // with the meridians' convergence (κ ≤ tan φ / R); the schedule's segment at
 // distance t is L(t) = sqrt(8 R_min (δ0 + ε t) / Φ), Φ = 1 + tan φ_max (φ_max the
 // grid's highest |latitude|, capped at 75°), so the sag stays below δ0 + ε t with
-// δ0 = 1 cm and ε = 1e-6: 1 cm near the camera, 0.1 m at 100 km, 0.3 m at 300 km,
+// δ0 = 2 cm and ε = 2e-6: 2 cm near the camera, 0.2 m at 100 km, 0.6 m at 300 km,
 // far inside the tolerance of max(2 m, 0.1 % of the distance) of DESIGN.md. (Over
 // 75° the sideways sag grows with tan φ / Φ: 2.4 × at 85°, 11 × at 89°, where a
 // lon/lat grid's cells shrink to slivers; still within the tolerance.)
 // Terrain that a straight ray grazes at an angle α is reached within
-// (δ0 + ε t) / sin α of the exact distance: within 0.1 % for α > 0.06°.
+// (δ0 + ε t) / sin α of the exact distance: within 0.1 % for α > 0.12° far away
+// and within 2 m for α > 0.6° near the camera. (Halving the budget costs 20 % more
+// segment crossings per ray; see BENCHMARKS.md.)
 
 #include <glm/glm.hpp>
 
@@ -79,6 +81,15 @@ struct KnotSchedule {
     double depth(int k) const { return double(k) * (a + b * double(k)); }
     /// The k with depth(k) <= z < depth(k + 1) (0 for z <= 0).
     int segmentOf(double z) const;
+    /// segmentOf(z), starting from a guess (a neighbouring pixel's segment): a few
+    /// comparisons instead of a square root when the guess is close.
+    int segmentNear(double z, int guess) const {
+        if (guess >= 0 && depth(guess) <= z) {
+            for (int n = guess; n < guess + 4; ++n)
+                if (z < depth(n + 1)) return n;
+        }
+        return segmentOf(z);
+    }
     /// The schedule for rays of the round Earth over `globe` whose directions are at
     /// most `maxDirLength` long.
     static KnotSchedule make(const Globe& globe, double maxDirLength);

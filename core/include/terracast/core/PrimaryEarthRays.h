@@ -12,11 +12,16 @@
 // function of the image position; what is left to interpolate is the map from
 // the world to grid space over the cell's extent at that depth (kStep pixels of
 // angle), whose curvature is the Earth's. Each cell checks its blend at its centre
-// against the exact knot there; where they differ by more than
-// 2 cm + 4e-6 · t (a seam, a pole, the limb of the globe), its pixels compute that
-// knot exactly instead. The blend, the check and the fallback are pure functions
-// of the camera and the pixel, so every mode and `pick` see the same segments.
+// against the exact knot there; where they differ by more than 2 cm + 4e-6 · t
+// (far away, where a cell spans kilometres: the Earth's drop across it is
+// Δ²/8R, 2 m for 10 km) it adds the quadratic terms, measured as the blend's
+// error at the four edge midpoints (exact for a quadratic map), and checks
+// again; where that fails too (a seam, a pole, the limb of the globe) its pixels
+// compute that knot exactly. The blend, the checks and the fallback are pure
+// functions of the camera and the pixel, so every mode and `pick` see the same
+// segments.
 
+#include <optional>
 #include <vector>
 
 #include <terracast/core/Camera.h>
@@ -50,22 +55,67 @@ class PrimaryEarthRays {
         int cellX() const { return _cx; }
         int cellY() const { return _cy; }
         const KnotSchedule& schedule() const { return _schedule; }
-        /// Corner knots (top-left, top-right, bottom-left, bottom-right) at knot k,
-        /// and whether the cell's pixels compute knot k exactly.
+        /// The segment the cell's last ray started in (a guess for the next).
+        int lastSegment = -1;
+        /// Knot k over the cell: the exact knots at its corners (top-left, top-right,
+        /// bottom-left, bottom-right) and, where the bilinear blend alone errs too
+        /// much, its bulges along u and v (the blend's error at the edge midpoints,
+        /// for the quadratic terms); or that the cell's pixels compute knot k exactly.
         struct Knot {
             glm::dvec3 corner[4];
+            glm::dvec3 bulgeU{0.0}, bulgeV{0.0};
             bool exact = false;
+            bool computed = false;
+            /// The knot at cell position (u, v) in [0, 1]², with qu = 4u(1 − u),
+            /// qv = 4v(1 − v).
+            glm::dvec3 at(double u, double v, double qu, double qv) const {
+                const glm::dvec3 top = corner[0] + u * (corner[1] - corner[0]);
+                const glm::dvec3 bottom = corner[2] + u * (corner[3] - corner[2]);
+                return top + v * (bottom - top) + qu * bulgeU + qv * bulgeV;
+            }
         };
-        const Knot& knot(int k);
+        const Knot& knot(int k) {
+            const int n = k - _kBase;
+            if (n >= 0 && n < int(_knots.size()) && _knots[std::size_t(n)].computed)
+                return _knots[std::size_t(n)];
+            return knotSlow(k);
+        }
+        /// Segment k over the cell: the corners' segment rays (origin at knot k,
+        /// direction per unit depth to knot k + 1) and bulges, so that a pixel's
+        /// segment is their blend (linear in the knots: the same as blending the
+        /// knots first); or that its pixels compute it from exact knots.
+        struct Segment {
+            glm::dvec3 origin[4], dir[4];
+            glm::dvec3 originU{0.0}, originV{0.0}, dirU{0.0}, dirV{0.0};
+            bool exact = false;
+            bool computed = false;
+            GridRay at(double u, double v, double qu, double qv) const {
+                const glm::dvec3 ot = origin[0] + u * (origin[1] - origin[0]);
+                const glm::dvec3 ob = origin[2] + u * (origin[3] - origin[2]);
+                const glm::dvec3 dt = dir[0] + u * (dir[1] - dir[0]);
+                const glm::dvec3 db = dir[2] + u * (dir[3] - dir[2]);
+                return {glm::vec3(ot + v * (ob - ot) + qu * originU + qv * originV),
+                        glm::vec3(dt + v * (db - dt) + qu * dirU + qv * dirV)};
+            }
+        };
+        const Segment& segment(int k) {
+            const int n = k - _sBase;
+            if (n >= 0 && n < int(_segments.size()) && _segments[std::size_t(n)].computed)
+                return _segments[std::size_t(n)];
+            return segmentSlow(k);
+        }
 
       private:
         Knot compute(int k) const;
+        const Knot& knotSlow(int k);
+        const Segment& segmentSlow(int k);
         const PrimaryEarthRays& _rays;
         int _cx, _cy;
-        CurvedRay _corners[4], _centre;
+        CurvedRay _corners[4], _centre, _edges[4];  ///< edges: top, bottom, left, right midpoints
         KnotSchedule _schedule;
-        int _kBase = 0;
+        int _kBase = 0, _sBase = 0;
         std::vector<Knot> _knots;
+        std::vector<Segment> _segments;
     };
 
     /// The segments of the ray through (px, py), which must lie in `cell`.
@@ -73,14 +123,20 @@ class PrimaryEarthRays {
       public:
         Segments(const PrimaryEarthRays& rays, Cell& cell, double px, double py);
         bool segment(int k, GridRay& out) const override;
-        const CurvedRay& ray() const { return _ray; }
+        /// |D| of the ray (CurvedRay::dirLength, the same arithmetic).
+        double dirLength() const { return _dirLength; }
+        /// The curved ray, built when first asked for (exact knots, the bounds):
+        /// most rays that start on a GPU box never need it.
+        const CurvedRay& ray() const;
 
       private:
         glm::dvec3 knotAt(int k) const;
         const PrimaryEarthRays& _rays;
         Cell& _cell;
-        double _wx, _wy;
-        CurvedRay _ray;
+        double _wx, _wy, _qx, _qy;
+        glm::dvec3 _dir;
+        double _dirLength;
+        mutable std::optional<CurvedRay> _ray;
     };
 
     /// The lattice cell holding image-plane point (px, py).
@@ -98,9 +154,16 @@ class PrimaryEarthRays {
     TerrainBounds _bounds;
     glm::dvec3 _up;          ///< local vertical at the camera
     double _refraction = 0;  ///< effectiveRefraction at the camera's height
-    double _nearI = 0;       ///< the camera's grid column (wrapping grids)
+    PathWalk _path;
+    double _nearI = 0;  ///< the camera's grid column (wrapping grids)
     double _maxDirLength = 1;
     double _tanX = 1, _tanY = 1;
+    /// The image-plane direction D(px, py) = _dirBase + px · _dirPerX + py · _dirPerY
+    /// (Camera::dirThrough's plane, with the divisions taken once per frame).
+    glm::dvec3 _dirBase{0.0}, _dirPerX{0.0}, _dirPerY{0.0};
+    glm::dvec3 dirThrough(double px, double py) const {
+        return _dirBase + px * _dirPerX + py * _dirPerY;
+    }
 };
 
 /// A ray of the round Earth whose knots are all computed exactly (secondary rays:

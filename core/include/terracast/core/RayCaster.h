@@ -59,7 +59,9 @@ struct TraversalStats {
     std::uint64_t cellsVisited = 0;  ///< cells stepped through (tested or z-rejected)
     std::uint64_t nodesVisited = 0;  ///< pyramid boxes examined
     std::uint64_t nodesSkipped = 0;  ///< pyramid boxes the ray passed above or below
+    std::uint64_t segments = 0;      ///< round Earth: grid-space segments walked
     TraversalStats& operator+=(const TraversalStats& o) {
+        segments += o.segments;
         rays += o.rays;
         cellsTested += o.cellsTested;
         cellsVisited += o.cellsVisited;
@@ -105,15 +107,43 @@ struct PathHit {
     float rayT = 0;  ///< the hit's t along `ray`
 };
 
+/// One segment of a round-Earth ray walked as castPath walks it (for callers that
+/// find the segment themselves, PrimaryEarthRays' start on a GPU box). The
+/// terrain's constants are computed once by of().
+struct PathWalk {
+    const Terrain* terrain = nullptr;
+    double period = 0, rootMax = 0, tileCells = 1, invExaggeration = 1;
+    double curvature = 0, mapError = 0, minSpacing = 1;
+    int top = 0;
+    bool empty = true;
+    static PathWalk of(const Terrain& terrain);
+    /// How far (cells, grid heights) a run of n segments from knot k may stray from
+    /// the chord between its end knots.
+    glm::dvec2 runMargin(const KnotSchedule& schedule, int k, int n, double dirLength,
+                         double tFar) const;
+    /// True when the segment over [t0, t1], whose lowest height is `low`, passes at
+    /// least the margins above every sample of the pyramid boxes over its
+    /// footprint (or misses the grid).
+    bool aboveFootprint(const GridRay& seg, float t0, float t1, double low, double marginCells,
+                        double marginZ) const;
+    /// Segment k of a ray (`seg`, see RaySegments) over depths [zStart, zEnd];
+    /// `startLevel` -1: a pyramid level fit for the segment's length. `leaving`: the
+    /// ray ends above the highest sample and rising (no later segment can hit).
+    PathHit segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
+                    double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+                    int startLevel, bool& leaving) const;
+};
+
 /// First hit of a round-Earth ray at a depth in [zStart, zEnd], walking its
 /// segments in order with `traversal` (see castRay; each segment is walked as a
 /// ray of its own from where the previous one ended). On a grid that wraps around
 /// the Earth (Globe::columnsPerTurn) a segment is walked in every copy of the grid
 /// it crosses. Same hit for every traversal and every zStart up to the hit.
+/// `firstSegment`: schedule.segmentOf(zStart) when the caller knows it (-1: computed).
 /// @attention terrain.globe is set.
 PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
                  double dirLength, double zStart, double zEnd, Traversal traversal,
-                 TraversalStats& stats, int startLevel = -1);
+                 TraversalStats& stats, int startLevel = -1, int firstSegment = -1);
 
 /// Reference: the nearest hit over every triangle of the grid (O(cells); tests only).
 Hit castBruteForce(const HeightField& heights, const GridRay& ray);
