@@ -12,5 +12,7 @@ void addBenchCommand(CLI::App& app);
 void addOrthoCommand(CLI::App& app);
 void addPickCommand(CLI::App& app);
 void addViewCommand(CLI::App& app);
+void addViewshedCommand(CLI::App& app);
+void addLosCommand(CLI::App& app);
 
 }  // namespace terracast::app

@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
     terracast::app::addBenchCommand(app);
     terracast::app::addOrthoCommand(app);
     terracast::app::addPickCommand(app);
+    terracast::app::addViewshedCommand(app);
+    terracast::app::addLosCommand(app);
 #ifdef TERRACAST_HAVE_GPU
     terracast::app::addViewCommand(app);
 #endif

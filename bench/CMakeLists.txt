@@ -4,6 +4,12 @@ add_executable(terracast_castcost src/CastCost.cpp)
 target_link_libraries(terracast_castcost PRIVATE terracast_core nlohmann_json::nlohmann_json)
 terracast_configure_target(terracast_castcost)
 
+# How two viewsheds agree, for scripts/bench-viewshed (terracast beside gdal_viewshed
+# and GRASS r.viewshed).
+add_executable(terracast_raster_agreement src/RasterAgreement.cpp)
+target_link_libraries(terracast_raster_agreement PRIVATE GDAL::GDAL)
+terracast_configure_target(terracast_raster_agreement)
+
 # Peers for `terracast bench`: what a user would otherwise pick for CPU ray casting.
 # Built when Embree 3 is installed (Debian: libembree-dev, installed by scripts/setup).
 find_package(embree 3 CONFIG QUIET)

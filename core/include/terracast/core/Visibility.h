@@ -1,0 +1,150 @@
+#pragma once
+// What can be seen from where (issue 14): lines of sight over the exact surface,
+// through the same walks as `render` (RayCaster.cpp, the round Earth's curves of
+// EarthRays.h), and viewsheds on the DEM's grid.
+//
+// A sight line runs from a point A to a point B of the world frame (World.h:
+// ECEF on the round Earth, the map frame on the flat one; use a terrain with
+// exaggeration 1, heights are real). It is straight, or, with the terrain's
+// refraction coefficient k, the arc from A through B bent towards the Earth with
+// curvature k cos(e) / R (e its elevation at A, the render's model: the arc
+// bulges above the chord by k L² / 8R, so refraction lets one see further). B is
+// visible from A when the line meets the surface nowhere before B: a target that
+// lies on the surface is reached at its end, which the test leaves out (its last
+// 1e-6 of length, and 1 cm).
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include <terracast/core/EarthRays.h>
+#include <terracast/core/RayCaster.h>
+#include <terracast/core/Terrain.h>
+#include <terracast/core/World.h>
+
+namespace terracast {
+
+/// Where the DEM's holes are, by tiles of 16 × 16 cells: a sight line that passes
+/// over a hole may come out of it below the surface, which the walk (a search for
+/// crossings of the cells' triangles) does not see; the lines that pass near one are
+/// checked along their profile too. Build once per terrain.
+class HoleTiles {
+  public:
+    static constexpr int kTileLog2 = 4;
+    explicit HoleTiles(const HeightField& heights);
+    bool empty() const { return _count == 0; }
+    /// True when a cell with a hole corner lies in the box spanned by grid points a
+    /// and b (widened by a cell).
+    bool near(glm::dvec2 a, glm::dvec2 b) const;
+
+  private:
+    int _tilesX = 0, _tilesY = 0;
+    std::uint64_t _count = 0;
+    std::vector<std::uint32_t> _sums;  ///< (tilesX + 1) × (tilesY + 1) prefix sums
+};
+
+/// Where a sight line first meets the terrain.
+struct SightObstruction {
+    double fraction = 0;        ///< of the line's length, from A
+    double distanceMeters = 0;  ///< along the line from A (the arc's length on the round Earth)
+    glm::dvec3 grid{0.0};       ///< (i, j, surface height): the point hit
+};
+
+/// The line's height over the surface at one breakpoint of the surface along it.
+struct SightProfilePoint {
+    double fraction = 0;        ///< of the line's length, from A
+    double distanceMeters = 0;  ///< along the line
+    glm::dvec2 grid{0.0};       ///< where the line passes over (fractional i, j)
+    double lineHeight = 0;      ///< the line's height (above the ellipsoid; flat: map z)
+    double terrainHeight = 0;   ///< the surface's height there; NaN over a hole
+};
+
+/// What the sight lines from one point share (compute once per observer).
+struct SightOrigin {
+    glm::dvec3 point{0.0};
+    glm::dvec3 up{0.0, 0.0, 1.0};  ///< the local vertical there
+    double refraction = 0;         ///< round Earth: the effective k there
+    double nearI = 0;              ///< round Earth: its grid column (the globe's unwrap)
+    static SightOrigin at(const Terrain& terrain, const World& world, glm::dvec3 point);
+};
+
+class SightLine {
+  public:
+    /// @attention `terrain` and `holes` (its HoleTiles) outlive the line; its
+    /// exaggeration is 1.
+    SightLine(const Terrain& terrain, const HoleTiles& holes, const World& world, glm::dvec3 from,
+              glm::dvec3 to)
+        : SightLine(terrain, holes, world, SightOrigin::at(terrain, world, from), to) {}
+    SightLine(const Terrain& terrain, const HoleTiles& holes, const World& world,
+              const SightOrigin& from, glm::dvec3 to);
+
+    double lengthMeters() const { return _lengthMeters; }
+    /// The first point where the line meets the surface before its end, or nullopt
+    /// when the line is clear (B is visible from A): nowhere below the surface where
+    /// there is one (a line that comes out of a hole below the surface is blocked
+    /// where it does).
+    std::optional<SightObstruction> obstruction(TraversalStats& stats) const;
+    bool clear(TraversalStats& stats) const { return !obstruction(stats); }
+    /// The line over the surface at A, at B and at every point between where the
+    /// surface's slope can change under it (the cell edges and diagonals it crosses):
+    /// between two such points both are straight, so the least clearance of the line
+    /// over the surface is the least over these points.
+    std::vector<SightProfilePoint> profile() const;
+
+  private:
+    /// Whether the line passes near a hole (then obstruction checks its profile).
+    bool nearHoles() const;
+    /// The first crossing of the cells' triangles before the end.
+    std::optional<SightObstruction> crossing(TraversalStats& stats) const;
+    const Terrain& _terrain;
+    const HoleTiles& _holes;
+    double _lengthMeters = 0;
+    double _endFraction = 1;  ///< where the visibility test stops (the margin before B)
+    // Flat Earth: one grid-space segment, t in [0, 1].
+    GridRay _flat;
+    // Round Earth: the curve and its knots.
+    CurvedRay _curve;
+    KnotSchedule _schedule;
+    double _nearI = 0;
+};
+
+/// What a viewshed computes per sample of the grid.
+enum class ViewshedMode {
+    Visible,    ///< 1 where the target there is visible, 0 where it is not
+    MinHeight,  ///< the height above the ground a target needs to be seen (0: visible)
+};
+
+struct ViewshedRequest {
+    glm::dvec2 observerGrid{0.0};    ///< where the observer stands (fractional i, j)
+    double observerHeightMeters = 1.7;  ///< above the surface there
+    double targetHeightMeters = 0.0;    ///< above the surface at each sample
+    double maxDistanceMeters = 0.0;     ///< 0: no limit (horizontal distance, on the ellipsoid)
+    ViewshedMode mode = ViewshedMode::Visible;
+};
+
+/// Counters of a viewshed computation.
+struct ViewshedStats {
+    std::uint64_t targets = 0;  ///< samples tested
+    std::uint64_t visible = 0;
+    double seconds = 0;
+    TraversalStats traversal;
+};
+
+/// Per sample (i, j) of the grid (row-major, width × height): the mode's value,
+/// NaN where there is nothing to see (a hole, beyond the distance limit). Rows in
+/// parallel. `progress(done fraction)` is called now and then (may be empty).
+/// @attention the observer's grid position is on the surface (surfaceHeight has
+/// a value there); the terrain's exaggeration is 1.
+std::vector<float> viewshed(const Terrain& terrain, const World& world,
+                            const ViewshedRequest& request, ViewshedStats* stats = nullptr,
+                            const std::function<void(double)>& progress = {});
+
+/// The world position of a point `heightAboveGround` over the surface at grid
+/// position `grid`; nullopt off the grid or over a hole.
+std::optional<glm::dvec3> pointAboveGround(const Terrain& terrain, const World& world,
+                                           glm::dvec2 grid, double heightAboveGround);
+
+}  // namespace terracast

@@ -1,0 +1,214 @@
+// Sight lines and viewsheds (Visibility.h) against a brute-force oracle: the line
+// sampled densely over the surface (the cells' two triangles, surfaceHeight), on
+// the flat Earth's grid and along the round Earth's straight ECEF chord.
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <catch2/catch.hpp>
+
+#include <terracast/core/HeightField.h>
+#include <terracast/core/Visibility.h>
+
+#include "TerrainFixtures.h"
+
+using namespace terracast;
+using namespace terracast::test;
+
+namespace {
+
+/// The least height of the line from A to B (world points) above the surface over
+/// its interior, sampled `samples` times (the end's last 1e-6 left out, as the
+/// sight line does). NaN-free: samples over holes are skipped.
+double denseClearance(const Terrain& terrain, const World& world, glm::dvec3 a, glm::dvec3 b,
+                      int samples = 20000) {
+    double least = std::numeric_limits<double>::infinity();
+    for (int k = 1; k < samples; ++k) {
+        const double f = double(k) / samples;
+        if (f > 1.0 - 1e-6) break;
+        const glm::dvec3 grid = world.gridFromWorld(a + f * (b - a));
+        const auto ground = surfaceHeight(terrain.heights, grid.x, grid.y);
+        if (!ground) continue;
+        least = std::min(least, grid.z - *ground);
+    }
+    return least;
+}
+
+glm::dvec3 above(const Terrain& terrain, const World& world, glm::dvec2 grid, double h) {
+    const auto p = pointAboveGround(terrain, world, grid, h);
+    REQUIRE(p.has_value());
+    return *p;
+}
+
+struct Tally {
+    int lines = 0, decided = 0, agree = 0;
+};
+
+/// Random sight lines from eyes 2 m over the surface to points on it: where the
+/// dense oracle is clear of grazing (|clearance| > 5 cm), SightLine must agree.
+Tally compareWithOracle(const Terrain& terrain, const World& world, unsigned seed, int count) {
+    const int w = terrain.heights.width(), h = terrain.heights.height();
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> ui(0.0, w - 1.0), uj(0.0, h - 1.0);
+    const HoleTiles holes(terrain.heights);
+    Tally t;
+    while (t.lines < count) {
+        const glm::dvec2 ga(ui(rng), uj(rng)), gb(std::round(ui(rng)), std::round(uj(rng)));
+        if (!surfaceHeight(terrain.heights, ga.x, ga.y) ||
+            !surfaceHeight(terrain.heights, gb.x, gb.y))
+            continue;
+        ++t.lines;
+        const glm::dvec3 a = above(terrain, world, ga, 2.0), b = above(terrain, world, gb, 0.0);
+        const double oracle = denseClearance(terrain, world, a, b);
+        if (std::abs(oracle) < 0.05) continue;
+        ++t.decided;
+        TraversalStats stats;
+        const bool clear = SightLine(terrain, holes, world, a, b).clear(stats);
+        if (clear == (oracle > 0.0))
+            ++t.agree;
+        else
+            std::fprintf(stderr, "line %.3f,%.3f -> %.0f,%.0f: oracle clearance %.3f, SightLine %s\n",
+                         ga.x, ga.y, gb.x, gb.y, oracle, clear ? "clear" : "blocked");
+    }
+    return t;
+}
+
+}  // namespace
+
+TEST_CASE("a sight line is blocked exactly where the dense oracle says, on the flat Earth",
+          "[visibility]") {
+    const OwnedTerrain owned = makeRandomTerrain(96, 80, 7, 0.03);
+    const Terrain terrain = owned.terrain();
+    const PlainGeoReference geo;
+    const World world = World::flat(geo, terrain.frame);
+    const Tally t = compareWithOracle(terrain, world, 11, 400);
+    CHECK(t.decided > 300);
+    CHECK(t.agree == t.decided);
+}
+
+TEST_CASE("a sight line on the round Earth without refraction is the straight ECEF chord",
+          "[visibility]") {
+    // 0.01° cells (about 1.1 km): lines of up to 100 km, where the chord sags
+    // hundreds of metres below a flat-Earth line.
+    const auto owned = makeRoundTerrain(96, 80, 5, 0.02, 7.0, 46.0, 0.01);
+    const Terrain terrain = owned->terrain(1.0, 0.0);
+    const World world = owned->world(terrain);
+    const Tally t = compareWithOracle(terrain, world, 3, 300);
+    CHECK(t.decided > 200);
+    CHECK(t.agree == t.decided);
+}
+
+TEST_CASE("refraction only lifts a sight line: what is seen without it is seen with it",
+          "[visibility]") {
+    const auto owned = makeRoundTerrain(96, 80, 9, 0.0, 7.0, 46.0, 0.01);
+    const Terrain geometric = owned->terrain(1.0, 0.0), refracted = owned->terrain(1.0, 0.13);
+    const World wg = owned->world(geometric), wr = owned->world(refracted);
+    ViewshedRequest request;
+    request.observerGrid = {20.5, 30.25};
+    request.observerHeightMeters = 5.0;
+    const std::vector<float> g = viewshed(geometric, wg, request);
+    const std::vector<float> r = viewshed(refracted, wr, request);
+    int seenG = 0, seenR = 0, lost = 0;
+    for (std::size_t p = 0; p < g.size(); ++p) {
+        seenG += g[p] == 1.0f;
+        seenR += r[p] == 1.0f;
+        lost += g[p] == 1.0f && r[p] != 1.0f;
+    }
+    CHECK(lost == 0);
+    CHECK(seenR > seenG);  // at 1 km cells refraction shows more
+}
+
+TEST_CASE("a sight line's profile holds its least clearance", "[visibility]") {
+    const OwnedTerrain owned = makeRandomTerrain(64, 64, 21, 0.0);
+    const Terrain terrain = owned.terrain();
+    const PlainGeoReference geo;
+    const World world = World::flat(geo, terrain.frame);
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<double> u(0.0, 63.0);
+    const HoleTiles holes(terrain.heights);
+    for (int k = 0; k < 40; ++k) {
+        const glm::dvec3 a = above(terrain, world, {u(rng), u(rng)}, 30.0);
+        const glm::dvec3 b = above(terrain, world, {u(rng), u(rng)}, 10.0);
+        const std::vector<SightProfilePoint> profile = SightLine(terrain, holes, world, a, b).profile();
+        REQUIRE(profile.size() >= 2);
+        CHECK(profile.front().fraction == 0.0);
+        CHECK(profile.back().fraction == Approx(1.0));
+        double least = std::numeric_limits<double>::infinity();
+        for (std::size_t q = 0; q < profile.size(); ++q) {
+            if (q > 0) CHECK(profile[q].fraction > profile[q - 1].fraction);
+            if (profile[q].fraction > 0.0)
+                least = std::min(least, profile[q].lineHeight - profile[q].terrainHeight);
+        }
+        // The dense samples never find less than the breakpoints (the surface is
+        // straight between them), and find about as little.
+        const double dense = denseClearance(terrain, world, a, b, 50000);
+        CHECK(dense >= least - 1e-4);
+        CHECK(dense <= least + 0.05);
+    }
+}
+
+TEST_CASE("over a plane every sample is visible, and beyond --max-distance none is tested",
+          "[visibility]") {
+    const OwnedTerrain owned = makePlaneTerrain(40, 30, 100.0, 0.5, -0.25);
+    const Terrain terrain = owned.terrain();
+    const PlainGeoReference geo;
+    const World world = World::flat(geo, terrain.frame);
+    ViewshedRequest request;
+    request.observerGrid = {10, 10};
+    ViewshedStats stats;
+    const std::vector<float> all = viewshed(terrain, world, request, &stats);
+    CHECK(stats.targets == 40u * 30u);
+    CHECK(stats.visible == stats.targets);
+    request.maxDistanceMeters = 300.0;  // 10 cells of 30 m
+    const std::vector<float> near = viewshed(terrain, world, request, &stats);
+    for (int j = 0; j < 30; ++j)
+        for (int i = 0; i < 40; ++i) {
+            const double d = 30.0 * std::hypot(i - 10.0, j - 10.0);
+            const float v = near[std::size_t(j) * 40 + std::size_t(i)];
+            if (d < 299.0) CHECK(v == 1.0f);
+            if (d > 301.0) CHECK(std::isnan(v));
+        }
+}
+
+TEST_CASE("a viewshed is its sight lines, and min-height is the least height that is seen",
+          "[visibility]") {
+    const OwnedTerrain owned = makeRandomTerrain(48, 40, 13, 0.02);
+    const Terrain terrain = owned.terrain();
+    const PlainGeoReference geo;
+    const World world = World::flat(geo, terrain.frame);
+    ViewshedRequest request;
+    request.observerGrid = {30.5, 12.5};
+    request.observerHeightMeters = 3.0;
+    REQUIRE(surfaceHeight(terrain.heights, 30.5, 12.5));
+    const std::vector<float> visible = viewshed(terrain, world, request);
+    request.mode = ViewshedMode::MinHeight;
+    const std::vector<float> need = viewshed(terrain, world, request);
+    const glm::dvec3 eye = above(terrain, world, request.observerGrid, 3.0);
+    const HoleTiles holes(terrain.heights);
+    int hidden = 0;
+    TraversalStats stats;
+    for (int j = 0; j < 40; ++j)
+        for (int i = 0; i < 48; ++i) {
+            const std::size_t p = std::size_t(j) * 48 + std::size_t(i);
+            if (std::isnan(terrain.heights.at(i, j))) {
+                CHECK(std::isnan(visible[p]));
+                CHECK(std::isnan(need[p]));
+                continue;
+            }
+            const auto target = [&](double h) {
+                return world.worldFromGrid(glm::dvec3(i, j, terrain.heights.at(i, j) + h));
+            };
+            const bool seen = SightLine(terrain, holes, world, eye, target(0.0)).clear(stats);
+            CHECK(visible[p] == (seen ? 1.0f : 0.0f));
+            CHECK((need[p] == 0.0f) == seen);
+            if (seen) continue;
+            ++hidden;
+            REQUIRE(std::isfinite(need[p]));
+            const auto at = [&](double h) {
+                return SightLine(terrain, holes, world, eye, target(h)).clear(stats);
+            };
+            CHECK(at(double(need[p]) + 1e-4));
+            CHECK_FALSE(at(double(need[p]) - 0.006));
+        }
+    CHECK(hidden > 100);
+}
