@@ -68,16 +68,16 @@ HoleTiles::HoleTiles(const HeightField& hf) {
                 _sums[std::size_t(y) * stride + std::size_t(x)];
 }
 
-bool HoleTiles::near(glm::dvec2 a, glm::dvec2 b) const {
+bool HoleTiles::near(glm::dvec2 a, glm::dvec2 b, double margin) const {
     if (_count == 0) return false;
     auto tileOf = [](double v, int tiles) {
         if (!(v > 0.0)) return 0;
-        return std::min(int(v) >> kTileLog2, tiles - 1);
+        return std::min(int(std::min(v, 1e9)) >> kTileLog2, tiles - 1);
     };
-    const int x0 = tileOf(std::min(a.x, b.x) - 1.0, _tilesX),
-              x1 = tileOf(std::max(a.x, b.x) + 1.0, _tilesX);
-    const int y0 = tileOf(std::min(a.y, b.y) - 1.0, _tilesY),
-              y1 = tileOf(std::max(a.y, b.y) + 1.0, _tilesY);
+    const int x0 = tileOf(std::min(a.x, b.x) - margin, _tilesX),
+              x1 = tileOf(std::max(a.x, b.x) + margin, _tilesX);
+    const int y0 = tileOf(std::min(a.y, b.y) - margin, _tilesY),
+              y1 = tileOf(std::max(a.y, b.y) + margin, _tilesY);
     const std::size_t stride = std::size_t(_tilesX) + 1;
     auto at = [&](int x, int y) { return _sums[std::size_t(y) * stride + std::size_t(x)]; };
     return at(x1 + 1, y1 + 1) - at(x0, y1 + 1) - at(x1 + 1, y0) + at(x0, y0) > 0;
@@ -86,6 +86,7 @@ bool HoleTiles::near(glm::dvec2 a, glm::dvec2 b) const {
 SightOrigin SightOrigin::at(const Terrain& terrain, const World& world, glm::dvec3 point) {
     SightOrigin o;
     o.point = point;
+    o.grid = glm::dvec2(world.gridFromWorld(point));
     if (!terrain.round()) return o;
     o.up = world.upAt(point);
     o.refraction = effectiveRefraction(terrain.refraction, world.heightOf(point));
@@ -101,6 +102,8 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
     const glm::dvec3 chord = to - from;
     const double length = glm::length(chord);
     _lengthMeters = length;
+    _gridA = origin.grid;
+    if (!holes.empty()) _gridB = glm::dvec2(world.gridFromWorld(to));
     if (terrain.round()) {
         const Globe& globe = *terrain.globe;
         const glm::dvec3 up = origin.up;
@@ -142,24 +145,28 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
 bool SightLine::nearHoles() const {
     if (_holes.empty()) return false;
     // The line in pieces of about a tile, each tested by its box.
-    auto pieces = [&](const GridRay& seg, double t1) {
+    auto pieces = [&](const GridRay& seg, double t1, double margin) {
         const glm::dvec3 o(seg.origin), d(seg.dir);
         const double cells = std::abs(d.x * t1) + std::abs(d.y * t1);
         const int n = std::clamp(int(cells / 16.0) + 1, 1, 1 << 20);
         for (int k = 0; k < n; ++k) {
             const glm::dvec3 a = o + (t1 * k / n) * d, b = o + (t1 * (k + 1) / n) * d;
-            if (_holes.near(glm::dvec2(a), glm::dvec2(b))) return true;
+            if (_holes.near(glm::dvec2(a), glm::dvec2(b), margin)) return true;
         }
         return false;
     };
-    if (!_terrain.round()) return pieces(_flat, 1.0);
-    const ExactEarthSegments segments(_terrain, _curve, _schedule, _nearI);
-    for (int k = 0; _schedule.depth(k) < 1.0; ++k) {
-        GridRay seg;
-        if (!segments.segment(k, seg)) continue;
-        if (pieces(seg, std::min(_schedule.depth(k + 1), 1.0) - _schedule.depth(k))) return true;
-    }
-    return false;
+    if (!_terrain.round()) return pieces(_flat, 1.0, 1.0);
+    // On the round Earth the line's trace over the grid bends away from the straight
+    // segment between its ends by at most about L² (1 + tan φ) / 8R (the projection's
+    // curvature, φ the grid's highest latitude): widen the boxes by twice that.
+    const glm::dvec2 d = _gridB - _gridA;
+    const double cells = std::abs(d.x) + std::abs(d.y);
+    const double phi = glm::radians(std::min(_terrain.globe->maxAbsLatDeg(), 89.0));
+    const double bendCells = cells * _lengthMeters * (1.0 + std::tan(phi)) /
+                             (8.0 * wgs84::kMeanRadiusMeters);
+    GridRay straight{glm::vec3(float(_gridA.x), float(_gridA.y), 0.0f),
+                     glm::vec3(float(d.x), float(d.y), 0.0f)};
+    return pieces(straight, 1.0, 1.0 + 2.0 * bendCells);
 }
 
 std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats) const {

@@ -37,8 +37,8 @@ class HoleTiles {
     explicit HoleTiles(const HeightField& heights);
     bool empty() const { return _count == 0; }
     /// True when a cell with a hole corner lies in the box spanned by grid points a
-    /// and b (widened by a cell).
-    bool near(glm::dvec2 a, glm::dvec2 b) const;
+    /// and b, widened by `margin` cells.
+    bool near(glm::dvec2 a, glm::dvec2 b, double margin) const;
 
   private:
     int _tilesX = 0, _tilesY = 0;
@@ -68,6 +68,7 @@ struct SightOrigin {
     glm::dvec3 up{0.0, 0.0, 1.0};  ///< the local vertical there
     double refraction = 0;         ///< round Earth: the effective k there
     double nearI = 0;              ///< round Earth: its grid column (the globe's unwrap)
+    glm::dvec2 grid{0.0};          ///< where it stands over the grid (fractional i, j)
     static SightOrigin at(const Terrain& terrain, const World& world, glm::dvec3 point);
 };
 
@@ -109,6 +110,7 @@ class SightLine {
     CurvedRay _curve;
     KnotSchedule _schedule;
     double _nearI = 0;
+    glm::dvec2 _gridA{0.0}, _gridB{0.0};  ///< the ends over the grid
 };
 
 /// What a viewshed computes per sample of the grid.
