@@ -17,6 +17,7 @@
 #include "Commands.h"
 #include "FrameLoop.h"
 #include "Options.h"
+#include "ViewAnnotations.h"
 #include "ViewExport.h"
 
 namespace terracast::app {
@@ -38,6 +39,7 @@ struct RenderOptions {
     bool georef = false;  ///< also <output>.georef.tif and <output>.camera.json
     std::string kml;      ///< a KML PhotoOverlay of the view
     CameraFileOption cameraFile;
+    AnnotationOptions annotations;  ///< --viewshed-from, --labels, --peaks, --labels-out
 };
 
 /// "frame_%04d.png" with index k; the pattern must hold exactly one integer field.
@@ -124,6 +126,10 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     if (!o.path.empty() && (o.georef || !o.kml.empty() || fileSpec))
         throw UserError{"--georef, --kml and --camera-file are for one view; not with --path"};
     if (!o.kml.empty()) checkWritableBeside(o.kml, "--kml");
+    if (!o.annotations.labelsOut.empty()) {
+        if (!o.path.empty()) throw UserError{"--labels-out lists one view; not with --path"};
+        checkWritableBeside(o.annotations.labelsOut, "--labels-out");
+    }
 
     const io::Dataset dataset = o.dataset.open();
     const io::DatasetInfo& info = dataset.info();
@@ -146,6 +152,9 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
             }
         }
     }
+    std::optional<ViewAnnotations> annotations;
+    if (o.annotations.any() || !o.annotations.labelsOut.empty())
+        annotations.emplace(o.annotations, dataset, terrain, world);
     const io::Imagery imagery = o.imagery.load(dataset);
     if (o.stats) printImageryStats(imagery);
     // The ramp file is read once, not per frame of a path.
@@ -162,12 +171,13 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
         const auto shadeStart = std::chrono::steady_clock::now();
         ShadingOptions shading = baseShading;
         orientShading(shading, world, camera);
-        const RgbImage image = shadeFrame(terrain, camera, hits, shading);
+        RgbImage image = shadeFrame(terrain, camera, hits, shading);
         const GeodeticPose pose = viewPose ? *viewPose : poseFromCamera(world, camera);
         const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
         // Every output of the view is written and checked, then all are put in place
         // together (or none: the files there before stay as they were).
         io::OutputSet outputs;
+        if (annotations) annotations->apply(image, camera, hits, &outputs);
         stageViewImage(outputs, out, dataset, terrain, pose, camera, image, toString(loop.mode()));
         if (viewPose && (o.georef || !o.kml.empty()))
             stageGeoreferencedOutputs(outputs, o, dataset, terrain, camera, pose, hits);
@@ -227,6 +237,7 @@ void addRenderCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--path", o->path, "camera path JSON: render every camera (-o frame_%04d.png)");
     o->shading.add(*cmd);
+    o->annotations.add(*cmd);
     o->haze.add(*cmd);
     cmd->add_flag("--stats", o->stats, "print timings and traversal counters");
     cmd->add_flag("--georef", o->georef,

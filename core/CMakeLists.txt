@@ -21,6 +21,9 @@ add_library(terracast_core STATIC
   src/PrimaryEarthRays.cpp
   src/World.cpp
   src/Visibility.cpp
+  src/Peaks.cpp
+  src/Labels.cpp
+  src/ViewshedOverlay.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

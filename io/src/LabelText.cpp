@@ -1,0 +1,72 @@
+#include <terracast/io/LabelText.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+namespace terracast::io {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+Result<LabelFont> defaultLabelFont(int sizePx) {
+    static const char* const kCandidates[] = {
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+        "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    };
+    for (const char* path : kCandidates) {
+        std::error_code ec;
+        if (std::filesystem::is_regular_file(path, ec))
+            return LabelFont{path, std::clamp(sizePx, 6, 200)};
+    }
+    return Result<LabelFont>::failure(
+        "labels: the font DejaVuSans.ttf is not installed (Debian: apt install fonts-dejavu-core)");
+}
+
+glm::ivec2 labelTextSize(const LabelFont& font, const std::string& text) {
+    if (text.empty()) return {0, 0};
+    const OIIO::ROI r = OIIO::ImageBufAlgo::text_size(text, font.sizePx, font.path);
+    if (!r.defined()) return {0, 0};
+    return {r.xend - r.xbegin, r.yend - r.ybegin};
+}
+
+Status drawLabels(RgbImage& image, const std::vector<LabelBox>& boxes,
+                  const std::vector<std::string>& texts, const LabelFont& font, int padding) {
+    if (boxes.empty()) return success();
+    OIIO::ImageBuf buf(OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::UINT8),
+                       image.rgb.data());
+    auto blend = [&](int x, int y, float r, float g, float b, float a) {
+        if (x < 0 || y < 0 || x >= image.width || y >= image.height) return;
+        std::uint8_t* c = &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
+        c[0] = std::uint8_t((1 - a) * c[0] + a * r);
+        c[1] = std::uint8_t((1 - a) * c[1] + a * g);
+        c[2] = std::uint8_t((1 - a) * c[2] + a * b);
+    };
+    const float white[3] = {1.0f, 1.0f, 1.0f};
+    for (const LabelBox& box : boxes) {
+        for (int y = box.y0; y < box.y1; ++y)
+            for (int x = box.x0; x < box.x1; ++x) blend(x, y, 20, 20, 20, 0.62f);
+        const int ax = int(box.anchor.x), ay = int(box.anchor.y);
+        for (int y = box.y1; y < ay; ++y) {
+            blend(ax - 1, y, 20, 20, 20, 0.5f);
+            blend(ax, y, 255, 255, 255, 0.95f);
+            blend(ax + 1, y, 20, 20, 20, 0.5f);
+        }
+        for (int dy = -2; dy <= 2; ++dy)
+            for (int dx = -2; dx <= 2; ++dx)
+                if (dx * dx + dy * dy <= 4)
+                    blend(ax + dx, ay + dy, 255, 255, 255, dx * dx + dy * dy <= 1 ? 1.0f : 0.6f);
+        const std::string& text = texts.at(box.index);
+        const OIIO::ROI size = OIIO::ImageBufAlgo::text_size(text, font.sizePx, font.path);
+        if (!size.defined())
+            return Status::failure("labels: " + font.path + ": cannot render text '" + text + "'");
+        // text_size is relative to the baseline's left end: place its top-left inside.
+        const int x = box.x0 + padding - size.xbegin, y = box.y0 + padding - size.ybegin;
+        if (!OIIO::ImageBufAlgo::render_text(buf, x, y, text, font.sizePx, font.path, white))
+            return Status::failure("labels: " + font.path + ": " + buf.geterror());
+    }
+    return success();
+}
+
+}  // namespace terracast::io
