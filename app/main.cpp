@@ -3,7 +3,11 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <exception>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -11,6 +15,46 @@
 
 #include "Commands.h"
 #include "Options.h"
+
+namespace {
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+            diagonal = up;
+        }
+    }
+    return row[b.size()];
+}
+
+/// "did you mean --X?" for an option the (sub)command does not know, or empty.
+std::string suggestion(const CLI::App& app, const std::string& message) {
+    const CLI::App* cmd = &app;
+    for (const CLI::App* sub : app.get_subcommands()) cmd = sub;
+    std::string best;
+    std::size_t bestDistance = 4;  // at most three edits away
+    std::istringstream words(message);
+    for (std::string word; words >> word;) {
+        if (word.rfind("--", 0) != 0) continue;
+        const std::string given = word.substr(0, word.find('='));
+        for (const CLI::Option* option : cmd->get_options()) {
+            for (const std::string& name : option->get_lnames()) {
+                const std::string known = "--" + name;
+                const std::size_t d = editDistance(given, known);
+                if (d > 0 && d < bestDistance) bestDistance = d, best = known;
+            }
+        }
+    }
+    return best.empty() ? std::string() : "did you mean " + best + "?";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     // Past a file size limit (ulimit -f) writes must fail with EFBIG, which the cache
@@ -35,7 +79,12 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help is a success; every other parse error exits 1 as the README promises.
+        const int code = app.exit(e);
+        if (code == 0) return 0;
+        if (const std::string hint = suggestion(app, e.what()); !hint.empty())
+            std::fprintf(stderr, "terracast: %s\n", hint.c_str());
+        return 1;
     } catch (const terracast::app::UserError& e) {
         std::fprintf(stderr, "terracast: error: %s\n", e.message.c_str());
         return 1;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,18 @@ bool read(const char* path, Grid& g) {
     return true;
 }
 
+/// B's sample (0, 0) in A's grid (oi, oj), when B is a window of A's grid (the same
+/// cell size, north up).
+bool windowOffset(const Grid& a, const Grid& b, int& oi, int& oj) {
+    const double di = (b.gt[0] - a.gt[0]) / a.gt[1], dj = (b.gt[3] - a.gt[3]) / a.gt[5];
+    oi = int(std::lround(di));
+    oj = int(std::lround(dj));
+    return std::abs(di - oi) <= 1e-3 && std::abs(dj - oj) <= 1e-3 &&
+           std::abs(b.gt[1] - a.gt[1]) <= 1e-9 * std::abs(a.gt[1]) &&
+           std::abs(b.gt[5] - a.gt[5]) <= 1e-9 * std::abs(a.gt[5]) && b.gt[2] == 0 &&
+           a.gt[2] == 0 && b.gt[4] == 0 && a.gt[4] == 0;
+}
+
 /// -1: left out, 0: not visible, 1: visible.
 int classOf(const Grid& g, std::size_t p) {
     const double v = g.values[p];
@@ -55,21 +68,57 @@ int classOf(const Grid& g, std::size_t p) {
 
 }  // namespace
 
+/// --count A B1 B2 ...: A a cumulative viewshed (terracast --mode count, UInt16,
+/// nodata 65535), the Bs single viewsheds on A's grid or windows of it: on how many
+/// of A's cells its count equals the number of Bs that see the cell (a cell a B
+/// leaves out, beyond its distance, is one that B does not see).
+int compareCount(int n, char** paths) {
+    Grid a;
+    if (!read(paths[0], a)) return 1;
+    std::vector<int> count(a.values.size(), 0);
+    for (int k = 1; k < n; ++k) {
+        Grid b;
+        if (!read(paths[k], b)) return 1;
+        int oi = 0, oj = 0;
+        if (!windowOffset(a, b, oi, oj)) {
+            std::fprintf(stderr, "terracast_raster_agreement: %s is not on %s's grid\n",
+                         paths[k], paths[0]);
+            return 1;
+        }
+        for (int bj = 0; bj < b.height; ++bj)
+            for (int bi = 0; bi < b.width; ++bi) {
+                const int i = bi + oi, j = bj + oj;
+                if (i < 0 || j < 0 || i >= a.width || j >= a.height) continue;
+                count[std::size_t(j) * std::size_t(a.width) + std::size_t(i)] +=
+                    classOf(b, std::size_t(bj) * std::size_t(b.width) + std::size_t(bi)) > 0;
+            }
+    }
+    std::size_t cells = 0, agree = 0, within1 = 0;
+    for (std::size_t p = 0; p < a.values.size(); ++p) {
+        const double v = a.values[p];
+        if ((a.hasNodata && v == a.nodata) || std::isnan(v)) continue;
+        ++cells;
+        agree += int(v) == count[p];
+        within1 += std::abs(int(v) - count[p]) <= 1;
+    }
+    const double d = cells ? double(cells) : 1.0;
+    std::printf("{\"cells\": %zu, \"agree\": %.5f, \"within_one\": %.5f}\n", cells,
+                double(agree) / d, double(within1) / d);
+    return 0;
+}
+
 int main(int argc, char** argv) {
+    GDALAllRegister();
+    if (argc >= 4 && std::string(argv[1]) == "--count") return compareCount(argc - 2, argv + 2);
     if (argc != 3) {
-        std::fprintf(stderr, "usage: terracast_raster_agreement A.tif B.tif\n");
+        std::fprintf(stderr, "usage: terracast_raster_agreement A.tif B.tif\n"
+                             "       terracast_raster_agreement --count COUNT.tif B1.tif B2.tif ...\n");
         return 2;
     }
-    GDALAllRegister();
     Grid a, b;
     if (!read(argv[1], a) || !read(argv[2], b)) return 1;
-    // B's sample (0, 0) in A's grid; the same cell size and orientation.
-    const double di = (b.gt[0] - a.gt[0]) / a.gt[1], dj = (b.gt[3] - a.gt[3]) / a.gt[5];
-    const int oi = int(std::lround(di)), oj = int(std::lround(dj));
-    if (std::abs(di - oi) > 1e-3 || std::abs(dj - oj) > 1e-3 ||
-        std::abs(b.gt[1] - a.gt[1]) > 1e-9 * std::abs(a.gt[1]) ||
-        std::abs(b.gt[5] - a.gt[5]) > 1e-9 * std::abs(a.gt[5]) || b.gt[2] != 0 || a.gt[2] != 0 ||
-        b.gt[4] != 0 || a.gt[4] != 0) {
+    int oi = 0, oj = 0;
+    if (!windowOffset(a, b, oi, oj)) {
         std::fprintf(stderr, "terracast_raster_agreement: %s and %s are not on one grid\n",
                      argv[1], argv[2]);
         return 1;

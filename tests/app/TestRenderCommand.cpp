@@ -251,3 +251,16 @@ TEST_CASE("render: without OpenGL one warning, the CPU pyramid walk and the same
     REQUIRE(readFloats(dir.file("gl.png")) == readFloats(dir.file("nogl.png")));
     REQUIRE(readFloats(dir.file("gl.exr")) == readFloats(dir.file("nogl.exr")));
 }
+
+TEST_CASE("an option typo exits 1 and suggests the option meant; --help exits 0", "[cli]") {
+    TempDir dir;
+    const auto typo = runTerracast("render " + quote(samplePath()) + " --fvo 30 -o " +
+                                   quote(dir.file("x.png")));
+    CHECK(typo.exitCode == 1);
+    CHECK(typo.output.find("did you mean --fov?") != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(dir.file("x.png")));
+    const auto far = runTerracast("viewshed " + quote(samplePath()) + " --completely-wrong 1");
+    CHECK(far.exitCode == 1);
+    CHECK(far.output.find("did you mean") == std::string::npos);
+    CHECK(runTerracast("render --help").exitCode == 0);
+}
