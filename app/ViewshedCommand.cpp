@@ -75,6 +75,7 @@ void run(const ViewshedOptions& o) {
                      [&](double f) { progress.update((double(k) + f) * share); });
         total.targets += stats.targets;
         total.visible += stats.visible;
+        total.exactFallbacks += stats.exactFallbacks;
         total.seconds += stats.seconds;
         total.traversal += stats.traversal;
         for (std::size_t p = 0; p < n; ++p) {
@@ -122,12 +123,13 @@ void run(const ViewshedOptions& o) {
     const double share = total.targets ? 100.0 * double(total.visible) / double(total.targets) : 0;
     std::fprintf(stderr,
                  "terracast: viewshed: %zu observer%s, %llu targets, %.1f%% %s, %.2f s "
-                 "(%.1f cells walked per target)\n",
+                 "(%.1f cells walked per target, %.2f%% on the exact sight line)\n",
                  observers.size(), observers.size() == 1 ? "" : "s",
                  static_cast<unsigned long long>(total.targets), share,
                  mode == ViewshedMode::MinHeight ? "visible at the ground" : "visible",
                  total.seconds,
-                 total.targets ? double(total.traversal.cellsTested) / double(total.targets) : 0.0);
+                 total.targets ? double(total.traversal.cellsTested) / double(total.targets) : 0.0,
+                 total.targets ? 100.0 * double(total.exactFallbacks) / double(total.targets) : 0.0);
     std::printf("%s\n", o.output.c_str());
 }
 

@@ -40,6 +40,63 @@ void breakpoints(const GridRay& seg, double t0, double t1, std::vector<double>& 
     out.push_back(t1);
     std::sort(out.begin(), out.end());
 }
+
+/// The round Earth's sight line from `origin` to `to` as a curve with depth 0 at A
+/// and 1 at B, dirLength its length: the chord, or with refraction the arc through
+/// A and B of curvature κ = k cos(e) / R. The arc leaves A tilted up from the chord
+/// by half the angle it turns through, and its "down" turns with it (CurvedRay
+/// needs it across the tangent).
+CurvedRay sightArc(const SightOrigin& origin, glm::dvec3 to) {
+    const glm::dvec3 chord = to - origin.point;
+    const double length = glm::length(chord);
+    CurvedRay c;
+    c.origin = origin.point;
+    c.dir = chord;
+    c.dirLength = length;
+    const double k = origin.refraction;
+    if (!(length > 0.0) || k == 0.0) return c;
+    const glm::dvec3 u = chord / length;
+    const glm::dvec3 across = -(origin.up - glm::dot(origin.up, u) * u);
+    const double cosE = glm::length(across);
+    if (!(cosE > 1e-12)) return c;
+    const glm::dvec3 down = across / cosE;
+    const double kappa = k * cosE / wgs84::kMeanRadiusMeters;
+    const double half = std::asin(std::clamp(0.5 * kappa * length, -1.0, 1.0));
+    const double arc = 2.0 * half / kappa;
+    const glm::dvec3 tangent = std::cos(half) * u - std::sin(half) * down;
+    c.down = std::cos(half) * down + std::sin(half) * u;
+    c.curvature = kappa;
+    c.dirLength = arc;
+    c.dir = tangent * arc;
+    return c;
+}
+
+/// The fraction of a sight line of `lengthMeters` where its visibility test stops:
+/// the end's last 1e-6 of the length, and 1 cm (Visibility.h).
+double endFractionOf(double lengthMeters) {
+    return 1.0 - std::max(1e-6, 0.01 / std::max(lengthMeters, 1e-9));
+}
+
+/// Whether a hole lies near the grid segment from a to b: the segment in pieces of
+/// about a tile, each tested by its box widened by `margin` cells.
+bool holesAlong(const HoleTiles& holes, glm::dvec2 a, glm::dvec2 b, double margin) {
+    if (holes.empty()) return false;
+    const glm::dvec2 d = b - a;
+    const double cells = std::abs(d.x) + std::abs(d.y);
+    const int n = std::clamp(int(cells / 16.0) + 1, 1, 1 << 20);
+    for (int k = 0; k < n; ++k)
+        if (holes.near(a + (double(k) / n) * d, a + (double(k + 1) / n) * d, margin)) return true;
+    return false;
+}
+
+/// How far, in cells, a round-Earth sight line's trace over the grid may bend away
+/// from the straight segment between its ends: about L² (1 + tan φ) / 8R (the
+/// projection's curvature, φ the grid's highest latitude), for a line of `cells`
+/// cells (|Δi| + |Δj|) and `lengthMeters`.
+double traceBendCells(const Globe& globe, double cells, double lengthMeters) {
+    const double phi = glm::radians(std::min(globe.maxAbsLatDeg(), 89.0));
+    return cells * lengthMeters * (1.0 + std::tan(phi)) / (8.0 * wgs84::kMeanRadiusMeters);
+}
 }  // namespace
 
 HoleTiles::HoleTiles(const HeightField& hf) {
@@ -98,75 +155,32 @@ SightOrigin SightOrigin::at(const Terrain& terrain, const World& world, glm::dve
 SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World& world,
                      const SightOrigin& origin, glm::dvec3 to)
     : _terrain(terrain), _holes(holes) {
-    const glm::dvec3 from = origin.point;
-    const glm::dvec3 chord = to - from;
-    const double length = glm::length(chord);
-    _lengthMeters = length;
+    _lengthMeters = glm::length(to - origin.point);
     _gridA = origin.grid;
     if (!holes.empty()) _gridB = glm::dvec2(world.gridFromWorld(to));
     if (terrain.round()) {
-        const Globe& globe = *terrain.globe;
-        const glm::dvec3 up = origin.up;
-        const double k = origin.refraction;
-        CurvedRay c;
-        c.origin = from;
-        c.dir = chord;
-        c.dirLength = length;
-        if (length > 0.0 && k != 0.0) {
-            const glm::dvec3 u = chord / length;
-            const glm::dvec3 across = -(up - glm::dot(up, u) * u);
-            const double cosE = glm::length(across);
-            if (cosE > 1e-12) {
-                // The arc through A and B of curvature κ = k cos(e) / R: it leaves A
-                // tilted up from the chord by half the angle it turns through, and
-                // its "down" turns with it (CurvedRay needs it across the tangent).
-                const glm::dvec3 down = across / cosE;
-                const double kappa = k * cosE / wgs84::kMeanRadiusMeters;
-                const double half = std::asin(std::clamp(0.5 * kappa * length, -1.0, 1.0));
-                const double arc = 2.0 * half / kappa;
-                const glm::dvec3 tangent = std::cos(half) * u - std::sin(half) * down;
-                c.down = std::cos(half) * down + std::sin(half) * u;
-                c.curvature = kappa;
-                c.dirLength = arc;
-                c.dir = tangent * arc;
-                _lengthMeters = arc;
-            }
-        }
-        _curve = c;
-        _schedule = KnotSchedule::make(globe, std::max(1.0, c.dirLength));
+        _curve = sightArc(origin, to);
+        _lengthMeters = _curve.dirLength;
+        _schedule = KnotSchedule::make(*terrain.globe, std::max(1.0, _curve.dirLength));
         _nearI = origin.nearI;
     } else {
-        const glm::dvec3 a = world.gridFromWorld(from), b = world.gridFromWorld(to);
+        const glm::dvec3 a = world.gridFromWorld(origin.point), b = world.gridFromWorld(to);
         _flat = {glm::vec3(a), glm::vec3(b - a)};
     }
-    _endFraction = 1.0 - std::max(1e-6, 0.01 / std::max(_lengthMeters, 1e-9));
+    _endFraction = endFractionOf(_lengthMeters);
 }
 
 bool SightLine::nearHoles() const {
     if (_holes.empty()) return false;
-    // The line in pieces of about a tile, each tested by its box.
-    auto pieces = [&](const GridRay& seg, double t1, double margin) {
-        const glm::dvec3 o(seg.origin), d(seg.dir);
-        const double cells = std::abs(d.x * t1) + std::abs(d.y * t1);
-        const int n = std::clamp(int(cells / 16.0) + 1, 1, 1 << 20);
-        for (int k = 0; k < n; ++k) {
-            const glm::dvec3 a = o + (t1 * k / n) * d, b = o + (t1 * (k + 1) / n) * d;
-            if (_holes.near(glm::dvec2(a), glm::dvec2(b), margin)) return true;
-        }
-        return false;
-    };
-    if (!_terrain.round()) return pieces(_flat, 1.0, 1.0);
-    // On the round Earth the line's trace over the grid bends away from the straight
-    // segment between its ends by at most about L² (1 + tan φ) / 8R (the projection's
-    // curvature, φ the grid's highest latitude): widen the boxes by twice that.
+    if (!_terrain.round()) {
+        const glm::dvec3 o(_flat.origin), d(_flat.dir);
+        return holesAlong(_holes, glm::dvec2(o), glm::dvec2(o + d), 1.0);
+    }
+    // The trace bends away from the straight segment between the ends: widen the
+    // boxes by twice that.
     const glm::dvec2 d = _gridB - _gridA;
-    const double cells = std::abs(d.x) + std::abs(d.y);
-    const double phi = glm::radians(std::min(_terrain.globe->maxAbsLatDeg(), 89.0));
-    const double bendCells = cells * _lengthMeters * (1.0 + std::tan(phi)) /
-                             (8.0 * wgs84::kMeanRadiusMeters);
-    GridRay straight{glm::vec3(float(_gridA.x), float(_gridA.y), 0.0f),
-                     glm::vec3(float(d.x), float(d.y), 0.0f)};
-    return pieces(straight, 1.0, 1.0 + 2.0 * bendCells);
+    const double bend = traceBendCells(*_terrain.globe, std::abs(d.x) + std::abs(d.y), _lengthMeters);
+    return holesAlong(_holes, _gridA, _gridB, 1.0 + 2.0 * bend);
 }
 
 std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats) const {
@@ -247,20 +261,275 @@ std::optional<glm::dvec3> pointAboveGround(const Terrain& terrain, const World& 
 
 namespace {
 
+/// The round Earth's viewshed decided mostly on a flat grid.
+///
+/// Over a grid of heights h'(i, j) = h(i, j) − c d(i, j)², c = (1 − k) / 2R, d the
+/// distance from the observer's foot to sample (i, j) on the ellipsoid (the
+/// second-order drop of DESIGN.md), the straight grid segment from (A, h_A) to
+/// (B, h'_B) stands in for the exact sight line: put back as z(t) + c d(q(t))² over
+/// the true surface it is the exact line up to a deviation D(t) that vanishes at
+/// both ends. D is a property of the geometry alone (not of the terrain) and
+/// smooth: to the order that matters (L/R ≤ 2 % at 100 km) it is a parabola, so
+/// its size at one point near the middle bounds it everywhere. That point: the
+/// exact arc's midpoint M (CurvedRay::at(½), one geodetic inverse per target; the
+/// exact walk needs one per knot), taken at the segment's point q(t_m) nearest to
+/// M's trace (so a mere reparametrisation along the line costs nothing). Its
+/// height difference e_z and horizontal offset δ (cells) become a clearance bound
+/// through the surface's steepest rise per cell along i and j (S_i, S_j: between
+/// two points δ apart the two-triangle surface differs by at most S_i|δ_i| + S_j|δ_j|):
+///
+///   E = 1.5 (|e_z| + S_i |δ_i| + S_j |δ_j|) / (4 t_m (1 − t_m))  (the parabola's peak,
+///       with half again for what is not parabolic)
+///     + sag (1 + S_i / s_i + S_j / s_j)  (the exact walk's knot polyline strays from the
+///       arc by KnotSchedule::sagBound; s the metres per cell)
+///     + c (s_i² + s_j²) / 2  (h' is linear on a cell, c d² is not: twice its error)
+///     + 5 cm (float rounding, the terms of higher order).
+///
+/// The parabola lies under E min(4t, 1, 4(1 − t)) (its tangents at the ends and
+/// its peak). The segment lowered by that envelope is under the exact line
+/// everywhere: clear, the target is visible. Raised by it (and by the sag, by which
+/// the polyline rides above the arc even at B, the height's curve being convex), it
+/// is above: blocked, the target is hidden. Otherwise, or when anything is not
+/// finite, the exact SightLine decides. Both walks stop where the exact one does
+/// (endFractionOf). What is left, a line whose clearance at its last centimetres
+/// is within the polyline's sag, is the exact walk's own grazing tie.
+///
+/// Holes: the flat grid has none. They are filled by the steepest-descent extension
+/// of their border (a hole sample is the highest of its neighbours' heights less
+/// S per cell, found by sweeps as a distance transform is), and S is measured over
+/// the filled grid. The filled surface is continuous and equals the true one on
+/// every cell without a hole corner, so a lowered segment clear of it is above the
+/// true surface wherever there is one: what the exact line's test asks, holes or
+/// not. A raised segment's first crossing only decides where its cell has no hole.
+class CurvedEarthFilter {
+  public:
+    enum class Verdict { Visible, Hidden, Undecided };
+
+    CurvedEarthFilter(const Terrain& terrain, const World& world, const SightOrigin& origin,
+                      glm::dvec2 observerGrid, double observerHeight)
+        : _globe(*terrain.globe),
+          _world(world),
+          _true(terrain.heights),
+          _origin(origin),
+          _gridA(observerGrid),
+          _zA(observerHeight),
+          _foot(world.worldFromGrid(glm::dvec3(observerGrid, 0.0))),
+          _drop((1.0 - origin.refraction) / (2.0 * wgs84::kMeanRadiusMeters)),
+          _heights(correctedHeights(terrain.heights)),
+          _pyramid(_heights.view(), terrain.pyramid.tileLog2()) {
+        _flat.heights = _heights.view();
+        _flat.pyramid = _pyramid.view();
+        _flat.frame = terrain.frame;
+        auto metersTo = [&](glm::dvec2 step) {
+            return glm::length(world.worldFromGrid(glm::dvec3(observerGrid + step, 0.0)) - _foot);
+        };
+        _cellMeters = {metersTo({1.0, 0.0}), metersTo({0.0, 1.0})};
+    }
+
+    /// The verdict for the target at grid sample `grid`, height `z` (its ground plus
+    /// the target height), world position `to`. `hiddenLikely`: walk the raised line
+    /// first (the previous target was hidden).
+    Verdict test(glm::dvec2 grid, double z, glm::dvec3 to, bool hiddenLikely,
+                 TraversalStats& stats) const {
+        const CurvedRay arc = sightArc(_origin, to);
+        const double length = arc.dirLength;
+        if (!(length > 1.0)) return Verdict::Undecided;
+        const glm::dvec2 ab = grid - _gridA;
+        const glm::dvec3 mid = _globe.gridFromEcef(arc.at(0.5), _origin.nearI);
+        const glm::dvec2 abMeters = ab * _cellMeters;
+        const double tm = glm::dot((glm::dvec2(mid) - _gridA) * _cellMeters, abMeters) /
+                          glm::dot(abMeters, abMeters);
+        if (!(tm > 0.25 && tm < 0.75)) return Verdict::Undecided;  // NaN too
+        const glm::dvec2 q = _gridA + tm * ab;
+        const glm::dvec2 off = glm::abs(glm::dvec2(mid) - q);
+        // Far off the segment (the other way round a wrapping grid): no parabola.
+        if (!(off.x + off.y < 1.0 + 0.01 * (std::abs(ab.x) + std::abs(ab.y))))
+            return Verdict::Undecided;
+        const double zB = z - dropAt(grid);
+        const double ez = mid.z - (_zA + tm * (zB - _zA) + dropAt(q));
+        const double sag = KnotSchedule::make(_globe, length).sagBound(1.0, length);
+        const double e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) /
+                             (4.0 * tm * (1.0 - tm)) +
+                         sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
+                         _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
+        if (!std::isfinite(e) || !std::isfinite(zB)) return Verdict::Undecided;
+        const double tEnd = endFractionOf(length);
+        auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, tEnd, stats).valid(); };
+        auto highBlocked = [&] {
+            const Hit hit = crossing(grid, zB, e, sag, tEnd, stats);
+            return hit.valid() && !holeCell(hit.i, hit.j);
+        };
+        if (hiddenLikely) {
+            if (highBlocked()) return Verdict::Hidden;
+            if (lowClear()) return Verdict::Visible;
+        } else {
+            if (lowClear()) return Verdict::Visible;
+            if (highBlocked()) return Verdict::Hidden;
+        }
+        return Verdict::Undecided;
+    }
+
+  private:
+    /// c d², d the distance of grid point g's foot from the observer's.
+    double dropAt(glm::dvec2 g) const {
+        const glm::dvec3 p = _world.worldFromGrid(glm::dvec3(g, 0.0)) - _foot;
+        return _drop * glm::dot(p, p);
+    }
+
+    bool holeCell(int i, int j) const {
+        return std::isnan(_true.at(i, j)) || std::isnan(_true.at(i + 1, j)) ||
+               std::isnan(_true.at(i, j + 1)) || std::isnan(_true.at(i + 1, j + 1));
+    }
+
+    /// S_i, S_j of row-major samples: the largest rise between neighbours along i and j.
+    static glm::dvec2 steepest(const std::vector<float>& h, int w, int rows) {
+        std::vector<glm::dvec2> perRow(std::size_t(rows), glm::dvec2(0.0));
+        tbb::parallel_for(0, rows, [&](int j) {
+            glm::dvec2 m(0.0);
+            const float* row = h.data() + std::size_t(j) * std::size_t(w);
+            for (int i = 0; i < w; ++i) {
+                if (i + 1 < w) m.x = std::max(m.x, std::abs(double(row[i + 1]) - double(row[i])));
+                if (j + 1 < rows)
+                    m.y = std::max(m.y, std::abs(double(row[i + w]) - double(row[i])));
+            }
+            perRow[std::size_t(j)] = m;
+        });
+        glm::dvec2 s(0.0);
+        for (const glm::dvec2& m : perRow) s = glm::max(s, m);
+        return s;
+    }
+
+    /// The holes' fill (see the class comment), in place: row-major samples, NaN in
+    /// the holes.
+    static void fillHoles(std::vector<float>& h, int w, int rows) {
+        // S over the true neighbours (std::max drops a NaN second argument).
+        glm::dvec2 s(0.0);
+        for (int j = 0; j < rows; ++j)
+            for (int i = 0; i < w; ++i) {
+                const float a = h[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+                if (i + 1 < w)
+                    s.x = std::max(s.x, std::abs(double(h[std::size_t(j) * std::size_t(w) + std::size_t(i + 1)]) - a));
+                if (j + 1 < rows)
+                    s.y = std::max(s.y, std::abs(double(h[std::size_t(j + 1) * std::size_t(w) + std::size_t(i)]) - a));
+            }
+        std::vector<std::uint8_t> hole(h.size());
+        for (std::size_t p = 0; p < h.size(); ++p) {
+            hole[p] = std::isnan(h[p]);
+            if (hole[p]) h[p] = -std::numeric_limits<float>::infinity();
+        }
+        auto relax = [&](std::size_t p, std::size_t from, double step) {
+            h[p] = std::max(h[p], float(double(h[from]) - step));
+        };
+        // A pair of sweeps fills every hole sample with a monotone path to the border;
+        // a winding hole takes more.
+        for (bool unfilled = true; unfilled;) {
+            for (int j = 0; j < rows; ++j)
+                for (int i = 0; i < w; ++i) {
+                    const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
+                    if (!hole[p]) continue;
+                    if (i > 0) relax(p, p - 1, s.x);
+                    if (j > 0) relax(p, p - std::size_t(w), s.y);
+                }
+            unfilled = false;
+            for (int j = rows - 1; j >= 0; --j)
+                for (int i = w - 1; i >= 0; --i) {
+                    const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
+                    if (!hole[p]) continue;
+                    if (i + 1 < w) relax(p, p + 1, s.x);
+                    if (j + 1 < rows) relax(p, p + std::size_t(w), s.y);
+                    unfilled = unfilled || std::isinf(h[p]);
+                }
+        }
+    }
+
+    /// The filled grid's h' (and its S in _slope).
+    HeightGrid correctedHeights(const HeightField& hf) {
+        const int w = hf.width(), rows = hf.height();
+        std::vector<float> h(std::size_t(w) * std::size_t(rows));
+        bool holes = false;
+        for (int j = 0; j < rows; ++j)
+            for (int i = 0; i < w; ++i) {
+                const float v = hf.at(i, j);
+                holes = holes || std::isnan(v);
+                h[std::size_t(j) * std::size_t(w) + std::size_t(i)] = v;
+            }
+        if (holes) fillHoles(h, w, rows);
+        _slope = steepest(h, w, rows);
+        HeightGrid out(w, rows);
+        tbb::parallel_for(0, rows, [&](int j) {
+            for (int i = 0; i < w; ++i)
+                out.set(i, j,
+                        float(double(h[std::size_t(j) * std::size_t(w) + std::size_t(i)]) -
+                              dropAt(glm::dvec2(i, j))));
+        });
+        return out;
+    }
+
+    /// The first crossing with the filled grid, before tEnd, of the segment to
+    /// (grid, zB) moved by `side` · min(4t, 1, 4(1 − t)) and by `lift`: three
+    /// straight pieces.
+    Hit crossing(glm::dvec2 grid, double zB, double side, double lift, double tEnd,
+                 TraversalStats& stats) const {
+        const glm::dvec2 ab = grid - _gridA;
+        const double dz = zB - _zA;
+        const double z0 = _zA + lift;
+        struct Piece {
+            double originZ, dirZ, t0, t1;
+        };
+        const Piece pieces[] = {{z0, dz + 4.0 * side, 0.0, 0.25},
+                                {z0 + side, dz, 0.25, 0.75},
+                                {z0 + 4.0 * side, dz - 4.0 * side, 0.75, tEnd}};
+        for (const Piece& p : pieces) {
+            const GridRay ray{glm::vec3(float(_gridA.x), float(_gridA.y), float(p.originZ)),
+                              glm::vec3(float(ab.x), float(ab.y), float(p.dirZ))};
+            const Hit hit =
+                castRay(_flat, ray, Traversal::Pyramid, float(p.t0), stats, -1, float(p.t1));
+            if (hit.valid()) return hit;
+        }
+        return {};
+    }
+
+    const Globe& _globe;
+    const World& _world;
+    HeightField _true;
+    const SightOrigin& _origin;
+    glm::dvec2 _gridA;
+    double _zA;
+    glm::dvec3 _foot;
+    double _drop;
+    glm::dvec2 _slope{0.0};  ///< S_i, S_j of the filled grid (set by correctedHeights)
+    HeightGrid _heights;
+    OwnedPyramid _pyramid;
+    Terrain _flat;
+    glm::dvec2 _cellMeters{1.0};
+};
+
 /// The least height above the ground at which a target over sample (i, j) is seen
 /// from `observer`: 0 when it is visible there; else found from the line's profile
 /// (the height that clears its worst point, a straight line's raise being
 /// proportional to the fraction along it), then made exact to 5 mm by bisection
-/// on the sight lines themselves.
+/// on the sight lines themselves (at the ground through `filter` where it decides,
+/// as the visible mode does).
 double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const World& world,
-                           const SightOrigin& observer,
-                           glm::dvec2 grid, double ground, TraversalStats& stats) {
+                           const SightOrigin& observer, const CurvedEarthFilter* filter,
+                           glm::dvec2 grid, double ground, bool& exactAtGround,
+                           TraversalStats& stats) {
+    bool exact = false;
     auto seen = [&](double h) {
-        return SightLine(terrain, holes, world, observer,
-                         world.worldFromGrid(glm::dvec3(grid, ground + h)))
-            .clear(stats);
+        const glm::dvec3 to = world.worldFromGrid(glm::dvec3(grid, ground + h));
+        exact = true;
+        // The filter at the ground only: near the least height the bisection's lines
+        // graze, which the filter leaves undecided after two walks of its own.
+        if (filter && h == 0.0) {
+            const auto verdict = filter->test(grid, ground + h, to, false, stats);
+            exact = verdict == CurvedEarthFilter::Verdict::Undecided;
+            if (!exact) return verdict == CurvedEarthFilter::Verdict::Visible;
+        }
+        return SightLine(terrain, holes, world, observer, to).clear(stats);
     };
-    if (seen(0.0)) return 0.0;
+    const bool atGround = seen(0.0);
+    exactAtGround = exact;
+    if (atGround) return 0.0;
     const SightLine line(terrain, holes, world, observer,
                          world.worldFromGrid(glm::dvec3(grid, ground)));
     double estimate = 0.0;
@@ -299,13 +568,19 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     const double maxDistance = request.maxDistanceMeters;
     const HoleTiles holes(hf);
     const SightOrigin origin = SightOrigin::at(terrain, world, *observer);
-    std::atomic<std::uint64_t> targets{0}, visible{0};
+    std::optional<CurvedEarthFilter> filter;
+    if (terrain.round())
+        filter.emplace(terrain, world, origin, request.observerGrid,
+                       *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
+                           request.observerHeightMeters);
+    std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0};
     std::atomic<int> rowsDone{0};
     std::mutex statsMutex, progressMutex;
     TraversalStats total;
     tbb::parallel_for(0, h, [&](int j) {
         TraversalStats s;
-        std::uint64_t tested = 0, seen = 0;
+        std::uint64_t tested = 0, seen = 0, fallbacks = 0;
+        bool lastHidden = false;
         for (int i = 0; i < w; ++i) {
             const float ground = hf.at(i, j);
             if (std::isnan(ground)) continue;
@@ -316,20 +591,31 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             ++tested;
             const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
             if (request.mode == ViewshedMode::MinHeight) {
+                bool exact = true;
                 const double need = minimumTargetHeight(
-                    terrain, holes, world, origin, grid, double(ground) + request.targetHeightMeters, s);
+                    terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
+                    double(ground) + request.targetHeightMeters, exact, s);
+                fallbacks += exact;
                 out[p] = float(need);
                 seen += need == 0.0;
                 continue;
             }
-            const glm::dvec3 target =
-                world.worldFromGrid(glm::dvec3(grid, double(ground) + request.targetHeightMeters));
-            const bool clear = SightLine(terrain, holes, world, origin, target).clear(s);
+            const double z = double(ground) + request.targetHeightMeters;
+            const glm::dvec3 target = world.worldFromGrid(glm::dvec3(grid, z));
+            auto verdict = CurvedEarthFilter::Verdict::Undecided;
+            if (filter) verdict = filter->test(grid, z, target, lastHidden, s);
+            bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
+            if (verdict == CurvedEarthFilter::Verdict::Undecided) {
+                clear = SightLine(terrain, holes, world, origin, target).clear(s);
+                ++fallbacks;
+            }
+            lastHidden = !clear;
             out[p] = clear ? 1.0f : 0.0f;
             seen += clear;
         }
         targets += tested;
         visible += seen;
+        exactFallbacks += fallbacks;
         {
             std::lock_guard lock(statsMutex);
             total += s;
@@ -343,6 +629,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     if (stats) {
         stats->targets = targets;
         stats->visible = visible;
+        stats->exactFallbacks = exactFallbacks;
         stats->traversal = total;
         stats->seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -212,3 +212,78 @@ TEST_CASE("a viewshed is its sight lines, and min-height is the least height tha
         }
     CHECK(hidden > 100);
 }
+
+namespace {
+
+/// The round-Earth viewshed from `observer` (150 m over the ground) against every
+/// target's exact SightLine; returns nothing, checks as it goes.
+void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double k,
+                                    glm::dvec2 observer) {
+    INFO("cell " << cellDeg << "°, holes " << holeFraction << ", k " << k << ", observer "
+                 << observer.x << "," << observer.y);
+    const auto owned = makeRoundTerrain(96, 80, 17, holeFraction, 7.0, 46.0, cellDeg);
+    const Terrain terrain = owned->terrain(1.0, k);
+    const World world = owned->world(terrain);
+    ViewshedRequest request;
+    request.observerGrid = observer;
+    request.observerHeightMeters = 150.0;
+    REQUIRE(surfaceHeight(terrain.heights, observer.x, observer.y));
+    ViewshedStats stats;
+    const std::vector<float> fast = viewshed(terrain, world, request, &stats);
+    const HoleTiles holes(terrain.heights);
+    const SightOrigin eye = SightOrigin::at(terrain, world, above(terrain, world, observer, 150.0));
+    int disagree = 0, grazing = 0, hidden = 0;
+    TraversalStats traversal;
+    for (int j = 0; j < 80; ++j)
+        for (int i = 0; i < 96; ++i) {
+            const float v = fast[std::size_t(j) * 96 + std::size_t(i)];
+            if (std::isnan(terrain.heights.at(i, j))) {
+                CHECK(std::isnan(v));
+                continue;
+            }
+            const SightLine line(terrain, holes, world, eye,
+                                 world.worldFromGrid(glm::dvec3(i, j, terrain.heights.at(i, j))));
+            const bool clear = line.clear(traversal);
+            hidden += !clear;
+            if (v == (clear ? 1.0f : 0.0f)) continue;
+            ++disagree;
+            double least = std::numeric_limits<double>::infinity(), where = 0;
+            for (const SightProfilePoint& p : line.profile())
+                if (p.fraction > 0.0 && p.fraction < 1.0 - 1e-6 && !std::isnan(p.terrainHeight) &&
+                    p.lineHeight - p.terrainHeight < least) {
+                    least = p.lineHeight - p.terrainHeight;
+                    where = line.lengthMeters() - p.distanceMeters;
+                }
+            grazing += std::abs(least) < 0.01;
+            std::fprintf(stderr, "target %d,%d: exact %s, clearance %.4f m at %.2f m before B\n", i,
+                         j, clear ? "clear" : "blocked", least, where);
+        }
+    std::fprintf(stderr, "cell %g, holes %g, k %g, observer %g,%g: %llu targets, %d hidden, "
+                 "%llu on the exact line, %d disagree\n",
+                 cellDeg, holeFraction, k, observer.x, observer.y,
+                 static_cast<unsigned long long>(stats.targets), hidden,
+                 static_cast<unsigned long long>(stats.exactFallbacks), disagree);
+    CHECK(disagree == grazing);
+    CHECK(hidden > 500);
+    CHECK(hidden < int(stats.targets) - 500);
+    CHECK(stats.exactFallbacks < stats.targets / 20);  // the filter decides
+}
+
+}  // namespace
+
+TEST_CASE("on the round Earth a viewshed decides every target as its exact sight line does",
+          "[visibility]") {
+    // The viewshed's flat-grid filter against the exact walk, target by target, on
+    // 1.1 km and 110 m cells (lines of up to 120 km and 12 km), with and without
+    // holes and refraction. A disagreement is allowed only where the exact line
+    // grazes: its polyline's least clearance over the surface within 1 cm. (Those
+    // seen are targets the exact walk finds blocked in its last centimetres by less
+    // than a millimetre: its knot polyline ends off B by the polyline's sag, which
+    // the filter, bracketing the true arc, does not copy.)
+    for (const double cellDeg : {0.01, 0.001})
+        for (const double holeFraction : {0.0, 0.03})
+            for (const double k : {0.0, 0.13}) {
+                checkViewshedAgainstSightLines(cellDeg, holeFraction, k, {40.5, 30.25});
+                checkViewshedAgainstSightLines(cellDeg, holeFraction, k, {4.5, 74.75});
+            }
+}

@@ -131,6 +131,10 @@ struct ViewshedRequest {
 struct ViewshedStats {
     std::uint64_t targets = 0;  ///< samples tested
     std::uint64_t visible = 0;
+    /// Targets whose visibility at the ground was walked along their exact sight
+    /// line (all of them on the flat Earth; on the round Earth those the
+    /// curvature-corrected filter left undecided, see viewshed()).
+    std::uint64_t exactFallbacks = 0;
     double seconds = 0;
     TraversalStats traversal;
 };
@@ -138,6 +142,9 @@ struct ViewshedStats {
 /// Per sample (i, j) of the grid (row-major, width × height): the mode's value,
 /// NaN where there is nothing to see (a hole, beyond the distance limit). Rows in
 /// parallel. `progress(done fraction)` is called now and then (may be empty).
+/// Every value is its SightLines' (on the round Earth most are decided by a
+/// conservative flat-grid filter that brackets the exact line; the rest walk it:
+/// ViewshedStats::exactFallbacks).
 /// @attention the observer's grid position is on the surface (surfaceHeight has
 /// a value there); the terrain's exaggeration is 1.
 std::vector<float> viewshed(const Terrain& terrain, const World& world,
