@@ -305,9 +305,11 @@ class CurvedEarthFilter {
   public:
     enum class Verdict { Visible, Hidden, Undecided };
 
+    /// The grid it builds covers the samples within `maxDistanceMeters` (0: all).
     CurvedEarthFilter(const Terrain& terrain, const World& world, const SightOrigin& origin,
-                      glm::dvec2 observerGrid, double observerHeight)
-        : _globe(*terrain.globe),
+                      glm::dvec2 observerGrid, double observerHeight, double maxDistanceMeters)
+        : _window(windowOf(terrain, observerGrid, maxDistanceMeters)),
+          _globe(*terrain.globe),
           _world(world),
           _true(terrain.heights),
           _origin(origin),
@@ -326,6 +328,12 @@ class CurvedEarthFilter {
         _cellMeters = {metersTo({1.0, 0.0}), metersTo({0.0, 1.0})};
     }
 
+    /// Whether sample (i, j) lies in the grid the filter built: every sample within
+    /// the distance limit does.
+    bool covers(int i, int j) const {
+        return i >= _window.i0 && i <= _window.i1 && j >= _window.j0 && j <= _window.j1;
+    }
+
     /// The verdict for the target at grid sample `grid`, height `z` (its ground plus
     /// the target height), world position `to`. `hiddenLikely`: walk the raised line
     /// first (the previous target was hidden).
@@ -333,7 +341,7 @@ class CurvedEarthFilter {
                  TraversalStats& stats) const {
         const CurvedRay arc = sightArc(_origin, to);
         const double length = arc.dirLength;
-        if (!(length > 1.0)) return Verdict::Undecided;
+        if (!(length > 1.0) || !covers(int(grid.x), int(grid.y))) return Verdict::Undecided;
         const glm::dvec2 ab = grid - _gridA;
         const glm::dvec3 mid = _globe.gridFromEcef(arc.at(0.5), _origin.nearI);
         const glm::dvec2 abMeters = ab * _cellMeters;
@@ -357,7 +365,7 @@ class CurvedEarthFilter {
         auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, tEnd, stats).valid(); };
         auto highBlocked = [&] {
             const Hit hit = crossing(grid, zB, e, sag, tEnd, stats);
-            return hit.valid() && !holeCell(hit.i, hit.j);
+            return hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
         };
         if (hiddenLikely) {
             if (highBlocked()) return Verdict::Hidden;
@@ -370,6 +378,29 @@ class CurvedEarthFilter {
     }
 
   private:
+    /// Samples [i0, i1] × [j0, j1] of the terrain's grid.
+    struct Window {
+        int i0, j0, i1, j1;
+    };
+    /// The samples within `maxDistanceMeters` of the observer's foot lie within that
+    /// distance over the grid's least sample spacing (1 % and 2 cells to spare), and
+    /// so does every sight line between them (the box is convex, a line's trace bends
+    /// by less than a cell).
+    static Window windowOf(const Terrain& terrain, glm::dvec2 observer, double maxDistanceMeters) {
+        const int w = terrain.heights.width(), h = terrain.heights.height();
+        const double spacing = terrain.globe->minSampleSpacingMeters();
+        if (!(maxDistanceMeters > 0.0) || !(spacing > 0.0)) return {0, 0, w - 1, h - 1};
+        const double cells = std::min(1.01 * maxDistanceMeters / spacing + 2.0, 1e9);
+        auto span = [&](double centre, int samples, int& lo, int& hi) {
+            lo = std::clamp(int(std::floor(centre - cells)), 0, samples - 2);
+            hi = std::clamp(int(std::ceil(centre + cells)), lo + 1, samples - 1);
+        };
+        Window window{};
+        span(observer.x, w, window.i0, window.i1);
+        span(observer.y, h, window.j0, window.j1);
+        return window;
+    }
+
     /// c d², d the distance of grid point g's foot from the observer's.
     double dropAt(glm::dvec2 g) const {
         const glm::dvec3 p = _world.worldFromGrid(glm::dvec3(g, 0.0)) - _foot;
@@ -442,14 +473,15 @@ class CurvedEarthFilter {
         }
     }
 
-    /// The filled grid's h' (and its S in _slope).
+    /// The filled grid's h' over the window (and its S in _slope).
     HeightGrid correctedHeights(const HeightField& hf) {
-        const int w = hf.width(), rows = hf.height();
+        const int i0 = _window.i0, j0 = _window.j0;
+        const int w = _window.i1 - i0 + 1, rows = _window.j1 - j0 + 1;
         std::vector<float> h(std::size_t(w) * std::size_t(rows));
         bool holes = false;
         for (int j = 0; j < rows; ++j)
             for (int i = 0; i < w; ++i) {
-                const float v = hf.at(i, j);
+                const float v = hf.at(i0 + i, j0 + j);
                 holes = holes || std::isnan(v);
                 h[std::size_t(j) * std::size_t(w) + std::size_t(i)] = v;
             }
@@ -460,7 +492,7 @@ class CurvedEarthFilter {
             for (int i = 0; i < w; ++i)
                 out.set(i, j,
                         float(double(h[std::size_t(j) * std::size_t(w) + std::size_t(i)]) -
-                              dropAt(glm::dvec2(i, j))));
+                              dropAt(glm::dvec2(i0 + i, j0 + j))));
         });
         return out;
     }
@@ -471,6 +503,7 @@ class CurvedEarthFilter {
     Hit crossing(glm::dvec2 grid, double zB, double side, double lift, double tEnd,
                  TraversalStats& stats) const {
         const glm::dvec2 ab = grid - _gridA;
+        const glm::dvec2 a = _gridA - glm::dvec2(_window.i0, _window.j0);  // the window's grid
         const double dz = zB - _zA;
         const double z0 = _zA + lift;
         struct Piece {
@@ -480,7 +513,7 @@ class CurvedEarthFilter {
                                 {z0 + side, dz, 0.25, 0.75},
                                 {z0 + 4.0 * side, dz - 4.0 * side, 0.75, tEnd}};
         for (const Piece& p : pieces) {
-            const GridRay ray{glm::vec3(float(_gridA.x), float(_gridA.y), float(p.originZ)),
+            const GridRay ray{glm::vec3(float(a.x), float(a.y), float(p.originZ)),
                               glm::vec3(float(ab.x), float(ab.y), float(p.dirZ))};
             const Hit hit =
                 castRay(_flat, ray, Traversal::Pyramid, float(p.t0), stats, -1, float(p.t1));
@@ -489,6 +522,7 @@ class CurvedEarthFilter {
         return {};
     }
 
+    Window _window;
     const Globe& _globe;
     const World& _world;
     HeightField _true;
@@ -572,7 +606,8 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     if (terrain.round())
         filter.emplace(terrain, world, origin, request.observerGrid,
                        *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
-                           request.observerHeightMeters);
+                           request.observerHeightMeters,
+                       maxDistance);
     std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0};
     std::atomic<int> rowsDone{0};
     std::mutex statsMutex, progressMutex;
@@ -582,6 +617,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         std::uint64_t tested = 0, seen = 0, fallbacks = 0;
         bool lastHidden = false;
         for (int i = 0; i < w; ++i) {
+            if (filter && !filter->covers(i, j)) continue;  // beyond the distance limit
             const float ground = hf.at(i, j);
             if (std::isnan(ground)) continue;
             const glm::dvec2 grid(i, j);
