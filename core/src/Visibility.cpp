@@ -353,7 +353,10 @@ class CurvedEarthFilter {
         // Far off the segment (the other way round a wrapping grid): no parabola.
         if (!(off.x + off.y < 1.0 + 0.01 * (std::abs(ab.x) + std::abs(ab.y))))
             return Verdict::Undecided;
-        const double zB = z - dropAt(grid);
+        // B's h' is its sample of the corrected grid (the line ends on its surface).
+        const int i = int(grid.x), j = int(grid.y);
+        const double zB = double(_flat.heights.at(i - _window.i0, j - _window.j0)) +
+                          (z - double(_true.at(i, j)));
         const double ez = mid.z - (_zA + tm * (zB - _zA) + dropAt(q));
         const double sag = KnotSchedule::make(_globe, length).sagBound(1.0, length);
         const double e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) /

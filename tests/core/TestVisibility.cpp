@@ -247,16 +247,23 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
             hidden += !clear;
             if (v == (clear ? 1.0f : 0.0f)) continue;
             ++disagree;
-            double least = std::numeric_limits<double>::infinity(), where = 0;
-            for (const SightProfilePoint& p : line.profile())
-                if (p.fraction > 0.0 && p.fraction < 1.0 - 1e-6 && !std::isnan(p.terrainHeight) &&
-                    p.lineHeight - p.terrainHeight < least) {
-                    least = p.lineHeight - p.terrainHeight;
-                    where = line.lengthMeters() - p.distanceMeters;
-                }
-            grazing += std::abs(least) < 0.01;
-            std::fprintf(stderr, "target %d,%d: exact %s, clearance %.4f m at %.2f m before B\n", i,
-                         j, clear ? "clear" : "blocked", least, where);
+            // A tie: a blocked line nowhere more than 1 cm under the surface; a clear
+            // one within 1 cm of it before its last 5 cm (where every line to a
+            // target on the ground is).
+            double deepest = std::numeric_limits<double>::infinity(), least = deepest;
+            for (const SightProfilePoint& p : line.profile()) {
+                if (!(p.fraction > 0.0) || std::isnan(p.terrainHeight)) continue;
+                const double clearance = p.lineHeight - p.terrainHeight;
+                if (p.distanceMeters < line.lengthMeters() - 0.01)
+                    deepest = std::min(deepest, clearance);
+                if (p.distanceMeters < line.lengthMeters() - 0.05)
+                    least = std::min(least, clearance);
+            }
+            grazing += clear ? least < 0.01 : deepest > -0.01;
+            std::fprintf(stderr,
+                         "target %d,%d: exact %s, least clearance %.4f m (%.4f m before the "
+                         "last 5 cm)\n",
+                         i, j, clear ? "clear" : "blocked", deepest, least);
         }
     std::fprintf(stderr, "cell %g, holes %g, k %g, observer %g,%g: %llu targets, %d hidden, "
                  "%llu on the exact line, %d disagree\n",
@@ -276,10 +283,9 @@ TEST_CASE("on the round Earth a viewshed decides every target as its exact sight
     // The viewshed's flat-grid filter against the exact walk, target by target, on
     // 1.1 km and 110 m cells (lines of up to 120 km and 12 km), with and without
     // holes and refraction. A disagreement is allowed only where the exact line
-    // grazes: its polyline's least clearance over the surface within 1 cm. (Those
-    // seen are targets the exact walk finds blocked in its last centimetres by less
-    // than a millimetre: its knot polyline ends off B by the polyline's sag, which
-    // the filter, bracketing the true arc, does not copy.)
+    // grazes, within 1 cm (those seen: blocked in its last centimetres by less than
+    // a millimetre, the knot polyline ending off B by its sag, which the filter,
+    // bracketing the true arc, does not copy).
     for (const double cellDeg : {0.01, 0.001})
         for (const double holeFraction : {0.0, 0.03})
             for (const double k : {0.0, 0.13}) {
