@@ -121,15 +121,15 @@ void run(const ViewshedOptions& o) {
     if (auto written = io::writeGridRaster(o.output, spec, result); !written)
         throw UserError{written.error()};
     const double share = total.targets ? 100.0 * double(total.visible) / double(total.targets) : 0;
-    std::fprintf(stderr,
-                 "terracast: viewshed: %zu observer%s, %llu targets, %.1f%% %s, %.2f s "
-                 "(%.1f cells walked per target, %.2f%% on the exact sight line)\n",
-                 observers.size(), observers.size() == 1 ? "" : "s",
-                 static_cast<unsigned long long>(total.targets), share,
-                 mode == ViewshedMode::MinHeight ? "visible at the ground" : "visible",
-                 total.seconds,
-                 total.targets ? double(total.traversal.cellsTested) / double(total.targets) : 0.0,
-                 total.targets ? 100.0 * double(total.exactFallbacks) / double(total.targets) : 0.0);
+    std::fprintf(
+        stderr,
+        "terracast: viewshed: %zu observer%s, %llu targets, %.1f%% %s, %.2f s "
+        "(%.1f cells walked per target, %.2f%% on the exact sight line)\n",
+        observers.size(), observers.size() == 1 ? "" : "s",
+        static_cast<unsigned long long>(total.targets), share,
+        mode == ViewshedMode::MinHeight ? "visible at the ground" : "visible", total.seconds,
+        total.targets ? double(total.traversal.cellsTested) / double(total.targets) : 0.0,
+        total.targets ? 100.0 * double(total.exactFallbacks) / double(total.targets) : 0.0);
     std::printf("%s\n", o.output.c_str());
 }
 

@@ -76,27 +76,6 @@ CurvedRay sightArc(const SightOrigin& origin, glm::dvec3 to) {
 double endFractionOf(double lengthMeters) {
     return 1.0 - std::max(1e-6, 0.01 / std::max(lengthMeters, 1e-9));
 }
-
-/// Whether a hole lies near the grid segment from a to b: the segment in pieces of
-/// about a tile, each tested by its box widened by `margin` cells.
-bool holesAlong(const HoleTiles& holes, glm::dvec2 a, glm::dvec2 b, double margin) {
-    if (holes.empty()) return false;
-    const glm::dvec2 d = b - a;
-    const double cells = std::abs(d.x) + std::abs(d.y);
-    const int n = std::clamp(int(cells / 16.0) + 1, 1, 1 << 20);
-    for (int k = 0; k < n; ++k)
-        if (holes.near(a + (double(k) / n) * d, a + (double(k + 1) / n) * d, margin)) return true;
-    return false;
-}
-
-/// How far, in cells, a round-Earth sight line's trace over the grid may bend away
-/// from the straight segment between its ends: about L² (1 + tan φ) / 8R (the
-/// projection's curvature, φ the grid's highest latitude), for a line of `cells`
-/// cells (|Δi| + |Δj|) and `lengthMeters`.
-double traceBendCells(const Globe& globe, double cells, double lengthMeters) {
-    const double phi = glm::radians(std::min(globe.maxAbsLatDeg(), 89.0));
-    return cells * lengthMeters * (1.0 + std::tan(phi)) / (8.0 * wgs84::kMeanRadiusMeters);
-}
 }  // namespace
 
 HoleTiles::HoleTiles(const HeightField& hf) {
@@ -172,15 +151,29 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
 
 bool SightLine::nearHoles() const {
     if (_holes.empty()) return false;
-    if (!_terrain.round()) {
-        const glm::dvec3 o(_flat.origin), d(_flat.dir);
-        return holesAlong(_holes, glm::dvec2(o), glm::dvec2(o + d), 1.0);
-    }
-    // The trace bends away from the straight segment between the ends: widen the
-    // boxes by twice that.
+    // The line in pieces of about a tile, each tested by its box.
+    auto pieces = [&](const GridRay& seg, double t1, double margin) {
+        const glm::dvec3 o(seg.origin), d(seg.dir);
+        const double cells = std::abs(d.x * t1) + std::abs(d.y * t1);
+        const int n = std::clamp(int(cells / 16.0) + 1, 1, 1 << 20);
+        for (int k = 0; k < n; ++k) {
+            const glm::dvec3 a = o + (t1 * k / n) * d, b = o + (t1 * (k + 1) / n) * d;
+            if (_holes.near(glm::dvec2(a), glm::dvec2(b), margin)) return true;
+        }
+        return false;
+    };
+    if (!_terrain.round()) return pieces(_flat, 1.0, 1.0);
+    // On the round Earth the line's trace over the grid bends away from the straight
+    // segment between its ends by at most about L² (1 + tan φ) / 8R (the projection's
+    // curvature, φ the grid's highest latitude): widen the boxes by twice that.
     const glm::dvec2 d = _gridB - _gridA;
-    const double bend = traceBendCells(*_terrain.globe, std::abs(d.x) + std::abs(d.y), _lengthMeters);
-    return holesAlong(_holes, _gridA, _gridB, 1.0 + 2.0 * bend);
+    const double cells = std::abs(d.x) + std::abs(d.y);
+    const double phi = glm::radians(std::min(_terrain.globe->maxAbsLatDeg(), 89.0));
+    const double bendCells = cells * _lengthMeters * (1.0 + std::tan(phi)) /
+                             (8.0 * wgs84::kMeanRadiusMeters);
+    GridRay straight{glm::vec3(float(_gridA.x), float(_gridA.y), 0.0f),
+                     glm::vec3(float(d.x), float(d.y), 0.0f)};
+    return pieces(straight, 1.0, 1.0 + 2.0 * bendCells);
 }
 
 std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats) const {
@@ -355,14 +348,14 @@ class CurvedEarthFilter {
             return Verdict::Undecided;
         // B's h' is its sample of the corrected grid (the line ends on its surface).
         const int i = int(grid.x), j = int(grid.y);
-        const double zB = double(_flat.heights.at(i - _window.i0, j - _window.j0)) +
-                          (z - double(_true.at(i, j)));
+        const double zB =
+            double(_flat.heights.at(i - _window.i0, j - _window.j0)) + (z - double(_true.at(i, j)));
         const double ez = mid.z - (_zA + tm * (zB - _zA) + dropAt(q));
         const double sag = KnotSchedule::make(_globe, length).sagBound(1.0, length);
-        const double e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) /
-                             (4.0 * tm * (1.0 - tm)) +
-                         sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
-                         _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
+        const double e =
+            1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
+            sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
+            _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
         if (!std::isfinite(e) || !std::isfinite(zB)) return Verdict::Undecided;
         const double tEnd = endFractionOf(length);
         auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, tEnd, stats).valid(); };
@@ -415,7 +408,8 @@ class CurvedEarthFilter {
                std::isnan(_true.at(i, j + 1)) || std::isnan(_true.at(i + 1, j + 1));
     }
 
-    /// S_i, S_j of row-major samples: the largest rise between neighbours along i and j.
+    /// S_i, S_j of row-major samples: the largest rise between neighbours along i and j
+    /// (pairs with a NaN left out: std::max keeps its first argument).
     static glm::dvec2 steepest(const std::vector<float>& h, int w, int rows) {
         std::vector<glm::dvec2> perRow(std::size_t(rows), glm::dvec2(0.0));
         tbb::parallel_for(0, rows, [&](int j) {
@@ -436,16 +430,7 @@ class CurvedEarthFilter {
     /// The holes' fill (see the class comment), in place: row-major samples, NaN in
     /// the holes.
     static void fillHoles(std::vector<float>& h, int w, int rows) {
-        // S over the true neighbours (std::max drops a NaN second argument).
-        glm::dvec2 s(0.0);
-        for (int j = 0; j < rows; ++j)
-            for (int i = 0; i < w; ++i) {
-                const float a = h[std::size_t(j) * std::size_t(w) + std::size_t(i)];
-                if (i + 1 < w)
-                    s.x = std::max(s.x, std::abs(double(h[std::size_t(j) * std::size_t(w) + std::size_t(i + 1)]) - a));
-                if (j + 1 < rows)
-                    s.y = std::max(s.y, std::abs(double(h[std::size_t(j + 1) * std::size_t(w) + std::size_t(i)]) - a));
-            }
+        const glm::dvec2 s = steepest(h, w, rows);  // over the true neighbours
         std::vector<std::uint8_t> hole(h.size());
         for (std::size_t p = 0; p < h.size(); ++p) {
             hole[p] = std::isnan(h[p]);

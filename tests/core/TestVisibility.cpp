@@ -265,7 +265,8 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
                          "last 5 cm)\n",
                          i, j, clear ? "clear" : "blocked", deepest, least);
         }
-    std::fprintf(stderr, "cell %g, holes %g, k %g, observer %g,%g: %llu targets, %d hidden, "
+    std::fprintf(stderr,
+                 "cell %g, holes %g, k %g, observer %g,%g: %llu targets, %d hidden, "
                  "%llu on the exact line, %d disagree\n",
                  cellDeg, holeFraction, k, observer.x, observer.y,
                  static_cast<unsigned long long>(stats.targets), hidden,
