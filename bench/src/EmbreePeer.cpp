@@ -2,13 +2,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
+
+#include <terracast/core/Timing.h>
 
 namespace terracast::bench {
 
@@ -85,7 +86,7 @@ double EmbreeScene::embreeBytes() const { return double(_impl->bytes.load()); }
 Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
                                                         EmbreeGeometry geometry) {
     using Out = Result<std::unique_ptr<EmbreeScene>>;
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = SteadyClock::now();
     auto impl = std::make_unique<Impl>();
     impl->device = rtcNewDevice(nullptr);
     if (!impl->device) return Out::failure("Embree: cannot create a device");
@@ -206,8 +207,7 @@ Result<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Terrain& terrain,
     auto scene = std::unique_ptr<EmbreeScene>(new EmbreeScene(std::move(impl)));
     scene->_gridPrimitives = gridPrimitives;
     scene->_triangles = triangles;
-    scene->_buildSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    scene->_buildSeconds = secondsSince(start);
     return Out(std::move(scene));
 }
 

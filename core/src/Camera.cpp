@@ -2,14 +2,9 @@
 
 #include <cmath>
 
-#include <glm/gtc/constants.hpp>
+#include <terracast/core/Angles.h>
 
 namespace terracast {
-
-namespace {
-double radians(double deg) { return deg * glm::pi<double>() / 180.0; }
-double degrees(double rad) { return rad * 180.0 / glm::pi<double>(); }
-}  // namespace
 
 double Camera::tanHalfFovY() const { return std::tan(radians(fovYDeg) * 0.5); }
 

@@ -3,15 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
-#include <glm/gtc/constants.hpp>
-
+#include <terracast/core/Angles.h>
 #include <terracast/core/HeightField.h>
 
 namespace terracast {
 
 namespace {
-
-double radians(double deg) { return deg * glm::pi<double>() / 180.0; }
 
 /// Rotates `v` by `angleRad` about the unit axis `axis` (Rodrigues).
 glm::dvec3 rotate(glm::dvec3 v, glm::dvec3 axis, double angleRad) {

@@ -3,7 +3,6 @@
 #include <GL/glcorearb.h>
 
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -12,17 +11,13 @@
 #include <thread>
 
 #include <terracast/core/Check.h>
+#include <terracast/core/Timing.h>
 #include <terracast/gpu/EmbeddedShaders.h>
 #include <terracast/gpu/GlError.h>
 
 namespace terracast::gpu {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 Result<GLuint> compile(GLenum stage, const char* source, const char* name) {
     const GLuint s = glCreateShader(stage);
@@ -153,7 +148,8 @@ struct DistancePass::Impl {
         glUniformMatrix2fv(u.worldFromGridXY, 1, GL_FALSE, &frame.worldFromGridXY[0][0]);
         glUniformMatrix2fv(u.gridFromWorldXY, 1, GL_FALSE, &frame.gridFromWorldXY[0][0]);
         glUniform1f(u.exaggeration, frame.exaggeration);
-        glUniform3f(u.gridPerWorld, frame.gridPerWorld.x, frame.gridPerWorld.y, frame.gridPerWorld.z);
+        glUniform3f(u.gridPerWorld, frame.gridPerWorld.x, frame.gridPerWorld.y,
+                    frame.gridPerWorld.z);
         glUniform2f(u.tan, float(tanY * camera.aspect()), float(tanY));
         glUniform2f(u.viewport, float(camera.width), float(camera.height));
         glUniform3f(u.right, float(camera.right.x), float(camera.right.y), float(camera.right.z));
@@ -313,7 +309,7 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     Impl& m = *_impl;
     TERRACAST_CHECK(std::this_thread::get_id() == m.thread);
     TERRACAST_CHECK_LT(m.count, kRingSize);
-    const auto t0 = Clock::now();
+    const auto t0 = SteadyClock::now();
     std::optional<CutFrame> flatCut;
     std::optional<RoundCutFrame> roundCut;
     std::size_t n = 0, fullscreenCount = 0;
@@ -395,7 +391,7 @@ Result<DistanceFrame> DistancePass::fetch() {
     Impl::Slot& slot = m.ring[std::size_t(m.head)];
     m.head = (m.head + 1) % kRingSize;
     --m.count;
-    const auto t0 = Clock::now();
+    const auto t0 = SteadyClock::now();
 
     GLenum wait = GL_TIMEOUT_EXPIRED;
     for (int k = 0; k < 60 && wait == GL_TIMEOUT_EXPIRED; ++k)

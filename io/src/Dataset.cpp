@@ -1,7 +1,6 @@
 #include <terracast/io/Dataset.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +15,7 @@
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <terracast/core/Timing.h>
 #include <terracast/io/CacheDirectory.h>
 #include <terracast/io/CacheFile.h>
 #include <terracast/io/GdalError.h>
@@ -218,7 +218,7 @@ void fillInfo(DatasetInfo& info, const CacheMetadata& meta, const GdalGeoReferen
 
 Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenOptions& options) {
     using R = Result<Dataset>;
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = SteadyClock::now();
     ensureGdalRegistered();
     GdalErrorCapture errors;
     const auto warn = options.warn ? options.warn : [](const std::string&) {};
@@ -249,8 +249,7 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
         impl->geo = std::move(geo).value();
         fillInfo(impl->info, meta, *impl->geo);
         if (meta.crsWkt.empty()) warn(name + " has no CRS: rendering in pixel units");
-        impl->info.prepareSeconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        impl->info.prepareSeconds = secondsSince(start);
         return R(Dataset(std::move(impl)));
     };
     auto useCache = [&](CacheFile file, bool hit) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include <terracast/core/Angles.h>
 #include <terracast/io/TextFile.h>
 
 namespace terracast::io {
@@ -43,9 +44,6 @@ std::string number(double v) {
     std::snprintf(buf, sizeof buf, "%.17g", v);
     return buf;
 }
-
-double degrees(double rad) { return rad * 180.0 / 3.14159265358979323846; }
-double radians(double deg) { return deg * 3.14159265358979323846 / 180.0; }
 
 }  // namespace
 

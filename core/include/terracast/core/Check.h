@@ -1,6 +1,7 @@
 #pragma once
 // Invariant checks: a broken invariant is a bug, not bad data. Bad data is
-// reported as a value (see terracast/io/Result.h); these abort with both values.
+// reported as a value (Result<T>, terracast/core/Result.h); these abort with both
+// values.
 
 #include <cstdio>
 #include <cstdlib>
