@@ -20,7 +20,6 @@
 #include <terracast/io/TextFile.h>
 
 #include "Commands.h"
-#include "FrameLoop.h"
 #include "Options.h"
 
 namespace terracast::app {
@@ -49,7 +48,8 @@ struct NamedCamera {
 
 /// The fixed camera set: the whole dataset, an oblique low view with the horizon,
 /// and a nadir close-up, all derived from the dataset's own extent.
-std::vector<NamedCamera> benchCameras(const io::Dataset& ds, const World& world, int w, int h) {
+std::vector<NamedCamera> benchCameras(const io::Dataset& ds, const Terrain& terrain,
+                                      const World& world, int w, int h) {
     const io::DatasetInfo& info = ds.info();
     const double exaggeration = world.exaggeration();
     const GridFrame frame = ds.gridFrame(exaggeration);
@@ -61,7 +61,7 @@ std::vector<NamedCamera> benchCameras(const io::Dataset& ds, const World& world,
         return ds.heightAt(llh.x, llh.y).value_or(info.maxHeight);
     };
     std::vector<NamedCamera> cams;
-    cams.push_back({"overview", resolveCamera(ds, world, CameraSpec{}, w, h)});
+    cams.push_back({"overview", resolveCamera(ds, terrain, world, CameraSpec{}, w, h)});
 
     // Oblique: from the southern edge (grid rows run south), looking north, low.
     const glm::dvec3 south = lonLatAt(0.5, 0.92);
@@ -69,7 +69,7 @@ std::vector<NamedCamera> benchCameras(const io::Dataset& ds, const World& world,
     CameraSpec oblique;
     oblique.pose = GeodeticPose{
         south.y, south.x, std::max(groundAt(south), info.minHeight) + 0.15 * span, 0.0, -6.0, 0.0};
-    cams.push_back({"oblique", resolveCamera(ds, world, oblique, w, h)});
+    cams.push_back({"oblique", resolveCamera(ds, terrain, world, oblique, w, h)});
 
     // Nadir: straight down over the centre, about 200 cells across the image height.
     const glm::dvec3 centre = lonLatAt(0.5, 0.5);
@@ -84,7 +84,7 @@ std::vector<NamedCamera> benchCameras(const io::Dataset& ds, const World& world,
                      0.0,
                      -90.0,
                      0.0};
-    cams.push_back({"nadir", resolveCamera(ds, world, nadir, w, h)});
+    cams.push_back({"nadir", resolveCamera(ds, terrain, world, nadir, w, h)});
     return cams;
 }
 
@@ -280,8 +280,8 @@ struct ModelRun {
 };
 
 ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel& earth,
-                  const std::vector<Mode>& modes, const BoxChoice& boxes, int w, int h,
-                  std::vector<Row>& rows, std::string& gpuSummary) {
+                  const std::vector<TraversalMode>& modes, const gpu::BoxChoice& boxes, int w,
+                  int h, std::vector<Row>& rows, std::string& gpuSummary) {
     ViewOptions view;
     view.exaggeration = o.exaggeration;
     view.earth.earth = earth.round ? "round" : "flat";
@@ -291,7 +291,7 @@ ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel
     run.earth = run.terrain.round() ? "round" : "flat";
     const Terrain& terrain = run.terrain;
     const World world = ds.world(terrain);
-    run.cameras = benchCameras(ds, world, w, h);
+    run.cameras = benchCameras(ds, terrain, world, w, h);
     const auto& cameras = run.cameras;
     auto& reference = run.reference;
     auto& pairedStart = run.pairedStart;
@@ -300,8 +300,8 @@ ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel
         const NamedCamera& cam = cameras[c];
         double gridMs = 0;
         bool firstMode = true;
-        for (Mode requested : modes) {
-            FrameLoop loop(terrain, requested, boxes);
+        for (TraversalMode requested : modes) {
+            FrameLoop loop = openFrameLoop(terrain, requested, boxes);
             if (loop.mode() != requested) continue;  // no GL: the fallback row would repeat
             if (!loop.gpuSummary().empty()) gpuSummary = loop.gpuSummary();
             std::vector<Camera> path(std::size_t(o.frames) + 1, cam.camera);  // +1 warm-up
@@ -310,18 +310,19 @@ ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel
             double agree = -1;
             std::vector<float> lastStart;  // the last frame's start distances (raster modes)
             auto last = std::chrono::steady_clock::now();
-            loop.run(path, [&](std::size_t k, const Camera&, const HitBuffer& hits,
-                               const FrameStats& s) {
+            orUserError(loop.run(path, [&](std::size_t k, const Camera&, const HitBuffer& hits,
+                                           const FrameStats& s) {
                 const auto now = std::chrono::steady_clock::now();
                 const double wall = std::chrono::duration<double, std::milli>(now - last).count();
                 last = now;
                 if (k == 0) {  // warm-up: page faults, first GL compile
                     // castcost replays the flat Earth's grid rays.
                     if (!o.dumpDir.empty() && !terrain.round() &&
-                        (requested == Mode::RasterPyramid || firstMode))
+                        (requested == TraversalMode::RasterPyramid || firstMode))
                         dumpFrame(o.dumpDir, ds.info().cachePath, terrain, cam,
-                                  requested == Mode::RasterPyramid ? s.startDistance
-                                                                   : std::span<const float>{});
+                                  requested == TraversalMode::RasterPyramid
+                                      ? s.startDistance
+                                      : std::span<const float>{});
                     if (firstMode)
                         reference.push_back(hits.distance());
                     else
@@ -339,7 +340,7 @@ ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel
                 boxesDrawn = s.boxes;
                 if (k == std::size_t(o.frames))  // the last frame, outside its timing
                     lastStart.assign(s.startDistance.begin(), s.startDistance.end());
-            });
+            }));
             Row r;
             r.earth = run.earth;
             r.camera = cam.name;
@@ -358,7 +359,8 @@ ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel
                     ms.push_back(stats.castMs);
                 }
                 r.castAloneMs = median(ms);
-                if (requested == Mode::RasterPyramid) pairedStart[c] = std::move(lastStart);
+                if (requested == TraversalMode::RasterPyramid)
+                    pairedStart[c] = std::move(lastStart);
             }
             r.mrays = double(w) * double(h) / (r.castMs * 1e3);
             r.cellsPerRay = mean(cells);
@@ -368,7 +370,7 @@ ModelRun runModel(const BenchOptions& o, const io::Dataset& ds, const EarthModel
             r.boxes = boxesDrawn;
             r.agree = firstMode ? 1.0 : agree;
             firstMode = false;
-            if (requested == Mode::Grid) gridMs = r.frameMs;
+            if (requested == TraversalMode::Grid) gridMs = r.frameMs;
             r.speedup = gridMs > 0 ? gridMs / r.frameMs : 0.0;
             rows.push_back(r);
         }
@@ -381,9 +383,9 @@ void run(const BenchOptions& o) {
     ViewOptions view;
     view.size = o.size;
     const auto [w, h] = view.imageSize();
-    std::vector<Mode> modes;
+    std::vector<TraversalMode> modes;
     for (const std::string& m : splitList(o.modes)) modes.push_back(parseMode(m));
-    const BoxChoice boxes = parseBoxes(o.boxes);
+    const gpu::BoxChoice boxes = parseBoxes(o.boxes);
     std::vector<EarthModel> earths;
     for (const std::string& e : splitList(o.earth)) {
         EarthOptions options;
@@ -412,7 +414,8 @@ void run(const BenchOptions& o) {
         runEmbreePeers(o, flat->terrain, flat->cameras, flat->reference, flat->pairedStart, rows,
                        peers);
     else if (o.peers != "none")
-        peers.push_back({"embree", 0, 0, 0, "not run: the peers cast the flat Earth (--earth flat)"});
+        peers.push_back(
+            {"embree", 0, 0, 0, "not run: the peers cast the flat Earth (--earth flat)"});
 #else
     if (o.peers != "none")
         peers.push_back({"embree", 0, 0, 0, "not built: install libembree-dev and reconfigure"});
@@ -483,8 +486,7 @@ void run(const BenchOptions& o) {
         "| earth | camera | mode | frame ms | GPU pass ms | CPU cast ms | CPU cast alone ms | "
         "Mrays/s | cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | "
         "agree | raster+pyramid faster, paired |\n");
-    std::printf(
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const Row& r : rows) {
         char speedup[32] = "-", agree[32] = "-";
         if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
@@ -496,15 +498,16 @@ void run(const BenchOptions& o) {
             std::printf(
                 "| %s | %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s | %s "
                 "|\n",
-                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs, r.castAloneMs, r.mrays,
-                speedup, agree, paired);
+                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs,
+                r.castAloneMs, r.mrays, speedup, agree, paired);
         else
             std::printf(
-                "| %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% | "
+                "| %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f %% "
+                "| "
                 "%zu | %s | %s | - |\n",
-                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs, r.castAloneMs,
-                r.mrays, r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent, r.boxes,
-                speedup, agree);
+                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs,
+                r.castAloneMs, r.mrays, r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay, r.skyPercent,
+                r.boxes, speedup, agree);
     }
     std::printf(
         "agree: pixels whose hit/sky class and distance (within 1e-4 relative) equal "
@@ -519,8 +522,9 @@ void run(const BenchOptions& o) {
         for (const Row& f : rows) {
             if (f.earth != "flat" || f.camera != r.camera || f.mode != r.mode) continue;
             if (!header) {
-                std::printf("\n| camera | mode | round / flat, CPU cast alone | round / flat, frame "
-                            "| cells/ray round, flat |\n|---|---|---:|---:|---:|\n");
+                std::printf(
+                    "\n| camera | mode | round / flat, CPU cast alone | round / flat, frame "
+                    "| cells/ray round, flat |\n|---|---|---:|---:|---:|\n");
                 header = true;
             }
             std::printf("| %s | %s | %.3f | %.3f | %.2f, %.2f |\n", r.camera.c_str(),

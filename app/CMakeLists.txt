@@ -6,7 +6,7 @@ if(NOT TARGET terracast_gpu)
   list(REMOVE_ITEM TERRACAST_APP_SOURCES ${TERRACAST_VIEWER_SOURCES})
 endif()
 add_executable(terracast ${TERRACAST_APP_SOURCES})
-target_link_libraries(terracast PRIVATE terracast_core terracast_io CLI11::CLI11
+target_link_libraries(terracast PRIVATE terracast_core terracast_io terracast_frames CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb)
 if(TARGET terracast_gpu)
   # Debian's libimgui-dev ships a pkg-config file (no CMake package); its static

@@ -6,8 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include <glm/gtc/constants.hpp>
-
+#include <terracast/io/CameraFile.h>
 #include <terracast/io/InputFile.h>
 
 namespace terracast::app {
@@ -152,67 +151,6 @@ std::pair<int, int> ViewOptions::imageSize() const {
     return {w, h};
 }
 
-namespace {
-
-/// World bounds of the grid's samples (x, y), and the world centre.
-struct Footprint {
-    glm::dvec2 centre;
-    double radius;
-};
-
-Footprint footprintOf(const io::Dataset& dataset, double exaggeration) {
-    const GridFrame frame = dataset.gridFrame(exaggeration);
-    const double w = dataset.heights().width() - 1, h = dataset.heights().height() - 1;
-    const glm::dvec3 c = frame.worldFromGrid({0.5 * w, 0.5 * h, 0.0});
-    double r = 0;
-    for (glm::dvec2 g : {glm::dvec2(0, 0), glm::dvec2(w, 0), glm::dvec2(0, h), glm::dvec2(w, h)}) {
-        const glm::dvec3 p = frame.worldFromGrid({g.x, g.y, 0.0});
-        r = std::max(r, glm::length(glm::dvec2(p.x - c.x, p.y - c.y)));
-    }
-    return {{c.x, c.y}, r};
-}
-
-/// The smallest orbit range at which the dataset's whole bounding box is in view
-/// (on the round Earth: its border, sampled, which bounds the curved surface).
-double fittingRange(const io::Dataset& dataset, const World& world, OrbitPose orbit,
-                    double focusHeight, double fovDeg, int width, int height) {
-    const double w = dataset.heights().width() - 1, h = dataset.heights().height() - 1;
-    const io::DatasetInfo& info = dataset.info();
-    std::vector<glm::dvec3> corners;
-    const int steps = world.isRound() ? 8 : 1;
-    for (int k = 0; k <= steps; ++k) {
-        const double f = double(k) / steps;
-        for (const glm::dvec2 g : {glm::dvec2(f * w, 0), glm::dvec2(f * w, h), glm::dvec2(0, f * h),
-                                   glm::dvec2(w, f * h)})
-            for (double gz : {info.minHeight, info.maxHeight})
-                corners.push_back(world.worldFromGrid({g.x, g.y, gz}));
-    }
-    auto fits = [&](double range) {
-        orbit.rangeMeters = range;
-        const GeodeticPose pose = poseFromOrbit(world, orbit, focusHeight);
-        const Camera cam = cameraFromPose(world, pose, fovDeg, width, height);
-        const double ty = cam.tanHalfFovY(), tx = ty * cam.aspect();
-        for (const glm::dvec3& c : corners) {
-            const glm::dvec3 v = c - cam.position;
-            const double z = glm::dot(v, cam.forward);
-            if (z <= 0.0) return false;
-            if (std::abs(glm::dot(v, cam.right)) > 0.95 * tx * z) return false;
-            if (std::abs(glm::dot(v, cam.up)) > 0.95 * ty * z) return false;
-        }
-        return true;
-    };
-    const double radius = footprintOf(dataset, world.exaggeration()).radius;
-    double lo = 0.01 * radius, hi = 1000.0 * radius;
-    if (!fits(hi)) return 1.5 * radius / std::tan(glm::radians(fovDeg) / 2);
-    for (int k = 0; k < 60; ++k) {
-        const double mid = std::sqrt(lo * hi);
-        (fits(mid) ? hi : lo) = mid;
-    }
-    return hi;
-}
-
-}  // namespace
-
 CameraSpec ViewOptions::spec() const {
     if (!camera.empty() && !lookAt.empty())
         throw UserError{"--camera and --look-at are two ways to place the camera: give one"};
@@ -262,103 +200,23 @@ Terrain ViewOptions::terrain(const io::Dataset& dataset) const {
     return dataset.terrain(exaggeration, earth.model());
 }
 
-double datasetRadiusMeters(const io::Dataset& dataset) { return footprintOf(dataset, 1.0).radius; }
-
-// Heights beyond this are typing errors: the default view of a whole-Earth DEM
-// (ETOPO1) sits about 30,000 km up.
-constexpr double kMaxHeightMeters = 1e8;
-
-Camera resolveCamera(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
-                     int width, int height) {
-    const GeodeticPose pose = resolvePose(dataset, world, spec, width, height);
-    return cameraFromPose(world, pose, spec.fovDeg, width, height);
+double datasetRadiusMeters(const io::Dataset& dataset) {
+    return gridFootprint(dataset.heights().width(), dataset.heights().height(),
+                         dataset.gridFrame(1.0))
+        .radiusMeters;
 }
 
-GeodeticPose resolvePose(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
-                         int width, int height) {
-    const double fovDeg = spec.fovDeg;
-    const double exaggeration = world.exaggeration();
-    if (!(fovDeg >= 0.1 && fovDeg <= 170.0))
-        throw UserError{"--fov " + std::to_string(fovDeg) + ": must be in 0.1..170 degrees"};
-    if (!(std::isfinite(exaggeration) && exaggeration > 0.0 && exaggeration <= 1000.0))
-        throw UserError{"--exaggeration must be in (0, 1000]"};
-    const GeoReference& geo = dataset.geo();
+GeodeticPose resolvePose(const io::Dataset& dataset, const Terrain& terrain, const World& world,
+                         const CameraSpec& spec, int width, int height) {
     const io::DatasetInfo& info = dataset.info();
-    const bool geographic = geo.isGeographic();
-    auto checkLatLon = [&](double lat, double lon, const std::string& what) {
-        if (!std::isfinite(lat) || !std::isfinite(lon))
-            throw UserError{what + ": latitude and longitude must be finite numbers"};
-        if (geographic && (lat < -90.0 || lat > 90.0 || lon < -540.0 || lon > 540.0))
-            throw UserError{what + ": latitude must be in -90..90 and longitude in -180..180"};
-    };
-    auto checkAngles = [](double heading, double pitch, double roll) {
-        if (!std::isfinite(heading)) throw UserError{"camera heading must be a finite number"};
-        if (!(pitch >= -90.0 && pitch <= 90.0))
-            throw UserError{"camera pitch " + std::to_string(pitch) + " must be in -90..90"};
-        if (!(roll >= -180.0 && roll <= 180.0)) throw UserError{"camera roll must be in -180..180"};
-    };
+    return orUserError(
+        placeCamera({terrain, world, info.minHeight, info.maxHeight}, spec, width, height));
+}
 
-    GeodeticPose pose;
-    if (spec.pose) {
-        pose = *spec.pose;
-        checkLatLon(pose.latDeg, pose.lonDeg, "camera");
-        checkAngles(pose.headingDeg, pose.pitchDeg, pose.rollDeg);
-        if (!(std::abs(pose.heightMeters) < kMaxHeightMeters))
-            throw UserError{"camera height " + std::to_string(pose.heightMeters) +
-                            " m is outside any sensible range (|height| < 100,000 km)"};
-    } else {
-        OrbitPose orbit;
-        if (spec.orbit)
-            orbit = *spec.orbit;
-        else
-            orbit.rangeMeters = 0.0;
-        checkAngles(orbit.headingDeg, orbit.pitchDeg, 0.0);
-        if (std::isnan(orbit.latDeg) || !spec.orbit) {
-            // The dataset's centre, at its middle height.
-            const Footprint fp = footprintOf(dataset, exaggeration);
-            const glm::dvec3 llh = geo.lonLatHeightFromWorld({fp.centre.x, fp.centre.y, 0.0});
-            orbit.lonDeg = llh.x;
-            orbit.latDeg = llh.y;
-            if (!orbit.heightMeters) orbit.heightMeters = 0.5 * (info.minHeight + info.maxHeight);
-        }
-        checkLatLon(orbit.latDeg, orbit.lonDeg, "look-at");
-        const double focusHeight = orbit.heightMeters
-                                       ? *orbit.heightMeters
-                                       : dataset.heightAt(orbit.lonDeg, orbit.latDeg)
-                                             .value_or(0.5 * (info.minHeight + info.maxHeight));
-        if (!std::isfinite(focusHeight) || !(std::abs(focusHeight) < kMaxHeightMeters))
-            throw UserError{"look-at height is outside any sensible range"};
-        if (!(orbit.rangeMeters > 0.0))
-            orbit.rangeMeters =
-                fittingRange(dataset, world, orbit, focusHeight, fovDeg, width, height);
-        if (!(orbit.rangeMeters > 0.0 && orbit.rangeMeters < 1e8))
-            throw UserError{"--range must be in (0, 1e8) metres"};
-        pose = poseFromOrbit(world, orbit, focusHeight);
-        if (!(std::abs(pose.heightMeters) < kMaxHeightMeters))
-            throw UserError{"camera height is outside any sensible range (|height| < 100,000 km)"};
-    }
-
-    const Footprint fp = footprintOf(dataset, exaggeration);
-    // How far the camera is from the dataset, horizontally: on the round Earth the
-    // chord between the grid's centre and the camera's nadir on the ellipsoid.
-    double away = 0;
-    if (world.isRound()) {
-        const glm::dvec3 centre = world.worldFromGrid(
-            {0.5 * (dataset.heights().width() - 1), 0.5 * (dataset.heights().height() - 1), 0.0});
-        away = glm::length(world.worldFromLonLatHeight({pose.lonDeg, pose.latDeg, 0.0}) - centre);
-    } else {
-        const Camera cam = cameraFromPose(world, pose, fovDeg, width, height);
-        away = glm::length(glm::dvec2(cam.position.x, cam.position.y) - fp.centre);
-    }
-    if (!(away <= 100.0 * fp.radius + 1e5))
-        throw UserError{"camera is " + std::to_string(int(away / 1000)) +
-                        " km from the dataset's centre: outside any sensible range"};
-    if (const auto ground = dataset.heightAt(pose.lonDeg, pose.latDeg);
-        ground && pose.heightMeters <= *ground)
-        throw UserError{"camera at " + std::to_string(pose.heightMeters) +
-                        " m is below the terrain (" + std::to_string(*ground) + " m) at lat " +
-                        std::to_string(pose.latDeg) + ", lon " + std::to_string(pose.lonDeg)};
-    return pose;
+Camera resolveCamera(const io::Dataset& dataset, const Terrain& terrain, const World& world,
+                     const CameraSpec& spec, int width, int height) {
+    const GeodeticPose pose = resolvePose(dataset, terrain, world, spec, width, height);
+    return cameraFromPose(world, pose, spec.fovDeg, width, height);
 }
 
 ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight) {
@@ -432,6 +290,51 @@ std::string poseString(const GeodeticPose& p) {
     std::snprintf(buf, sizeof buf, "%.8f,%.8f,%.3f,%.4f,%.4f,%.4f", p.latDeg, p.lonDeg,
                   p.heightMeters, p.headingDeg, p.pitchDeg, p.rollDeg);
     return buf;
+}
+
+void CameraFileOption::add(CLI::App& cmd) {
+    cmd.add_option("--camera-file", path,
+                   "reproduce a view: a view.camera.json of render --georef, or an image "
+                   "terracast rendered (pose, fov, size, exaggeration; --fov/--size/"
+                   "--exaggeration override)");
+}
+
+std::optional<CameraSpec> CameraFileOption::apply(const CLI::App& cmd, ViewOptions& view) const {
+    if (path.empty()) return std::nullopt;
+    for (const char* other : {"--camera", "--look-at", "--range", "--heading", "--pitch"})
+        if (cmd.count(other) > 0)
+            throw UserError{std::string("--camera-file and ") + other +
+                            " both place the camera: give one"};
+    const io::CameraRecord r = orUserError(io::readCameraFile(path));
+    if (cmd.count("--fov") == 0) view.fovDeg = r.fovDeg;
+    if (cmd.count("--exaggeration") == 0) view.exaggeration = r.exaggeration;
+    if (r.earth) {
+        if (cmd.count("--earth") == 0) view.earth.earth = r.earth->round ? "round" : "flat";
+        if (cmd.count("--refraction") == 0) view.earth.refraction = r.earth->refraction;
+    }
+    if (cmd.count("--size") == 0 && r.width > 0 && r.height > 0)
+        view.size = std::to_string(r.width) + "x" + std::to_string(r.height);
+    CameraSpec spec;
+    spec.pose = r.pose;
+    spec.fovDeg = view.fovDeg;
+    return spec;
+}
+
+TraversalMode parseMode(const std::string& name) {
+    if (const auto mode = parseTraversalMode(name)) return *mode;
+    throw UserError{"--traversal '" + name + "': expected grid, pyramid, raster or raster+pyramid"};
+}
+
+gpu::BoxChoice parseBoxes(const std::string& text) {
+    if (text == "auto") return {};
+    const auto v = parseNumbers(text, "--boxes");
+    if (v.size() != 1 || v[0] < 0 || v[0] > 30 || v[0] != double(int(v[0])))
+        throw UserError{"--boxes '" + text + "': expected auto or a pyramid level 0..30"};
+    return {false, int(v[0])};
+}
+
+FrameLoop openFrameLoop(const Terrain& terrain, TraversalMode mode, const gpu::BoxChoice& boxes) {
+    return gpu::openFrameLoop(terrain, mode, boxes, [](const std::string& m) { warn(m); });
 }
 
 }  // namespace terracast::app

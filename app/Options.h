@@ -8,8 +8,11 @@
 #include <CLI/CLI.hpp>
 
 #include <terracast/core/Camera.h>
+#include <terracast/core/CameraPlacement.h>
+#include <terracast/core/FrameLoop.h>
 #include <terracast/core/RayCaster.h>
 #include <terracast/core/Shading.h>
+#include <terracast/gpu/FramePipeline.h>
 #include <terracast/io/Dataset.h>
 #include <terracast/io/ImageryLoader.h>
 
@@ -33,34 +36,29 @@ struct DatasetOptions {
     io::Dataset open() const;
 };
 
-/// Where a camera is, before it meets a dataset: a geodetic pose, an orbit
-/// viewpoint, or neither (the default view of the whole dataset).
-struct CameraSpec {
-    std::optional<GeodeticPose> pose;
-    std::optional<OrbitPose> orbit;  ///< rangeMeters <= 0: fit the dataset
-    double fovDeg = 45;
-};
+/// The value of `result`, or a UserError with its message: where a library's
+/// failure value becomes the command's one error line.
+template <typename T>
+T orUserError(Result<T> result) {
+    if (!result) throw UserError{result.error()};
+    return std::move(result).value();
+}
+inline void orUserError(const Status& status) {
+    if (!status) throw UserError{status.error()};
+}
 
-/// The camera for `spec` on the dataset in `world` (Dataset::world: its Earth model
-/// and exaggeration), validated: finite, sane ranges, inside a sensible distance of
-/// the data, above the terrain. Throws UserError.
-Camera resolveCamera(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
-                     int width, int height);
+/// The camera for `spec` over `dataset` as seen in `terrain`'s `world`: placeCamera
+/// (CameraPlacement.h) and cameraFromPose. Throws UserError.
+Camera resolveCamera(const io::Dataset& dataset, const Terrain& terrain, const World& world,
+                     const CameraSpec& spec, int width, int height);
 
-/// The geodetic pose resolveCamera turns into its camera (with cameraFromPose and
-/// spec.fovDeg), validated the same way: what camera files record, so that a view
-/// can be reproduced exactly. Throws UserError.
-GeodeticPose resolvePose(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
-                         int width, int height);
+/// The geodetic pose resolveCamera turns into its camera: what camera files record,
+/// so that a view can be reproduced exactly. Throws UserError.
+GeodeticPose resolvePose(const io::Dataset& dataset, const Terrain& terrain, const World& world,
+                         const CameraSpec& spec, int width, int height);
 
 /// Half the diagonal of the dataset's footprint in the world frame (metres).
 double datasetRadiusMeters(const io::Dataset& dataset);
-
-/// Reads a camera path file: a JSON list of cameras (or {"cameras": [...]}, or one
-/// camera object such as a view.camera.json) in the
-/// --camera form {"lat", "lon", "height", "heading", "pitch", "roll", "fov"} or the
-/// orbit form {"look_at": {"lat", "lon", "height"?}, "range", "heading", "pitch", "fov"}.
-std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg);
 
 /// --earth / --refraction: the Earth model of a view.
 struct EarthOptions {
@@ -158,5 +156,24 @@ void orientShading(ShadingOptions& shading, const World& world, const Camera& ca
 
 /// A pose as the --camera value: "LAT,LON,HEIGHT,HEADING,PITCH,ROLL".
 std::string poseString(const GeodeticPose& pose);
+
+/// The --camera-file option of render, pick and view.
+struct CameraFileOption {
+    std::string path;
+
+    void add(CLI::App& cmd);
+    /// With a file (io::readCameraFile): its camera, and `view`'s --fov, --size,
+    /// --exaggeration, --earth and --refraction set from it unless given on the
+    /// command line; nullopt without a file. Throws UserError when combined with
+    /// another way of placing the camera.
+    std::optional<CameraSpec> apply(const CLI::App& cmd, ViewOptions& view) const;
+};
+
+/// --traversal NAME; throws UserError for an unknown mode.
+TraversalMode parseMode(const std::string& name);
+/// --boxes LEVEL or auto; throws UserError.
+gpu::BoxChoice parseBoxes(const std::string& text);
+/// gpu::openFrameLoop with the app's warnings on stderr.
+FrameLoop openFrameLoop(const Terrain& terrain, TraversalMode mode, const gpu::BoxChoice& boxes);
 
 }  // namespace terracast::app

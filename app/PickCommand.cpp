@@ -9,9 +9,7 @@
 #include <terracast/core/Picking.h>
 #include <terracast/io/MappedFile.h>
 
-#include "CameraFile.h"
 #include "Commands.h"
-#include "FrameLoop.h"
 #include "Options.h"
 
 namespace terracast::app {
@@ -60,7 +58,7 @@ Json toJson(const PixelIndex& p, const std::optional<SurfacePoint>& s) {
 }
 
 void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
-    const Mode mode = parseMode(o.traversal);
+    const TraversalMode mode = parseMode(o.traversal);
     const auto [width, height] = o.view.imageSize();
     std::vector<PixelIndex> pixels;
     for (const std::string& text : o.pixels) pixels.push_back(parsePixel(text, width, height));
@@ -69,14 +67,14 @@ void run(const PickOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const CameraSpec spec = fileSpec ? *fileSpec : o.view.spec();
     const Terrain terrain = o.view.terrain(dataset);
     const World world = dataset.world(terrain);
-    const GeodeticPose pose = resolvePose(dataset, world, spec, width, height);
+    const GeodeticPose pose = resolvePose(dataset, terrain, world, spec, width, height);
     const Camera camera = cameraFromPose(world, pose, spec.fovDeg, width, height);
 
     Json out = Json::array();
-    if (usesGpu(mode)) {
+    if (usesStartDistances(mode)) {
         // The whole frame with GPU start points: the same hits as the CPU walks.
-        FrameLoop loop(terrain, mode, BoxChoice{});
-        const HitBuffer hits = loop.castOne(camera);
+        FrameLoop loop = openFrameLoop(terrain, mode, gpu::BoxChoice{});
+        const HitBuffer hits = orUserError(loop.castOne(camera));
         for (const PixelIndex& p : pixels) {
             const std::size_t k = std::size_t(p.y) * std::size_t(width) + std::size_t(p.x);
             out.push_back(

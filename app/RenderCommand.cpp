@@ -12,12 +12,10 @@
 #include <terracast/io/ImageOutput.h>
 #include <terracast/io/Kml.h>
 #include <terracast/io/StagedFile.h>
+#include <terracast/io/ViewExport.h>
 
-#include "CameraFile.h"
 #include "Commands.h"
-#include "FrameLoop.h"
 #include "Options.h"
-#include "ViewExport.h"
 
 namespace terracast::app {
 
@@ -84,8 +82,9 @@ void stageGeoreferencedOutputs(io::OutputSet& outputs, const RenderOptions& o,
                                const io::Dataset& dataset, const Terrain& terrain,
                                const Camera& camera, const GeodeticPose& pose,
                                const HitBuffer& hits) {
-    const CameraRecord record = viewRecord(dataset, terrain, pose, camera, o.output);
-    if (o.georef) stageViewGeoref(outputs, o.output, dataset, terrain, pose, camera, hits);
+    const io::CameraRecord record = io::viewRecord(dataset, terrain, pose, camera, o.output);
+    if (o.georef)
+        orUserError(io::stageViewGeoref(outputs, o.output, dataset, terrain, pose, camera, hits));
     if (!o.kml.empty()) {
         io::PhotoOverlay overlay;
         overlay.name = record.image;
@@ -107,8 +106,8 @@ void stageGeoreferencedOutputs(io::OutputSet& outputs, const RenderOptions& o,
 }
 
 void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
-    const Mode mode = parseMode(o.traversal);
-    const BoxChoice boxes = parseBoxes(o.boxes);
+    const TraversalMode mode = parseMode(o.traversal);
+    const gpu::BoxChoice boxes = parseBoxes(o.boxes);
     o.shading.validate();
     o.haze.validate();
     if (!o.path.empty()) checkFramePattern(o.output);
@@ -132,13 +131,13 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     std::optional<GeodeticPose> viewPose;  ///< the exact pose of a single view
     if (o.path.empty()) {
         const CameraSpec spec = fileSpec ? *fileSpec : o.view.spec();
-        viewPose = resolvePose(dataset, world, spec, width, height);
+        viewPose = resolvePose(dataset, terrain, world, spec, width, height);
         cameras.push_back(cameraFromPose(world, *viewPose, spec.fovDeg, width, height));
     } else {
-        const auto specs = readCameraPath(o.path, o.view.fovDeg);
+        const auto specs = orUserError(io::readCameraPath(o.path, o.view.fovDeg));
         for (std::size_t k = 0; k < specs.size(); ++k) {
             try {
-                cameras.push_back(resolveCamera(dataset, world, specs[k], width, height));
+                cameras.push_back(resolveCamera(dataset, terrain, world, specs[k], width, height));
             } catch (const UserError& e) {
                 throw UserError{o.path + ": camera " + std::to_string(k) + ": " + e.message};
             }
@@ -149,14 +148,14 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     // The ramp file is read once, not per frame of a path.
     const ShadingOptions baseShading =
         perspectiveShading(o.shading, o.imagery, imagery, dataset, o.haze);
-    FrameLoop loop(terrain, mode, boxes);
+    FrameLoop loop = openFrameLoop(terrain, mode, boxes);
     if (o.stats && !loop.gpuSummary().empty())
         std::fprintf(stderr, "gpu: %s\n", loop.gpuSummary().c_str());
 
     double sumGpu = 0, sumCast = 0, sumShade = 0, sumWait = 0;
     const auto wallStart = std::chrono::steady_clock::now();
-    loop.run(cameras, [&](std::size_t k, const Camera& camera, const HitBuffer& hits,
-                          const FrameStats& stats) {
+    orUserError(loop.run(cameras, [&](std::size_t k, const Camera& camera, const HitBuffer& hits,
+                                      const FrameStats& stats) {
         const auto shadeStart = std::chrono::steady_clock::now();
         ShadingOptions shading = baseShading;
         orientShading(shading, world, camera);
@@ -166,7 +165,8 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
         // Every output of the view is written and checked, then all are put in place
         // together (or none: the files there before stay as they were).
         io::OutputSet outputs;
-        stageViewImage(outputs, out, dataset, terrain, pose, camera, image, toString(loop.mode()));
+        orUserError(io::stageViewImage(outputs, out, dataset, terrain, pose, camera, image,
+                                       toString(loop.mode())));
         if (viewPose && (o.georef || !o.kml.empty()))
             stageGeoreferencedOutputs(outputs, o, dataset, terrain, camera, pose, hits);
         if (!o.depth.empty())
@@ -174,7 +174,7 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
                                               hits.distance(), "Z");
                 !ok)
                 throw UserError{ok.error()};
-        commitView(outputs);
+        orUserError(io::commitView(outputs));
         const double shadeMs =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - shadeStart)
                 .count();
@@ -190,7 +190,7 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
             printFrameStats(k, stats, shadeMs);
         }
         std::printf("%s\n", out.c_str());
-    });
+    }));
     if (o.stats && cameras.size() > 1) {
         const double wall =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart)

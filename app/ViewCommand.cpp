@@ -1,7 +1,6 @@
 // terracast view: the interactive viewer.
 #include <memory>
 
-#include "CameraFile.h"
 #include "Commands.h"
 #include "Viewer.h"
 #include "ViewerScript.h"

@@ -36,9 +36,8 @@
 #include <terracast/io/ImageOutput.h>
 #include <terracast/io/MappedFile.h>
 #include <terracast/io/TextFile.h>
+#include <terracast/io/ViewExport.h>
 
-#include "CameraFile.h"
-#include "ViewExport.h"
 #include "ViewerScript.h"
 
 namespace terracast::app {
@@ -55,8 +54,8 @@ double secondsSince(Clock::time_point t) {
 /// What the cast depends on: a change rebuilds the worker's FrameLoop.
 struct CastSettings {
     double exaggeration = 1;
-    Mode mode = Mode::RasterPyramid;
-    BoxChoice boxes;
+    TraversalMode mode = TraversalMode::RasterPyramid;
+    gpu::BoxChoice boxes;
     bool operator==(const CastSettings& o) const {
         return exaggeration == o.exaggeration && mode == o.mode &&
                boxes.automatic == o.boxes.automatic && boxes.level == o.boxes.level;
@@ -139,7 +138,7 @@ class RenderWorker {
         std::lock_guard lock(_mutex);
         return _gpuSummary;
     }
-    Mode activeMode() const {
+    TraversalMode activeMode() const {
         std::lock_guard lock(_mutex);
         return _activeMode;
     }
@@ -170,14 +169,14 @@ class RenderWorker {
             const Terrain terrain =
                 _dataset.terrain(settings.exaggeration, _setup.view.earth.model());
             const World world = _dataset.world(terrain);
-            FrameLoop frames(terrain, settings.mode, settings.boxes);
+            FrameLoop frames = openFrameLoop(terrain, settings.mode, settings.boxes);
             {
                 std::lock_guard lock(_mutex);
                 _activeMode = frames.mode();
                 _gpuSummary = frames.gpuSummary();
             }
             std::deque<Job> inFlight;  // jobs handed to the loop, in order
-            frames.stream(
+            const Status streamed = frames.stream(
                 [&](bool wait) -> std::optional<Camera> {
                     std::unique_lock lock(_mutex);
                     if (wait) _wake.wait(lock, [&] { return _stop || _pending.has_value(); });
@@ -209,6 +208,7 @@ class RenderWorker {
                     }
                     glfwPostEmptyEvent();  // wakes the main loop
                 });
+            if (!streamed) throw UserError{streamed.error()};
         }
     }
 
@@ -244,7 +244,7 @@ class RenderWorker {
     bool _stop = false;
     std::string _error;
     std::string _gpuSummary;
-    Mode _activeMode = Mode::Pyramid;
+    TraversalMode _activeMode = TraversalMode::Pyramid;
     std::thread _thread;  // last: started once everything above exists
 };
 
@@ -693,8 +693,9 @@ class Viewer {
 
     void saveCamera(const std::string& path) {
         try {
-            writeCameraFile(path, cameraRecord(_dataset, _terrain, _controls.pose(),
-                                               _controls.fovYDeg(), _fbWidth, _fbHeight));
+            orUserError(io::writeCameraFile(
+                path, io::cameraRecord(_dataset, _terrain, _controls.pose(), _controls.fovYDeg(),
+                                       _fbWidth, _fbHeight)));
             status("wrote " + path);
         } catch (const UserError& e) {
             if (_scripted) throw;
@@ -703,7 +704,7 @@ class Viewer {
     }
     void loadCamera(const std::string& path) {
         try {
-            const CameraRecord r = readCameraFile(path);
+            const io::CameraRecord r = orUserError(io::readCameraFile(path));
             cancelAnimation();
             _controls.setFov(r.fovDeg);
             _controls.setPose(r.pose);
@@ -729,10 +730,11 @@ class Viewer {
         const Terrain terrain =
             _dataset.terrain(f.job.cast.exaggeration, _setup.view.earth.model());
         io::OutputSet outputs;  // the image, its .georef.tif and .camera.json: all or none
-        stageViewImage(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.image,
-                       toString(_worker.activeMode()));
-        stageViewGeoref(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.hits);
-        commitView(outputs);
+        orUserError(io::stageViewImage(outputs, path, _dataset, terrain, f.job.pose, f.camera,
+                                       f.image, toString(_worker.activeMode())));
+        orUserError(
+            io::stageViewGeoref(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.hits));
+        orUserError(io::commitView(outputs));
         status("wrote " + path + " (+ .georef.tif, .camera.json)");
     }
 
@@ -1021,13 +1023,14 @@ class Viewer {
             ImGui::Checkbox("colour ramp file", &_shade.colorRamp);
         float fov = float(_controls.fovYDeg());
         if (ImGui::SliderFloat("fov", &fov, 10.0f, 100.0f, "%.0f")) _controls.setFov(fov);
-        static const Mode modes[] = {Mode::Grid, Mode::Pyramid, Mode::Raster, Mode::RasterPyramid};
+        static const TraversalMode modes[] = {TraversalMode::Grid, TraversalMode::Pyramid,
+                                              TraversalMode::Raster, TraversalMode::RasterPyramid};
         if (ImGui::BeginCombo("traversal", toString(_cast.mode))) {
-            for (Mode m : modes)
+            for (TraversalMode m : modes)
                 if (ImGui::Selectable(toString(m), m == _cast.mode)) _cast.mode = m;
             ImGui::EndCombo();
         }
-        if (usesGpu(_cast.mode)) {
+        if (usesStartDistances(_cast.mode)) {
             bool automatic = _cast.boxes.automatic;
             if (ImGui::Checkbox("auto box cut", &automatic)) _cast.boxes.automatic = automatic;
             if (!automatic) {
@@ -1497,7 +1500,8 @@ void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSp
     const io::Dataset dataset = setup.dataset.open();
     const CameraSpec spec = fileSpec ? *fileSpec : setup.view.spec();
     const Terrain terrain = setup.view.terrain(dataset);
-    const GeodeticPose home = resolvePose(dataset, dataset.world(terrain), spec, width, height);
+    const GeodeticPose home =
+        resolvePose(dataset, terrain, dataset.world(terrain), spec, width, height);
     ViewerSetup s = setup;
     s.view.fovDeg = spec.fovDeg;
     const io::Imagery imagery = setup.imagery.load(dataset);

@@ -6,7 +6,6 @@
 #include <optional>
 #include <string>
 
-#include "FrameLoop.h"
 #include "Options.h"
 
 namespace terracast::app {
@@ -18,8 +17,8 @@ struct ViewerSetup {
     ImageryOptions imagery;
     ShadingFlags shading;
     HazeOption haze;
-    Mode mode = Mode::RasterPyramid;
-    BoxChoice boxes;
+    TraversalMode mode = TraversalMode::RasterPyramid;
+    gpu::BoxChoice boxes;
     std::string script;  ///< --script FILE: replay input, then exit
     bool vsync = true;
 };

@@ -8,6 +8,7 @@ add_library(terracast_core STATIC
   src/DepthCompare.cpp
   src/RayCaster.cpp
   src/FrameCast.cpp
+  src/FrameLoop.cpp
   src/Shading.cpp
   src/Imagery.cpp
   src/Picking.cpp
@@ -20,6 +21,7 @@ add_library(terracast_core STATIC
   src/EarthRays.cpp
   src/PrimaryEarthRays.cpp
   src/World.cpp
+  src/CameraPlacement.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

@@ -15,8 +15,7 @@ function(terracast_fuzz_target name)
 endfunction()
 
 terracast_fuzz_target(fuzz_cache_reader)
-terracast_fuzz_target(fuzz_camera_path ${PROJECT_SOURCE_DIR}/app/CameraPath.cpp
-  ${PROJECT_SOURCE_DIR}/app/Options.cpp)
+terracast_fuzz_target(fuzz_camera_path ${PROJECT_SOURCE_DIR}/app/Options.cpp)
 terracast_fuzz_target(fuzz_color_ramp)
 terracast_fuzz_target(fuzz_dem_loader)
 terracast_fuzz_target(fuzz_viewer_script ${PROJECT_SOURCE_DIR}/app/ViewerScript.cpp)

@@ -1,3 +1,16 @@
+# terracast_frames: the frame pipeline (core's FrameLoop with the GPU box pass as its
+# start-distance source), always built: with the GPU pass, or its CPU-only
+# implementation when TERRACAST_WITH_GPU is OFF.
+add_library(terracast_frames STATIC src/FramePipeline.cpp)
+target_include_directories(terracast_frames PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(terracast_frames PUBLIC terracast_core)
+terracast_configure_target(terracast_frames)
+if(NOT TERRACAST_WITH_GPU)
+  target_sources(terracast_frames PRIVATE src/FramePipelineCpu.cpp)
+  return()
+endif()
+target_sources(terracast_frames PRIVATE src/FramePipelineGpu.cpp)
+
 # terracast_gpu: OpenGL context (headless EGL or a GLFW window), the bounding-box
 # distance pass and its pipeline thread. Depends on core only (never on io).
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
@@ -35,3 +48,4 @@ target_link_libraries(terracast_gpu
   PUBLIC terracast_core
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw Threads::Threads)
 terracast_configure_target(terracast_gpu)
+target_link_libraries(terracast_frames PRIVATE terracast_gpu)

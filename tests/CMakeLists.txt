@@ -19,7 +19,7 @@ endif()
 list(APPEND TERRACAST_TEST_SOURCES ${PROJECT_SOURCE_DIR}/app/ViewerScript.cpp)
 add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
 target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io Catch2::Catch2
+target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io terracast_frames Catch2::Catch2
   GDAL::GDAL OpenImageIO::OpenImageIO GeographicLib::GeographicLib nlohmann_json::nlohmann_json TBB::tbb)
 if(TARGET terracast_gpu)
   target_link_libraries(terracast_tests PRIVATE terracast_gpu)

@@ -78,4 +78,12 @@ glm::dvec3 World::upAt(glm::dvec3 world) const {
     return wgs84::normalAt(llh.x, llh.y);
 }
 
+std::optional<double> surfaceHeightAt(const HeightField& heights, const World& world, double lonDeg,
+                                      double latDeg) {
+    const glm::dvec3 w = world.geo().worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
+    if (!std::isfinite(w.x) || !std::isfinite(w.y)) return std::nullopt;
+    const glm::dvec3 g = world.mapFrame().gridFromWorld(w);
+    return surfaceHeight(heights, g.x, g.y);
+}
+
 }  // namespace terracast

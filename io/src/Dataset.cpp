@@ -414,10 +414,8 @@ World Dataset::world(const Terrain& terrain) const {
 }
 
 std::optional<double> Dataset::heightAt(double lonDeg, double latDeg) const {
-    const glm::dvec3 world = _impl->geo->worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
-    if (!std::isfinite(world.x) || !std::isfinite(world.y)) return std::nullopt;
-    const glm::dvec3 g = gridFrame(1.0).gridFromWorld(world);
-    return surfaceHeight(_impl->heights, g.x, g.y);
+    return surfaceHeightAt(_impl->heights, World::flat(*_impl->geo, gridFrame(1.0)), lonDeg,
+                           latDeg);
 }
 
 }  // namespace terracast::io

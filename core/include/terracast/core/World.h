@@ -8,11 +8,14 @@
 // - Round (the default): ECEF metres on WGS84 of (longitude, latitude, height ×
 //   exaggeration); the grid lies on it through the Globe.
 
+#include <optional>
+
 #include <glm/glm.hpp>
 
 #include <terracast/core/GeoReference.h>
 #include <terracast/core/Globe.h>
 #include <terracast/core/GridFrame.h>
+#include <terracast/core/HeightField.h>
 
 namespace terracast {
 
@@ -71,5 +74,12 @@ class World {
     const Globe* _globe = nullptr;
     GridFrame _frame;
 };
+
+/// Height of the surface of `heights` (the two triangles of each cell, DESIGN.md) at
+/// a longitude and latitude, in the DEM unit (not exaggerated); nullopt outside the
+/// grid, in a hole, or where the position does not map to the grid. `world` is any
+/// world frame of the grid: only its geodetic mapping and map frame are used.
+std::optional<double> surfaceHeightAt(const HeightField& heights, const World& world, double lonDeg,
+                                      double latDeg);
 
 }  // namespace terracast
