@@ -221,9 +221,13 @@ Status checkState(const MappedFile::State& s) {
     struct stat now {};
     if (::fstat(s.fd.get(), &now) != 0) return changed(std::strerror(errno));
     if (std::uint64_t(now.st_size) < s.bytes) return changed("truncated by another program");
+    // A rename over the file (another builder's cache replacing this one: the last
+    // rename wins) unlinks it, which moves its change time and nothing else: its bytes
+    // are still the ones that were checked.
+    const bool onlyUnlinked = now.st_nlink == 0 && s.baseline.st_nlink > 0;
     if (s.ownBaseline &&
         (now.st_size != s.baseline.st_size || !sameTime(now.st_mtim, s.baseline.st_mtim) ||
-         !sameTime(now.st_ctim, s.baseline.st_ctim)))
+         (!sameTime(now.st_ctim, s.baseline.st_ctim) && !onlyUnlinked)))
         return changed("rewritten by another program");
     return success();
 }

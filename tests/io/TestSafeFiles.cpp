@@ -275,6 +275,31 @@ TEST_CASE("MappedFile: a rewrite in place of the same size is reported") {
     CHECK_FALSE(mapped->checkIntact().ok());
 }
 
+TEST_CASE(
+    "MappedFile: a rename over the mapped file leaves it intact, a rewrite before it does not") {
+    TempDir dir;
+    const fs::path path = dir.path() / "x.tcache";
+    for (const bool rewrittenFirst : {false, true}) {
+        std::ofstream(path, std::ios::binary | std::ios::trunc) << std::string(8192, 'c');
+        const UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+        auto mapped = MappedFile::map(fd.get(), path, 8192, MappedFile::Access::ReadOnly);
+        REQUIRE(mapped.ok());
+        std::this_thread::sleep_for(std::chrono::milliseconds(30));  // past the clock's tick
+        if (rewrittenFirst) {
+            std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+            f.seekp(100);
+            f.put('d');
+        }
+        // Another builder's cache replaces it (terracast never writes into a cache).
+        const fs::path other = dir.path() / "x.tcache.tmp.other";
+        std::ofstream(other, std::ios::binary) << std::string(8192, 'e');
+        fs::rename(other, path);
+        INFO("rewritten first: " << rewrittenFirst);
+        CHECK(mapped->checkIntact().ok() == !rewrittenFirst);
+        CHECK(mapped->data()[0] == 'c');
+    }
+}
+
 TEST_CASE("Limits: grids are checked at the limit and one past it") {
     CHECK(checkGridSize("g", kMaxGridSide, 2).ok());
     CHECK_FALSE(checkGridSize("g", kMaxGridSide + 1, 2).ok());
