@@ -59,7 +59,7 @@ io::Dataset DatasetOptions::open() const {
     return std::move(dataset).value();
 }
 
-void ImageryOptions::add(CLI::App& cmd) {
+void ImageryFlags::add(CLI::App& cmd) {
     cmd.add_option("--imagery", files,
                    "imagery draped over the terrain: any GDAL raster (GeoTIFF, JPEG/PNG with a "
                    "world file, ...); several files mosaic, later ones on top");
@@ -72,9 +72,9 @@ void ImageryOptions::add(CLI::App& cmd) {
         ->capture_default_str();
 }
 
-io::Imagery ImageryOptions::load(const io::Dataset& dataset) const {
-    if (files.empty()) return io::Imagery();
-    io::ImageryOptions options;
+io::DrapedImagery ImageryFlags::load(const io::Dataset& dataset) const {
+    if (files.empty()) return io::DrapedImagery();
+    io::ImageryLoadOptions options;
     if (!bands.empty())
         for (double b : parseNumbers(bands, "--bands")) {
             if (b != std::floor(b) || b < 1 || b > 65535)
@@ -84,17 +84,17 @@ io::Imagery ImageryOptions::load(const io::Dataset& dataset) const {
     options.useCache = !dataset.info().cachePath.empty();
     options.cacheWritable = dataset.info().cacheWritable;
     options.warn = [](const std::string& m) { warn(m); };
-    auto imagery = io::Imagery::load(files, dataset, options);
+    auto imagery = io::DrapedImagery::load(files, dataset, options);
     if (!imagery) throw UserError{imagery.error()};
     return std::move(imagery).value();
 }
 
-void ImageryOptions::apply(const io::Imagery& imagery, ShadingOptions& shading) const {
-    shading.imagery = imagery.layers();
+void ImageryFlags::apply(const io::DrapedImagery& imagery, ShadingOptions& shading) const {
+    shading.imageryLayers = imagery.layers();
     shading.imageryShade = shadeImagery;
 }
 
-void printImageryStats(const io::Imagery& imagery) {
+void printImageryStats(const io::DrapedImagery& imagery) {
     for (const auto& s : imagery.sources())
         if (s.overlaps)
             std::fprintf(stderr, "imagery %s: %s, cache %s\n", s.file.c_str(),
@@ -266,13 +266,13 @@ void HazeOption::validate() const {
         throw UserError{"--haze must be a distance in km, 0 (off) or more"};
 }
 
-ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
-                                  const io::Imagery& imagery, const io::Dataset& dataset,
+ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryFlags& imageryFlags,
+                                  const io::DrapedImagery& imagery, const io::Dataset& dataset,
                                   const HazeOption& haze) {
     ShadingOptions shading = flags.base(dataset.info());
     shading.hazeMeters =
         haze.km ? *haze.km * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
-    imageryOptions.apply(imagery, shading);
+    imageryFlags.apply(imagery, shading);
     return shading;
 }
 

@@ -14,7 +14,7 @@
 #include <terracast/core/Shading.h>
 #include <terracast/gpu/FramePipeline.h>
 #include <terracast/io/Dataset.h>
-#include <terracast/io/ImageryLoader.h>
+#include <terracast/io/DrapedImagery.h>
 
 namespace terracast::app {
 
@@ -94,21 +94,21 @@ struct ViewOptions {
 
 /// --imagery FILE... / --bands / --shade-imagery: imagery draped over the DEM, shared
 /// by the commands that shade terrain (render, ortho, and the viewer).
-struct ImageryOptions {
+struct ImageryFlags {
     std::vector<std::string> files;
-    std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryOptions)
+    std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryLoadOptions)
     double shadeImagery = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
 
     void add(CLI::App& cmd);
     /// Warps and caches the imagery over `dataset` (cache beside the DEM's), or
     /// throws UserError naming the file. Empty when no --imagery was given.
-    io::Imagery load(const io::Dataset& dataset) const;
+    io::DrapedImagery load(const io::Dataset& dataset) const;
     /// Hands the layers and --shade-imagery to the shading.
-    void apply(const io::Imagery& imagery, ShadingOptions& shading) const;
+    void apply(const io::DrapedImagery& imagery, ShadingOptions& shading) const;
 };
 
 /// One stderr line per imagery source: grid, bands, stretch, cache; then the time.
-void printImageryStats(const io::Imagery& imagery);
+void printImageryStats(const io::DrapedImagery& imagery);
 
 /// Comma-separated numbers ("45.9,6.8,4000"), throws UserError naming the option.
 std::vector<double> parseNumbers(const std::string& text, const std::string& option);
@@ -146,8 +146,8 @@ struct HazeOption {
 /// camera is: `flags`' tint or ramp (the ramp file is read here), sun and shadows;
 /// aerial perspective over `haze`; the imagery layers. Throws UserError for a bad
 /// ramp file. Compute it once per view settings, then orientShading per camera.
-ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
-                                  const io::Imagery& imagery, const io::Dataset& dataset,
+ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryFlags& imageryFlags,
+                                  const io::DrapedImagery& imagery, const io::Dataset& dataset,
                                   const HazeOption& haze);
 
 /// Sets true north, east and up (for the sun and the sky) and the height at

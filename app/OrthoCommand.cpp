@@ -19,7 +19,7 @@ namespace {
 
 struct OrthoOptions {
     DatasetOptions dataset;
-    ImageryOptions imagery;
+    ImageryFlags imagery;
     std::string output;
     std::optional<double> resolution;
     std::string extent;
@@ -54,7 +54,7 @@ void run(const OrthoOptions& o) {
     const auto start = SteadyClock::now();
     const io::Dataset dataset = o.dataset.open();
     request.grid = orUserError(io::orthoGridFor(dataset, gridRequest));
-    const io::Imagery imagery = o.imagery.load(dataset);
+    const io::DrapedImagery imagery = o.imagery.load(dataset);
     if (o.stats) printImageryStats(imagery);
     request.shading = o.shading.base(dataset.info());
     o.imagery.apply(imagery, request.shading);

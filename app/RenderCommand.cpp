@@ -24,7 +24,7 @@ namespace {
 struct RenderOptions {
     DatasetOptions dataset;
     ViewOptions view;
-    ImageryOptions imagery;
+    ImageryFlags imagery;
     std::string output;
     std::string depth;
     std::string traversal = "raster+pyramid";
@@ -143,7 +143,7 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
             }
         }
     }
-    const io::Imagery imagery = o.imagery.load(dataset);
+    const io::DrapedImagery imagery = o.imagery.load(dataset);
     if (o.stats) printImageryStats(imagery);
     // The ramp file is read once, not per frame of a path.
     const ShadingOptions baseShading =

@@ -97,7 +97,8 @@ struct Frame {
 /// overlaps the GPU pass of the next job with the CPU cast of this one).
 class RenderWorker {
   public:
-    RenderWorker(const io::Dataset& dataset, const io::Imagery& imagery, const ViewerSetup& setup)
+    RenderWorker(const io::Dataset& dataset, const io::DrapedImagery& imagery,
+                 const ViewerSetup& setup)
         : _dataset(dataset), _imagery(imagery), _setup(setup), _thread([this] { run(); }) {}
     ~RenderWorker() {
         {
@@ -221,7 +222,7 @@ class RenderWorker {
             flags.sunAltitude = job.shade.sunAltitude;
             flags.shadows = job.shade.shadows;
             if (!job.shade.colorRamp) flags.colorRamp.clear();
-            static const io::Imagery kNoImagery;
+            static const io::DrapedImagery kNoImagery;
             _shadeBase =
                 perspectiveShading(flags, _setup.imagery, job.shade.imagery ? _imagery : kNoImagery,
                                    _dataset, _setup.haze);
@@ -232,7 +233,7 @@ class RenderWorker {
         return s;
     }
     const io::Dataset& _dataset;
-    const io::Imagery& _imagery;
+    const io::DrapedImagery& _imagery;
     const ViewerSetup& _setup;
     mutable std::mutex _mutex;
     std::condition_variable _wake;
@@ -366,7 +367,7 @@ struct Action {
 /// The viewer's state and behaviour; runViewer owns one for the window's lifetime.
 class Viewer {
   public:
-    Viewer(const ViewerSetup& setup, const io::Dataset& dataset, const io::Imagery& imagery,
+    Viewer(const ViewerSetup& setup, const io::Dataset& dataset, const io::DrapedImagery& imagery,
            const GeodeticPose& home, gpu::GlContext& window, std::vector<ScriptStep> script)
         : _setup(setup),
           _dataset(dataset),
@@ -1425,7 +1426,7 @@ class Viewer {
 
     const ViewerSetup& _setup;
     const io::Dataset& _dataset;
-    const io::Imagery& _imagery;
+    const io::DrapedImagery& _imagery;
     GLFWwindow* _window;
     Terrain _terrain;  ///< at the current exaggeration; the controls hold a reference
     World _world;      ///< its world frame; the controls hold a reference
@@ -1504,7 +1505,7 @@ void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSp
         resolvePose(dataset, terrain, dataset.world(terrain), spec, width, height);
     ViewerSetup s = setup;
     s.view.fovDeg = spec.fovDeg;
-    const io::Imagery imagery = setup.imagery.load(dataset);
+    const io::DrapedImagery imagery = setup.imagery.load(dataset);
 
     gpu::GlContextOptions glOptions;
     glOptions.debug = false;

@@ -14,7 +14,7 @@ namespace terracast::app {
 struct ViewerSetup {
     DatasetOptions dataset;
     ViewOptions view;  ///< the start camera; --size is the window size
-    ImageryOptions imagery;
+    ImageryFlags imagery;
     ShadingFlags shading;
     HazeOption haze;
     TraversalMode mode = TraversalMode::RasterPyramid;

@@ -10,7 +10,7 @@ add_library(terracast_core STATIC
   src/FrameCast.cpp
   src/FrameLoop.cpp
   src/Shading.cpp
-  src/Imagery.cpp
+  src/ImageryLayer.cpp
   src/Picking.cpp
   src/CameraControls.cpp
   src/GeoCoordinates.cpp

@@ -1,4 +1,4 @@
-#include <terracast/core/Imagery.h>
+#include <terracast/core/ImageryLayer.h>
 
 #include <cmath>
 

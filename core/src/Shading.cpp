@@ -255,9 +255,10 @@ RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffe
                 }
                 const float shade = float(0.30 + 0.70 * light);
                 c = ramp.colorAt(g.z) * shade;
-                if (!options.imagery.empty()) {
+                if (!options.imageryLayers.empty()) {
                     const glm::dvec3 w = terrain.frame.worldFromGrid(g);
-                    const glm::vec4 drape = compositeImagery(options.imagery, glm::dvec2(w.x, w.y));
+                    const glm::vec4 drape =
+                        compositeImagery(options.imageryLayers, glm::dvec2(w.x, w.y));
                     if (drape.w > 0.0f) {
                         const float imageShade = glm::mix(
                             1.0f, shade, float(std::clamp(options.imageryShade, 0.0, 1.0)));

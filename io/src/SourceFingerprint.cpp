@@ -23,17 +23,6 @@ namespace terracast::io {
 
 namespace fs = std::filesystem;
 
-std::uint64_t fnv1a64(const void* data, std::size_t bytes, std::uint64_t seed) {
-    constexpr std::uint64_t kPrime = 0x100000001b3ull;
-    const auto* p = static_cast<const unsigned char*>(data);
-    std::uint64_t h = seed;
-    for (std::size_t k = 0; k < bytes; ++k) {
-        h ^= p[k];
-        h *= kPrime;
-    }
-    return h;
-}
-
 namespace {
 
 /// VRTs referring to VRTs: deeper than this is refused (GDAL refuses loops itself).

@@ -2,16 +2,18 @@
 // Helpers of the hostile-input tests (TestHostileInputs.cpp, TestHostileFilesystem.cpp):
 // time-bounded runs of the real binary, and what a clean failure or success looks like.
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
-
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -164,6 +166,50 @@ inline std::string unprivileged() {
 inline void openUp(const std::filesystem::path& p) {
     std::filesystem::permissions(p, std::filesystem::perms::all,
                                  std::filesystem::perm_options::replace);
+}
+
+/// Starts `terracast ARGS...` with stdout and stderr into `log`; returns its pid.
+inline pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        const std::string bin = terracastBinary();
+        std::vector<char*> argv{const_cast<char*>(bin.c_str())};
+        for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        ::execv(bin.c_str(), argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+/// Waits for `pid` (killing it after `seconds`); its wait status.
+inline int waitFor(pid_t pid, int seconds = kTimeLimitSeconds) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    int status = 0;
+    while (::waitpid(pid, &status, WNOHANG) == 0) {
+        if (std::chrono::steady_clock::now() > deadline) {
+            ::kill(pid, SIGKILL);
+            ::waitpid(pid, &status, 0);
+            FAIL("the command hung and was killed");
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return status;
+}
+
+/// Polls until `ready()` or `seconds` pass; whether it became ready.
+template <typename F>
+inline bool pollFor(F ready, int seconds = 60) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    while (std::chrono::steady_clock::now() < deadline) {
+        if (ready()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return false;
 }
 
 }  // namespace terracast::test

@@ -3,8 +3,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <terracast/core/Imagery.h>
-#include <terracast/core/Shading.h>
+#include <terracast/core/ImageryLayer.h>
 #include <terracast/core/Shading.h>
 
 #include "core/TerrainFixtures.h"
@@ -146,12 +145,12 @@ TEST_CASE("Shading: imagery replaces the tint where it covers, --shade-imagery 0
     ShadingOptions options;
     options.minHeight = -1000;
     options.maxHeight = 2000;
-    options.imagery = {layer};
+    options.imageryLayers = {layer};
     options.imageryShade = 0.0;
     const RgbImage raw = shadeHits(terrain, rays, hits, options);
     options.imageryShade = 1.0;
     const RgbImage shaded = shadeHits(terrain, rays, hits, options);
-    options.imagery.clear();
+    options.imageryLayers.clear();
     const RgbImage tint = shadeHits(terrain, rays, hits, options);
     int covered = 0, darker = 0;
     for (int y = 0; y < n - 1; ++y)

@@ -5,7 +5,7 @@
 
 #include <terracast/core/Shading.h>
 #include <terracast/io/Dataset.h>
-#include <terracast/io/ImageryLoader.h>
+#include <terracast/io/DrapedImagery.h>
 
 #include "TestData.h"
 #include "io/ImageryTestSupport.h"
@@ -40,8 +40,8 @@ io::Dataset openDem(const std::string& path, const TempDir& cache) {
     return std::move(ds).value();
 }
 
-io::ImageryOptions quietOptions(Warnings& warnings) {
-    io::ImageryOptions options;
+io::ImageryLoadOptions quietOptions(Warnings& warnings) {
+    io::ImageryLoadOptions options;
     options.showProgress = false;
     options.warn = warnings.sink();
     return options;
@@ -60,7 +60,7 @@ SamplePoint samplePoint(const io::Dataset& dem, double i, double j) {
 
 /// Compares the layers' colours with the reference at a grid of DEM positions;
 /// returns how many were compared (all within `tolerance` levels).
-int compareWithReference(const io::Dataset& dem, const io::Imagery& imagery,
+int compareWithReference(const io::Dataset& dem, const io::DrapedImagery& imagery,
                          const ReferenceSampler& ref, const std::array<int, 3>& bands,
                          double tolerance,
                          const std::function<double(int, double)>& expected = nullptr) {
@@ -99,7 +99,7 @@ TEST_CASE("ImageryLoader: imagery in another CRS is warped onto the DEM where it
     writeRaster(img, 200, 220, 3, GDT_Byte, {1110000.0, 100.0, 0.0, 5640000.0, 0.0, -100.0}, 3857,
                 [](int c, int r, int b) { return testPattern(c, r, b); });
     Warnings warnings;
-    auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+    auto imagery = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
     REQUIRE(imagery);
     REQUIRE(imagery->layers().size() == 1);
     const io::ImagerySourceInfo& info = imagery->sources().front();
@@ -120,7 +120,7 @@ TEST_CASE("ImageryLoader: same-CRS imagery is copied pixel for pixel at its reso
     writeRaster(img, 300, 260, 3, GDT_Byte, {9.99, 0.0005, 0.0, 45.11, 0.0, -0.0005}, 4326,
                 [](int c, int r, int b) { return testPattern(c, r, b); });
     Warnings warnings;
-    auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+    auto imagery = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
     REQUIRE(imagery);
     const auto& gt = imagery->sources().front().geoTransform;
     REQUIRE(gt[1] == 0.0005);
@@ -144,7 +144,7 @@ TEST_CASE("ImageryLoader: partial, missing and later imagery", "[imagery]") {
                 [](int, int, int) { return 100.0; });
     Warnings warnings;
     SECTION("partly covering: colour in the west, nothing in the east") {
-        auto imagery = io::Imagery::load({west}, dem, quietOptions(warnings));
+        auto imagery = io::DrapedImagery::load({west}, dem, quietOptions(warnings));
         REQUIRE(imagery);
         REQUIRE(warnings.lines.empty());
         for (double j : {0.0, 20.0, 50.0}) {
@@ -155,7 +155,7 @@ TEST_CASE("ImageryLoader: partial, missing and later imagery", "[imagery]") {
         }
     }
     SECTION("not covering: one warning naming the file, no layer") {
-        auto imagery = io::Imagery::load({away}, dem, quietOptions(warnings));
+        auto imagery = io::DrapedImagery::load({away}, dem, quietOptions(warnings));
         REQUIRE(imagery);
         REQUIRE(imagery->layers().empty());
         REQUIRE(warnings.lines.size() == 1);
@@ -165,12 +165,12 @@ TEST_CASE("ImageryLoader: partial, missing and later imagery", "[imagery]") {
         const std::string blue = dir.file("blue.tif");
         writeRaster(blue, 200, 200, 3, GDT_Byte, {9.9, 0.002, 0.0, 45.2, 0.0, -0.002}, 4326,
                     [](int, int, int b) { return b == 2 ? 255.0 : 0.0; });
-        auto redOnTop = io::Imagery::load({blue, away, west}, dem, quietOptions(warnings));
+        auto redOnTop = io::DrapedImagery::load({blue, away, west}, dem, quietOptions(warnings));
         REQUIRE(redOnTop);
         REQUIRE(redOnTop->layers().size() == 2);
         const glm::dvec2 p = samplePoint(dem, 10.0, 10.0).world;
         REQUIRE(compositeImagery(redOnTop->layers(), p).x == Approx(1.0f));
-        auto blueOnTop = io::Imagery::load({west, blue}, dem, quietOptions(warnings));
+        auto blueOnTop = io::DrapedImagery::load({west, blue}, dem, quietOptions(warnings));
         REQUIRE(blueOnTop);
         REQUIRE(compositeImagery(blueOnTop->layers(), p).z == Approx(1.0f));
     }
@@ -190,7 +190,7 @@ TEST_CASE("ImageryLoader: a paletted image shows its palette's colours", "[image
         [&](int c, int r, int) { return double(index(c, r)); }, std::nullopt, table);
     GDALDestroyColorTable(table);
     Warnings warnings;
-    auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+    auto imagery = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
     REQUIRE(imagery);
     REQUIRE(imagery->layers().size() == 1);
     const ReferenceSampler ref(img);
@@ -238,9 +238,9 @@ TEST_CASE("ImageryLoader: 16-bit multi-band imagery gets --bands and a 2-98 % st
                                  v[std::size_t(0.98 * double(v.size()))]};
     }
     Warnings warnings;
-    io::ImageryOptions options = quietOptions(warnings);
+    io::ImageryLoadOptions options = quietOptions(warnings);
     options.bands = {3, 2, 1};
-    auto imagery = io::Imagery::load({img}, dem, options);
+    auto imagery = io::DrapedImagery::load({img}, dem, options);
     REQUIRE(imagery);
     const ReferenceSampler ref(img);
     const std::array<int, 3> bands{3, 2, 1};
@@ -258,7 +258,7 @@ TEST_CASE("ImageryLoader: 16-bit multi-band imagery gets --bands and a 2-98 % st
 
     SECTION("bad --bands name the file") {
         options.bands = {5, 2, 1};
-        auto bad = io::Imagery::load({img}, dem, options);
+        auto bad = io::DrapedImagery::load({img}, dem, options);
         REQUIRE_FALSE(bad);
         REQUIRE(bad.error().find("uint16x4.tif") != std::string::npos);
         REQUIRE(bad.error().find("4 bands") != std::string::npos);
@@ -275,7 +275,7 @@ TEST_CASE(
     writeRaster(img, 200, 220, 3, GDT_Byte, {1110000.0, 100.0, 0.0, 5640000.0, 0.0, -100.0}, 3857,
                 [](int c, int r, int b) { return testPattern(c, r, b); });
     Warnings warnings;
-    auto first = io::Imagery::load({img}, dem, quietOptions(warnings));
+    auto first = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
     REQUIRE(first);
     const io::ImagerySourceInfo a = first->sources().front();
     REQUIRE_FALSE(a.cacheHit);
@@ -283,18 +283,18 @@ TEST_CASE(
     const std::size_t bytes = std::size_t(4 * a.width * a.height);
     const std::vector<std::uint8_t> pixels(first->layers().front().data(),
                                            first->layers().front().data() + bytes);
-    auto second = io::Imagery::load({img}, dem, quietOptions(warnings));
+    auto second = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
     REQUIRE(second);
     REQUIRE(second->sources().front().cacheHit);
     REQUIRE(std::equal(pixels.begin(), pixels.end(), second->layers().front().data()));
-    second = io::Imagery();
-    first = io::Imagery();
+    second = io::DrapedImagery();
+    first = io::DrapedImagery();
     {
         std::fstream f(a.cachePath, std::ios::in | std::ios::out | std::ios::binary);
         f.seekp(30);
         f.put('\x7f');
     }
-    auto third = io::Imagery::load({img}, dem, quietOptions(warnings));
+    auto third = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
     REQUIRE(third);
     REQUIRE_FALSE(third->sources().front().cacheHit);
     REQUIRE(std::equal(pixels.begin(), pixels.end(), third->layers().front().data()));
@@ -305,14 +305,14 @@ TEST_CASE("ImageryLoader: unreadable imagery is one error naming the file", "[im
     const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
     Warnings warnings;
     SECTION("missing") {
-        auto r = io::Imagery::load({dir.file("nope.tif")}, dem, quietOptions(warnings));
+        auto r = io::DrapedImagery::load({dir.file("nope.tif")}, dem, quietOptions(warnings));
         REQUIRE_FALSE(r);
         REQUIRE(r.error().find("nope.tif") != std::string::npos);
     }
     SECTION("not a raster") {
         const std::string txt = dir.file("notes.tif");
         std::ofstream(txt) << "not an image\n";
-        auto r = io::Imagery::load({txt}, dem, quietOptions(warnings));
+        auto r = io::DrapedImagery::load({txt}, dem, quietOptions(warnings));
         REQUIRE_FALSE(r);
         REQUIRE(r.error().find("notes.tif") != std::string::npos);
     }
@@ -321,7 +321,7 @@ TEST_CASE("ImageryLoader: unreadable imagery is one error naming the file", "[im
         writeRaster(img, 200, 220, 3, GDT_Byte, {9.99, 0.0005, 0.0, 45.11, 0.0, -0.0005}, 4326,
                     [](int c, int r, int b) { return testPattern(c, r, b); });
         fs::resize_file(img, fs::file_size(img) / 2);
-        auto r = io::Imagery::load({img}, dem, quietOptions(warnings));
+        auto r = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
         REQUIRE_FALSE(r);
         REQUIRE(r.error().find("cut.tif") != std::string::npos);
     }
@@ -336,7 +336,7 @@ TEST_CASE("ImageryLoader: two bands are shown as grey with a warning, an alien C
         const std::string img = dir.file("two.tif");
         writeRaster(img, 200, 220, 2, GDT_Byte, {9.99, 0.0005, 0.0, 45.11, 0.0, -0.0005}, 4326,
                     [](int, int, int b) { return b == 0 ? 200.0 : 50.0; });
-        auto imagery = io::Imagery::load({img}, dem, quietOptions(warnings));
+        auto imagery = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
         REQUIRE(imagery);
         REQUIRE(warnings.lines.size() == 1);
         REQUIRE(warnings.contains("two.tif: 2 bands"));
@@ -356,7 +356,7 @@ TEST_CASE("ImageryLoader: two bands are shown as grey with a warning, an alien C
                 OGRERR_NONE);
         REQUIRE(GDALSetSpatialRef(ds, OGRSpatialReference::ToHandle(&mars)) == CE_None);
         GDALClose(ds);
-        auto r = io::Imagery::load({img}, dem, quietOptions(warnings));
+        auto r = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
         REQUIRE_FALSE(r);
         REQUIRE(r.error().find("mars.tif: no transformation") != std::string::npos);
         REQUIRE(r.error().size() < 300);  // one readable line, not GDAL's WKT dump
@@ -382,7 +382,7 @@ TEST_CASE("ImageryLoader: a PNG with a world file and no CRS is placed in the DE
     }
     REQUIRE(fs::exists(dir.file("photo.wld")));
     Warnings warnings;
-    auto imagery = io::Imagery::load({png}, dem, quietOptions(warnings));
+    auto imagery = io::DrapedImagery::load({png}, dem, quietOptions(warnings));
     REQUIRE(imagery);
     REQUIRE(warnings.contains("photo.png has no CRS: assuming the DEM's (EPSG:4326)"));
     REQUIRE(imagery->layers().size() == 1);

@@ -10,7 +10,7 @@
 namespace terracast {
 
 /// Read-only view of an RGBA8 image on a regular grid of the world frame, e.g. a
-/// satellite image warped to the DEM's CRS (io::loadImagery). Samples are stored
+/// satellite image warped to the DEM's CRS (io::DrapedImagery). Samples are stored
 /// row-major (row 0 first), 4 bytes per sample (R, G, B, A; A = 0 transparent).
 ///
 /// Pixel-centre convention, as for the DEM's surface (DESIGN.md): sample (c, r) is

@@ -11,7 +11,7 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/FrameCast.h>
-#include <terracast/core/Imagery.h>
+#include <terracast/core/ImageryLayer.h>
 #include <terracast/core/Terrain.h>
 
 namespace terracast {
@@ -61,7 +61,7 @@ struct ShadingOptions {
     double maxHeight = 1;
     /// Imagery draped over the terrain, later layers on top ("over" with their
     /// alpha); where none covers a hit, the tint shows.
-    std::vector<ImageryLayer> imagery;
+    std::vector<ImageryLayer> imageryLayers;
     /// How much hillshade and shadows darken the imagery, in [0, 1]: 0 keeps the
     /// imagery's own colours (with hazeMeters 0 a hit shows exactly the bilinear
     /// imagery sample), 1 shades it as the tint is shaded.

@@ -13,14 +13,10 @@
 #include <terracast/core/MinMaxPyramid.h>
 #include <terracast/core/Result.h>
 #include <terracast/io/Limits.h>
+#include <terracast/io/MappedCache.h>
 #include <terracast/io/MappedFile.h>
-#include <terracast/io/StagedFile.h>
 
 namespace terracast::io {
-
-namespace detail {
-class MappedTemp;
-}
 
 /// Cache file format (DESIGN.md "Cache file"), all little-endian, one file:
 ///
@@ -32,7 +28,7 @@ class MappedTemp;
 ///              offset, u64 checksum block size, u64 file bytes,
 ///              4 strings (u32 length + bytes): CRS WKT, source fingerprint, height
 ///              unit, notes; u64 XXH3 of the checksum table; u64 XXH3 of every header
-///              byte before it.
+///              byte before it (MappedCache.h's header convention).
 ///   samples    at a 4096-aligned offset: float32 in HeightField's tiled layout
 ///              (NaN for nodata and edge padding).
 ///   pyramid    at a 4096-aligned offset: MinMax nodes in PyramidLayout order.
@@ -40,15 +36,13 @@ class MappedTemp;
 ///              (samples, pyramid and the padding between them; the last block may
 ///              be shorter), all verified before a sample is used.
 ///
-/// Version 2 added the body checksums and the wider fingerprint (every file GDAL
-/// reads, with size, mtime, ctime and inode).
+///
+/// Written, checked and mapped by MappedCache.h, as the imagery cache is. Version 2
+/// added the body checksums and the wider fingerprint (every file GDAL reads, with
+/// size, mtime, ctime and inode).
 inline constexpr char kCacheMagic[8] = {'T', 'R', 'C', 'C', 'A', 'C', 'H', 'E'};
 inline constexpr std::uint32_t kCacheFormatVersion = 2;
-inline constexpr std::uint64_t kCacheAlignment = 4096;
 inline constexpr const char* kCacheExtension = ".tcache";
-
-/// The 64-bit hash of the cache format's checksums (XXH3-64).
-std::uint64_t cacheHash64(const void* data, std::size_t bytes);
 
 /// What a cache header describes.
 struct CacheMetadata {
@@ -99,6 +93,9 @@ class CacheFile {
     /// (missing, truncated, corrupt, stale).
     static Result<CacheFile> map(const std::filesystem::path& path,
                                  const std::string& expectedFingerprint, int pyramidTileLog2);
+    /// map() without the fingerprint and pyramid tile checks: a cache whatever it
+    /// was built from, for a tool that is handed the file (terracast_castcost).
+    static Result<CacheFile> mapAnySources(const std::filesystem::path& path);
 
     CacheFile(CacheFile&& other) noexcept = default;
     CacheFile& operator=(CacheFile&& other) noexcept = default;
@@ -118,6 +115,9 @@ class CacheFile {
   private:
     friend class CacheWriter;
     CacheFile() = default;
+    static Result<CacheFile> map(const std::filesystem::path& path,
+                                 const std::optional<std::string>& expectedFingerprint,
+                                 std::optional<int> pyramidTileLog2);
     std::filesystem::path _path;
     std::string _unsavedReason;
     CacheMetadata _meta;
@@ -126,10 +126,10 @@ class CacheFile {
     MappedFile _mapping;
 };
 
-/// Writes a cache file: a temporary beside it (StagedFile: unique name, O_EXCL,
-/// locked), reserved and mapped read-write, filled by the caller, then committed
-/// (header, checksums, fsync, rename). A writer destroyed without commit removes
-/// its temporary file. Move-only.
+/// Writes a cache file through CacheFileWriter (MappedCache.h): a temporary beside
+/// it, reserved and mapped read-write, filled by the caller, then committed
+/// (checksums, header, fsync, rename, directory sync). A writer destroyed without
+/// commit removes its temporary file. Move-only.
 class CacheWriter {
   public:
     /// Removes the temporaries that killed writers left (removeStaleTemporaries),
@@ -138,9 +138,9 @@ class CacheWriter {
     /// limits, the directory is not writable or the disk is too small.
     static Result<CacheWriter> create(const std::filesystem::path& path, const CacheMetadata& meta);
 
-    CacheWriter(CacheWriter&& other) noexcept;
-    CacheWriter& operator=(CacheWriter&& other) noexcept;
-    ~CacheWriter();
+    CacheWriter(CacheWriter&& other) noexcept = default;
+    CacheWriter& operator=(CacheWriter&& other) noexcept = default;
+    ~CacheWriter() = default;
 
     /// HeightField::tiledSampleCount(width, height) floats to fill.
     float* samples();
@@ -160,11 +160,11 @@ class CacheWriter {
     Result<CacheFile> commit(const CacheMetadata& meta);
 
   private:
-    CacheWriter();
+    CacheWriter() = default;
     std::filesystem::path _path;
     std::filesystem::path _tempPath;
     CacheLayout _layout;
-    std::unique_ptr<detail::MappedTemp> _temp;
+    std::optional<CacheFileWriter> _file;
 };
 
 }  // namespace terracast::io

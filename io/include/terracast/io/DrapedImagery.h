@@ -1,4 +1,9 @@
 #pragma once
+// Imagery draped over a DEM (DESIGN.md's data flow: imagery ──GDAL warp to the DEM
+// extent──► RGB cache): each source's bands chosen (ImageryBands), stretched
+// (ImageryStretch), warped to the DEM's CRS over its extent (ImageryWarp) and cached
+// (ImageryCache, on MappedCache.h) beside the DEM's cache. The layers it gives are
+// core's ImageryLayer views, which the shading composites.
 
 #include <array>
 #include <functional>
@@ -6,14 +11,14 @@
 #include <string>
 #include <vector>
 
-#include <terracast/core/Imagery.h>
+#include <terracast/core/ImageryLayer.h>
 #include <terracast/core/Result.h>
 #include <terracast/io/Dataset.h>
 
 namespace terracast::io {
 
 /// How imagery is read.
-struct ImageryOptions {
+struct ImageryLoadOptions {
     /// 1-based source bands: 1 (grey), 2 (grey + alpha), 3 (R, G, B) or 4 (R, G, B,
     /// alpha). Empty: the bands whose colour interpretation is red/green/blue(/alpha),
     /// else bands 1, 2, 3, else band 1 as grey. A paletted band is expanded to RGBA.
@@ -49,20 +54,20 @@ struct ImagerySourceInfo {
 /// extent at the source's own resolution, as RGBA8, memory-mapped from a cache
 /// beside the DEM's (or in memory). One ImageryLayer per source that overlaps the
 /// DEM, in the order given (later ones on top). Move-only.
-class Imagery {
+class DrapedImagery {
   public:
     /// Loads `files` over `dem`. Never throws. Errors (a file missing, unreadable or
     /// corrupt, bad --bands, no georeferencing) name the file; a source that overlaps
     /// no part of the DEM is not an error: one warning, and no layer for it.
-    static Result<Imagery> load(const std::vector<std::string>& files, const Dataset& dem,
-                                const ImageryOptions& options);
+    static Result<DrapedImagery> load(const std::vector<std::string>& files, const Dataset& dem,
+                                      const ImageryLoadOptions& options);
 
-    Imagery();
-    Imagery(Imagery&&) noexcept;
-    Imagery& operator=(Imagery&&) noexcept;
-    ~Imagery();
+    DrapedImagery();
+    DrapedImagery(DrapedImagery&&) noexcept;
+    DrapedImagery& operator=(DrapedImagery&&) noexcept;
+    ~DrapedImagery();
 
-    /// Views for ShadingOptions::imagery; valid while this object lives.
+    /// Views for ShadingOptions::imageryLayers; valid while this object lives.
     const std::vector<ImageryLayer>& layers() const;
     const std::vector<ImagerySourceInfo>& sources() const;
     double prepareSeconds() const;
