@@ -6,7 +6,7 @@ if(NOT TARGET terracast_gpu)
   list(REMOVE_ITEM TERRACAST_APP_SOURCES ${TERRACAST_VIEWER_SOURCES})
 endif()
 add_executable(terracast ${TERRACAST_APP_SOURCES})
-target_link_libraries(terracast PRIVATE terracast_core terracast_io terracast_frames CLI11::CLI11
+target_link_libraries(terracast PRIVATE terracast_core terracast_io terracast_frames terracast_bench CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb)
 if(TARGET terracast_gpu)
   # Debian's libimgui-dev ships a pkg-config file (no CMake package); its static
@@ -18,9 +18,5 @@ if(TARGET terracast_gpu)
   target_link_libraries(terracast PRIVATE terracast_gpu PkgConfig::IMGUI glfw OpenGL::OpenGL
     ${CMAKE_DL_LIBS})
   target_compile_definitions(terracast PRIVATE TERRACAST_HAVE_GPU=1)
-endif()
-if(TARGET terracast_embree_peer)
-  target_link_libraries(terracast PRIVATE terracast_embree_peer)
-  target_compile_definitions(terracast PRIVATE TERRACAST_HAVE_EMBREE=1)
 endif()
 terracast_configure_target(terracast)

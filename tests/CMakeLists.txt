@@ -2,7 +2,8 @@
 file(GLOB TERRACAST_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
 if(NOT TARGET terracast_gpu)
   # The viewer is built with the GL layer only.
   list(REMOVE_ITEM TERRACAST_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/app/TestViewer.cpp)
@@ -11,15 +12,14 @@ if(TARGET terracast_gpu)
   file(GLOB TERRACAST_GPU_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*.cpp)
   list(APPEND TERRACAST_TEST_SOURCES ${TERRACAST_GPU_TEST_SOURCES})
 endif()
-if(TARGET terracast_embree_peer)
-  file(GLOB TERRACAST_BENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
-  list(APPEND TERRACAST_TEST_SOURCES ${TERRACAST_BENCH_TEST_SOURCES})
+if(NOT TARGET terracast_embree_peer)
+  list(REMOVE_ITEM TERRACAST_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/bench/TestEmbreePeer.cpp)
 endif()
 # The viewer's script parser is app code with no dependencies of its own.
 list(APPEND TERRACAST_TEST_SOURCES ${PROJECT_SOURCE_DIR}/app/ViewerScript.cpp)
 add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
 target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io terracast_frames Catch2::Catch2
+target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io terracast_frames terracast_bench Catch2::Catch2
   GDAL::GDAL OpenImageIO::OpenImageIO GeographicLib::GeographicLib nlohmann_json::nlohmann_json TBB::tbb)
 if(TARGET terracast_gpu)
   target_link_libraries(terracast_tests PRIVATE terracast_gpu)

@@ -1,8 +1,8 @@
 // terracast_castcost: replays a frame dumped by `terracast bench --dump-frames DIR`
-// through castFrame, with nothing but terracast_core and TBB: no GDAL, no GL. It
-// exists so that `valgrind --tool=callgrind` can count the instructions of the CPU
-// cast per ray (GDAL's libhwy stops valgrind at load), and so that per-ray cost can
-// be judged on a busy machine where wall-clock times are noise.
+// through castFrame, with nothing but terracast_core, terracast_files and TBB: no
+// GDAL, no GL. It exists so that `valgrind --tool=callgrind` can count the
+// instructions of the CPU cast per ray (GDAL's libhwy stops valgrind at load), and so
+// that per-ray cost can be judged on a busy machine where wall-clock times are noise.
 //
 //   terracast_castcost DIR CAMERA MODE [FRAMES]
 //     MODE: grid, pyramid, raster (grid walk from DIR/CAMERA.start.f32) or
@@ -10,19 +10,13 @@
 // Prints rays, cells/ray, cells/pixel and the median cast time.
 #include <algorithm>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
-#include <fcntl.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include <nlohmann/json.hpp>
-
+#include <terracast/bench/FrameDump.h>
 #include <terracast/core/FrameCast.h>
+#include <terracast/io/CacheFile.h>
 
 namespace {
 
@@ -33,49 +27,6 @@ using namespace terracast;
     std::exit(1);
 }
 
-/// The fixed-size prefix of a cache header (io/CacheFile.h: the layout of format 2).
-struct CachePrefix {
-    char magic[8];
-    std::uint32_t version, headerBytes;
-    std::int32_t width, height, sampleTileLog2, pyramidTileLog2;
-    std::uint64_t nodeCount;
-    double geoTransform[6];
-    std::uint32_t hasNodata, zero;
-    double nodata;
-    std::uint64_t validCount;
-    double minHeight, maxHeight;
-    std::uint64_t samplesOffset, pyramidOffset, checksumOffset, checksumBlockBytes, fileBytes;
-};
-static_assert(sizeof(CachePrefix) == 168);
-
-/// Maps a cache file read-only; the Terrain views point into the mapping.
-Terrain mapCache(const std::string& path) {
-    const int fd = ::open(path.c_str(), O_RDONLY);
-    if (fd < 0) fail(path + ": cannot open");
-    struct stat st {};
-    if (::fstat(fd, &st) != 0 || std::size_t(st.st_size) < sizeof(CachePrefix))
-        fail(path + ": too short");
-    void* base = ::mmap(nullptr, std::size_t(st.st_size), PROT_READ, MAP_SHARED, fd, 0);
-    ::close(fd);
-    if (base == MAP_FAILED) fail(path + ": mmap failed");
-    CachePrefix h;
-    std::memcpy(&h, base, sizeof h);
-    if (std::memcmp(h.magic, "TRCCACHE", 8) != 0 || h.version != 2 ||
-        h.sampleTileLog2 != HeightField::kTileLog2 || h.fileBytes != std::uint64_t(st.st_size))
-        fail(path + ": not a terracast cache of format 2");
-    const auto* bytes = static_cast<const char*>(base);
-    Terrain t;
-    t.heights =
-        HeightField(h.width, h.height, reinterpret_cast<const float*>(bytes + h.samplesOffset));
-    PyramidLayout layout = PyramidLayout::make(h.width, h.height, h.pyramidTileLog2);
-    if (layout.nodeCount != h.nodeCount) fail(path + ": pyramid node count does not match");
-    t.pyramid =
-        MinMaxPyramid(std::move(layout), reinterpret_cast<const MinMax*>(bytes + h.pyramidOffset));
-    return t;
-}
-
-glm::dvec3 vec3(const nlohmann::json& j) { return {j[0].get<double>(), j[1], j[2]}; }
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,39 +34,24 @@ int main(int argc, char** argv) {
         fail("usage: terracast_castcost DIR CAMERA grid|pyramid|raster|raster+pyramid [FRAMES]");
     const std::string dir = argv[1], name = argv[2], mode = argv[3];
     const int frames = argc == 5 ? std::max(1, std::atoi(argv[4])) : 1;
-    std::ifstream in(dir + "/" + name + ".json");
-    if (!in) fail(dir + "/" + name + ".json: cannot read");
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const bool raster = mode == "raster" || mode == "raster+pyramid";
+    if (!raster && mode != "grid" && mode != "pyramid") fail("unknown mode '" + mode + "'");
 
-    Terrain terrain = mapCache(j["cache"].get<std::string>());
-    const auto& f = j["frame"];
-    terrain.frame.xyFromGrid = glm::dmat2(f["xy_from_grid"][0].get<double>(), f["xy_from_grid"][1],
-                                          f["xy_from_grid"][2], f["xy_from_grid"][3]);
-    terrain.frame.xyOffset = glm::dvec2(f["xy_offset"][0].get<double>(), f["xy_offset"][1]);
-    terrain.frame.exaggeration = f["exaggeration"];
-    const auto& c = j["camera"];
-    Camera camera;
-    camera.position = vec3(c["position"]);
-    camera.forward = vec3(c["forward"]);
-    camera.right = vec3(c["right"]);
-    camera.up = vec3(c["up"]);
-    camera.fovYDeg = c["fov_y_deg"];
-    camera.width = c["width"];
-    camera.height = c["height"];
+    auto dump = bench::readFrameDump(dir, name, raster);
+    if (!dump) fail(dump.error());
+    // The cache is mapped and checked as the viewer maps it (CacheFile), whatever
+    // sources it was built from.
+    auto cache = io::CacheFile::mapAnySources(dump->cachePath);
+    if (!cache) fail(cache.error());
+    Terrain terrain;
+    terrain.heights = cache->heights();
+    terrain.pyramid = cache->pyramid();
+    terrain.frame = dump->frame;
+    const Camera& camera = dump->camera;
 
     CastOptions options;
     options.traversal = (mode == "grid" || mode == "raster") ? Traversal::Grid : Traversal::Pyramid;
-    std::vector<float> start;
-    if (mode == "raster" || mode == "raster+pyramid") {
-        start.resize(std::size_t(camera.width) * std::size_t(camera.height));
-        std::ifstream s(dir + "/" + name + ".start.f32", std::ios::binary);
-        if (!s.read(reinterpret_cast<char*>(start.data()),
-                    std::streamsize(start.size() * sizeof(float))))
-            fail(dir + "/" + name + ".start.f32: missing or short (dump raster+pyramid)");
-        options.startDistance = start;
-    } else if (mode != "grid" && mode != "pyramid") {
-        fail("unknown mode '" + mode + "'");
-    }
+    if (raster) options.startDistance = dump->startDistance;
     std::vector<double> ms;
     CastStats stats;
     for (int k = 0; k < frames; ++k) {
