@@ -1,7 +1,10 @@
-file(GLOB TERRACAST_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-# The viewer needs the GL layer (GLFW window) and Dear ImGui.
-set(TERRACAST_VIEWER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/Viewer.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/ViewCommand.cpp)
+file(GLOB TERRACAST_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp)
+# The viewer (app/viewer/: window, render worker, input, HUD, script runner) needs
+# the GL layer (GLFW window) and Dear ImGui; its script parser does not.
+file(GLOB TERRACAST_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp)
+list(REMOVE_ITEM TERRACAST_VIEWER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/viewer/ViewerScript.cpp)
+list(APPEND TERRACAST_VIEWER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/ViewCommand.cpp)
 if(NOT TARGET terracast_gpu)
   list(REMOVE_ITEM TERRACAST_APP_SOURCES ${TERRACAST_VIEWER_SOURCES})
 endif()

@@ -2,8 +2,8 @@
 #include <memory>
 
 #include "Commands.h"
-#include "Viewer.h"
-#include "ViewerScript.h"
+#include "viewer/Viewer.h"
+#include "viewer/ViewerScript.h"
 
 namespace terracast::app {
 

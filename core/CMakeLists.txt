@@ -22,6 +22,7 @@ add_library(terracast_core STATIC
   src/PrimaryEarthRays.cpp
   src/World.cpp
   src/CameraPlacement.cpp
+  src/CameraFlight.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

@@ -36,6 +36,7 @@ add_library(terracast_gpu STATIC
   src/BoxCut.cpp
   src/DistancePass.cpp
   src/StartPointPipeline.cpp
+  src/FrameTexture.cpp
   ${TERRACAST_SHADER_HEADER}
 )
 target_include_directories(terracast_gpu

@@ -16,7 +16,7 @@ if(NOT TARGET terracast_embree_peer)
   list(REMOVE_ITEM TERRACAST_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/bench/TestEmbreePeer.cpp)
 endif()
 # The viewer's script parser is app code with no dependencies of its own.
-list(APPEND TERRACAST_TEST_SOURCES ${PROJECT_SOURCE_DIR}/app/ViewerScript.cpp)
+list(APPEND TERRACAST_TEST_SOURCES ${PROJECT_SOURCE_DIR}/app/viewer/ViewerScript.cpp)
 add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
 target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io terracast_frames terracast_bench Catch2::Catch2

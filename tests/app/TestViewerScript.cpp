@@ -2,7 +2,7 @@
 
 #include <GLFW/glfw3.h>
 
-#include "../app/ViewerScript.h"
+#include "../app/viewer/ViewerScript.h"
 
 using terracast::app::glfwKeyFromName;
 using terracast::app::parseViewerScript;

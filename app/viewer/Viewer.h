@@ -6,7 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "Options.h"
+#include "../Options.h"
 
 namespace terracast::app {
 
