@@ -242,7 +242,7 @@ void checkGeorefRaster(const std::vector<std::string>& files, const std::string&
 }  // namespace
 
 TEST_CASE("render --georef: elevation is the DEM at the lon/lat, lon/lat project to the pixel",
-          "[cli][georef]") {
+          "[cli][georef][realdata]") {
     TempDir dir;
     SECTION("the sample (UTM 32N)") {
         checkGeorefRaster({samplePath()},

@@ -37,7 +37,7 @@ io::Dataset openDataset(const std::string& file, const TempDir& cache) {
 }  // namespace
 
 TEST_CASE("render --imagery: with shading off each hit shows the imagery at its lon/lat",
-          "[cli][imagery]") {
+          "[cli][imagery][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
     if (dem.empty() || landsat.empty()) return;
@@ -104,7 +104,7 @@ TEST_CASE("render --imagery: with shading off each hit shows the imagery at its 
 }
 
 TEST_CASE("render --imagery: imagery that misses the DEM warns once and leaves the tint",
-          "[cli][imagery]") {
+          "[cli][imagery][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string naip = dataFile("imagery/regional/m_3607824_se_17_1_20160620_sub.tif");
     const std::string bahamas = dataFile("imagery/regional/RGB.byte.tif");
@@ -124,7 +124,7 @@ TEST_CASE("render --imagery: imagery that misses the DEM warns once and leaves t
     REQUIRE(readImage8(tintPng).pixels == readImage8(drapedPng).pixels);
 }
 
-TEST_CASE("render --imagery: the global images drape over any DEM", "[cli][imagery]") {
+TEST_CASE("render --imagery: the global images drape over any DEM", "[cli][imagery][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string world = dataFile("imagery/global/world.tif");
     if (dem.empty() || world.empty()) return;

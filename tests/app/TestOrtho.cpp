@@ -81,7 +81,7 @@ bool sameCrs(const std::string& a, const std::string& b) {
 }  // namespace
 
 TEST_CASE("ortho: the default grid is the DEM's, with shading off a pixel is the imagery there",
-          "[cli][ortho]") {
+          "[cli][ortho][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
     if (dem.empty() || landsat.empty()) return;
@@ -124,7 +124,7 @@ TEST_CASE("ortho: the default grid is the DEM's, with shading off a pixel is the
 TEST_CASE(
     "ortho: real imagery in another CRS (Landsat in EPSG:4326 over a UTM DEM) lands "
     "where GDAL samples it",
-    "[cli][ortho][imagery]") {
+    "[cli][ortho][imagery][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
     if (dem.empty() || landsat.empty()) return;
@@ -180,7 +180,8 @@ TEST_CASE(
                                               << " samples more than 8 off");
 }
 
-TEST_CASE("ortho: colours equal the perspective render's at the same place", "[cli][ortho]") {
+TEST_CASE("ortho: colours equal the perspective render's at the same place",
+          "[cli][ortho][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     if (dem.empty()) return;
     TempDir dir;
@@ -276,7 +277,7 @@ TEST_CASE("ortho: alpha is 0 off the DEM's surface: outside it and in its holes"
 }
 
 TEST_CASE("ortho: --t_srs and --resolution set the grid, colours follow the imagery there",
-          "[cli][ortho]") {
+          "[cli][ortho][realdata]") {
     const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
     if (dem.empty() || landsat.empty()) return;

@@ -112,7 +112,7 @@ std::vector<std::string> alpsTiles() {
 
 TEST_CASE(
     "Round Earth: rendered distances equal a straight-ray march over WGS84 through GDAL's DEM",
-    "[round][real]") {
+    "[round][realdata]") {
     SECTION("the Alps mosaic, a panorama from the summit of Mont Blanc (170 km to the horizon)") {
         const auto alps = alpsTiles();
         if (alps.empty()) return;
@@ -146,7 +146,7 @@ TEST_CASE(
 }
 
 TEST_CASE("Round Earth: the same check fails on the flat Earth (the reference can tell)",
-          "[round][real]") {
+          "[round][realdata]") {
     const auto alps = alpsTiles();
     if (alps.empty()) return;
     const ReferencePose pose{45.8326, 6.8652, 4815.0, 100.0, -1.5, 0.0, 40.0, 320, 120};
@@ -188,7 +188,7 @@ std::vector<float> renderDepth(const std::vector<std::string>& files, const Refe
 }  // namespace
 
 TEST_CASE("Round Earth: refraction k = 0.13 shows more terrain near a far horizon than k = 0",
-          "[round][real]") {
+          "[round][realdata]") {
     const auto alps = alpsTiles();
     if (alps.empty()) return;
     TempDir dir;
@@ -211,7 +211,7 @@ TEST_CASE("Round Earth: refraction k = 0.13 shows more terrain near a far horizo
 }
 
 TEST_CASE("Round Earth: the globe's limb, the poles and the antimeridian of a global DEM",
-          "[round][real]") {
+          "[round][realdata]") {
     const auto etopo = dataFile("dem/geographic/ETOPO1_Ice_g_geotiff.resampled-1deg.tif");
     if (etopo.empty()) return;
     TempDir dir;

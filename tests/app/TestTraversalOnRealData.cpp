@@ -67,7 +67,7 @@ void requireSameHits(const HitBuffer& a, const HitBuffer& b) {
 }  // namespace
 
 TEST_CASE("Traversal: grid and pyramid depth images are identical on real DEMs, flat and round",
-          "[real]") {
+          "[realdata]") {
     const std::vector<std::vector<std::string>> datasets = {
         {"hgt/alps/N44E008.hgt"},          {"dem/projected/lf_elev_220_mt_hood_utm.tif"},
         {"dem/geographic/dem-hills.tiff"}, {"dted/n00_e006_3arc_v2.dt1"},
@@ -96,7 +96,7 @@ TEST_CASE("Traversal: grid and pyramid depth images are identical on real DEMs, 
     }
 }
 
-TEST_CASE("Traversal: both walks equal brute force on a real DEM crop", "[real]") {
+TEST_CASE("Traversal: both walks equal brute force on a real DEM crop", "[realdata]") {
     auto ds = openReal({"dem/geographic/mt_rainier_90m.tif"});
     if (!ds) return;
     // A 48x40 crop around Mount Rainier's summit, with a few real nodata holes nearby.

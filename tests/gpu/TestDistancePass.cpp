@@ -302,7 +302,7 @@ TEST_CASE("DistancePass: the PBO ring returns frames in order") {
     ctx->releaseCurrent();
 }
 
-TEST_CASE("BoxCut: fixed levels, the auto budget, and boxes around the camera") {
+TEST_CASE("BoxCut: fixed levels, the auto budget, and boxes around the camera", "[realdata]") {
     const auto gen = test::makeFbmTerrain(257, 257, 9, 0.0, 2, test::northUpFrame(257, 257, 30, 1));
     const Terrain terrain = gen.terrain();
     const Camera over = lookCamera({0, -6000, 3000}, {0, 1, -0.5}, 60, 640, 480);
@@ -385,7 +385,8 @@ std::optional<GpuTestTerrain> realTerrain(const std::string& relative, double z)
 
 }  // namespace
 
-TEST_CASE("DistancePass: on real DEMs, 200 cameras each, starts never pass the first hit") {
+TEST_CASE("DistancePass: on real DEMs, 200 cameras each, starts never pass the first hit",
+          "[realdata]") {
     Tally tally;
     const std::pair<const char*, double> dems[] = {
         {"hgt/alps/N44E008.hgt", 1.0},                       // SRTM, 25 % sea voids

@@ -10,8 +10,8 @@
 #include <catch2/catch.hpp>
 
 #include <terracast/core/EarthRays.h>
-#include <terracast/core/Globe.h>
 #include <terracast/core/FrameCast.h>
+#include <terracast/core/Globe.h>
 #include <terracast/core/World.h>
 #include <terracast/gpu/DistancePass.h>
 #include <terracast/io/Dataset.h>
@@ -194,7 +194,7 @@ void runRoundCameras(const io::Dataset& ds, double exaggeration, double refracti
 }  // namespace
 
 TEST_CASE("DistancePass: on the round Earth, starts never pass the first hit (real DEMs)",
-          "[round][real]") {
+          "[round][realdata]") {
     Tally tally;
     struct Case {
         const char* file;
@@ -221,7 +221,7 @@ TEST_CASE("DistancePass: on the round Earth, starts never pass the first hit (re
 TEST_CASE(
     "DistancePass: on the round Earth, the global DEM from space, over the poles and the "
     "antimeridian",
-    "[round][real]") {
+    "[round][realdata]") {
     const auto ds = openReal("dem/geographic/ETOPO1_Ice_g_geotiff.resampled-1deg.tif");
     if (!ds) return;
     const std::vector<GeodeticPose> space = {

@@ -67,7 +67,8 @@ std::string copyOf(const std::string& source, const TempDir& dir) {
 
 }  // namespace
 
-TEST_CASE("Cache: a cached open equals an in-memory open bit for bit, and the second open hits") {
+TEST_CASE("Cache: a cached open equals an in-memory open bit for bit, and the second open hits",
+          "[realdata]") {
     const std::string source = dataFile("hgt/alps/N44E008.hgt");  // 25% voids
     if (source.empty()) return;
     TempDir dir;
@@ -100,7 +101,7 @@ TEST_CASE("Cache: a cached open equals an in-memory open bit for bit, and the se
     CHECK(reinterpret_cast<std::uintptr_t>(second->heights().data()) % 4096 == 0);
 }
 
-TEST_CASE("Cache: a touched source makes the cache stale and it is rebuilt") {
+TEST_CASE("Cache: a touched source makes the cache stale and it is rebuilt", "[realdata]") {
     const std::string shared = dataFile("dem/geographic/elev.tif");
     if (shared.empty()) return;
     TempDir dir;
@@ -125,7 +126,7 @@ TEST_CASE("Cache: a touched source makes the cache stale and it is rebuilt") {
     CHECK_FALSE(hasTempFiles(*options.cacheDir));
 }
 
-TEST_CASE("Cache: a truncated or corrupted cache file is detected and rebuilt") {
+TEST_CASE("Cache: a truncated or corrupted cache file is detected and rebuilt", "[realdata]") {
     const std::string source = dataFile("dem/projected/lf_elev_220_mt_hood_utm.tif");
     if (source.empty()) return;
     TempDir dir;
@@ -188,7 +189,7 @@ TEST_CASE("Cache: no temporary file is left behind when preparing fails") {
         FAIL("left behind: " << e.path());
 }
 
-TEST_CASE("Cache: an unusable cache directory falls back to memory with a warning") {
+TEST_CASE("Cache: an unusable cache directory falls back to memory with a warning", "[realdata]") {
     const std::string source = dataFile("dem/geographic/elev.tif");
     if (source.empty()) return;
     TempDir dir;
@@ -205,7 +206,7 @@ TEST_CASE("Cache: an unusable cache directory falls back to memory with a warnin
     CHECK(warnings.contains("is not writable"));
 }
 
-TEST_CASE("Cache: the default cache directory is $XDG_CACHE_HOME/terracast") {
+TEST_CASE("Cache: the default cache directory is $XDG_CACHE_HOME/terracast", "[realdata]") {
     const std::string source = dataFile("dem/geographic/elev.tif");
     if (source.empty()) return;
     TempDir dir;

@@ -55,7 +55,8 @@ struct Family {
 
 }  // namespace
 
-TEST_CASE("Dataset: every file family in shared/data opens with the right size and CRS") {
+TEST_CASE("Dataset: every file family in shared/data opens with the right size and CRS",
+          "[realdata]") {
     // Values from `gdallocationinfo -valonly FILE X Y` (GDAL 3.6.2), run in shared/data;
     // a printed nodata value (e.g. -32768) is expected as a hole (NaN).
     const std::vector<Family> families = {
@@ -176,7 +177,8 @@ TEST_CASE("Dataset: every file family in shared/data opens with the right size a
     }
 }
 
-TEST_CASE("Dataset: extents and pixel sizes follow GDAL's pixel-is-area geotransform") {
+TEST_CASE("Dataset: extents and pixel sizes follow GDAL's pixel-is-area geotransform",
+          "[realdata]") {
     const std::string file = dataFile("hgt/alps/N44E006.hgt");
     if (file.empty()) return;
     auto ds = Dataset::open({file}, inMemory());
@@ -202,7 +204,7 @@ TEST_CASE("Dataset: extents and pixel sizes follow GDAL's pixel-is-area geotrans
     CHECK(ds->info().maxHeight == 3997);
 }
 
-TEST_CASE("Dataset: the six Alps SRTM tiles form one seamless 3601x3601 grid") {
+TEST_CASE("Dataset: the six Alps SRTM tiles form one seamless 3601x3601 grid", "[realdata]") {
     const char* names[] = {"N43E007", "N44E006", "N44E007", "N44E008", "N45E006", "N45E007"};
     std::vector<std::string> files;
     for (const char* n : names) {
@@ -266,7 +268,8 @@ TEST_CASE("Dataset: the six Alps SRTM tiles form one seamless 3601x3601 grid") {
     CHECK(std::isnan(hf.at(100, 3000)));  // N43E006 is not in the set
 }
 
-TEST_CASE("Dataset: the EU-DEM neighbours overlapping by 2 columns mosaic to 82 columns") {
+TEST_CASE("Dataset: the EU-DEM neighbours overlapping by 2 columns mosaic to 82 columns",
+          "[realdata]") {
     const std::string west = dataFile("dem/projected/N2000000E3000000.TIF");
     const std::string east = dataFile("dem/projected/N2000000E4000000.TIF");
     if (west.empty() || east.empty()) return;
@@ -285,7 +288,8 @@ TEST_CASE("Dataset: the EU-DEM neighbours overlapping by 2 columns mosaic to 82 
     CHECK(std::isnan(ds->heights().at(0, 0)));  // -3.4028235e+38 nodata
 }
 
-TEST_CASE("Dataset: side-by-side tiles of mixed formats mosaic along their shared column") {
+TEST_CASE("Dataset: side-by-side tiles of mixed formats mosaic along their shared column",
+          "[realdata]") {
     SECTION("Australia: a GeoTIFF and an .hgt") {
         const std::string west = dataFile("hgt/australia/S35E145.tif");
         const std::string east = dataFile("hgt/australia/S35E146.hgt");
@@ -314,7 +318,8 @@ TEST_CASE("Dataset: side-by-side tiles of mixed formats mosaic along their share
     }
 }
 
-TEST_CASE("Dataset: a file in another CRS is warped into the first file's CRS with a warning") {
+TEST_CASE("Dataset: a file in another CRS is warped into the first file's CRS with a warning",
+          "[realdata]") {
     const std::string west = dataFile("hgt/alps/N45E006.hgt");
     const std::string east = dataFile("hgt/alps/N45E007.hgt");
     if (west.empty() || east.empty()) return;
@@ -358,7 +363,7 @@ TEST_CASE("Dataset: a file in another CRS is warped into the first file's CRS wi
     CHECK(errors[errors.size() / 2] < 25.0);  // median, in steep Alpine terrain
 }
 
-TEST_CASE("Dataset: nodata values become holes") {
+TEST_CASE("Dataset: nodata values become holes", "[realdata]") {
     const std::string file = dataFile("dem/geographic/elev.tif");
     if (file.empty()) return;
     auto ds = Dataset::open({file}, inMemory());
@@ -394,7 +399,7 @@ TEST_CASE("Dataset: heightAt interpolates on the two triangles of each cell") {
     CHECK(*at(0.5, 0.5) == Approx(20));  // the diagonal: mean of h00 and h11
 }
 
-TEST_CASE("Dataset: bad inputs are errors that name the file") {
+TEST_CASE("Dataset: bad inputs are errors that name the file", "[realdata]") {
     TempDir dir;
     auto expectError = [](const std::vector<std::string>& files, const std::string& path,
                           const std::string& what) {

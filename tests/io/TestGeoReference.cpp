@@ -51,7 +51,7 @@ void checkRoundTrips(const Dataset& ds) {
 
 }  // namespace
 
-TEST_CASE("GeoReference: lon/lat -> world -> lon/lat round-trips within 1 mm") {
+TEST_CASE("GeoReference: lon/lat -> world -> lon/lat round-trips within 1 mm", "[realdata]") {
     SECTION("geographic SRTM tile") {
         const std::string file = dataFile("hgt/alps/N44E006.hgt");
         if (file.empty()) return;
@@ -64,7 +64,8 @@ TEST_CASE("GeoReference: lon/lat -> world -> lon/lat round-trips within 1 mm") {
     }
 }
 
-TEST_CASE("GeoReference: the world origin is the grid centre and world units are metres") {
+TEST_CASE("GeoReference: the world origin is the grid centre and world units are metres",
+          "[realdata]") {
     const std::string file = dataFile("hgt/alps/N44E006.hgt");
     if (file.empty()) return;
     const Dataset ds = openInMemory(file);
@@ -95,7 +96,8 @@ TEST_CASE("GeoReference: the world origin is the grid centre and world units are
 }
 
 TEST_CASE(
-    "GeoReference: UTM positions agree with PROJ and north is rotated by the grid convergence") {
+    "GeoReference: UTM positions agree with PROJ and north is rotated by the grid convergence",
+    "[realdata]") {
     const std::string file = dataFile("dem/projected/lf_elev_220_mt_hood_utm.tif");
     if (file.empty()) return;
     const Dataset ds = openInMemory(file);
@@ -123,7 +125,8 @@ TEST_CASE(
     CHECK(ds.geo().isGeographic());
 }
 
-TEST_CASE("GeoReference: a CRS with a datum other than WGS84 still round-trips (dem-hills)") {
+TEST_CASE("GeoReference: a CRS with a datum other than WGS84 still round-trips (dem-hills)",
+          "[realdata]") {
     const std::string file = dataFile("dem/geographic/dem-hills.tiff");
     if (file.empty()) return;
     const Dataset ds = openInMemory(file);
@@ -135,7 +138,8 @@ TEST_CASE("GeoReference: a CRS with a datum other than WGS84 still round-trips (
     CHECK(ds.info().extentLonLat[3] == Approx(39.432).margin(2e-3));
 }
 
-TEST_CASE("GeoReference: Olinda's BOUNDCRS is identified and its extent matches the README") {
+TEST_CASE("GeoReference: Olinda's BOUNDCRS is identified and its extent matches the README",
+          "[realdata]") {
     const std::string file = dataFile("drape/olinda/olinda_dem_utm25s.tif");
     if (file.empty()) return;
     const Dataset ds = openInMemory(file);
