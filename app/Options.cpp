@@ -66,7 +66,7 @@ void ImageryFlags::add(CLI::App& cmd) {
     cmd.add_option("--bands", bands,
                    "imagery bands to show: R,G,B (e.g. 3,2,1 for Landsat), R,G,B,A, GREY or "
                    "GREY,A (default: the RGB(A) bands, else 1,2,3)");
-    cmd.add_option("--shade-imagery", shadeImagery,
+    cmd.add_option("--shade-imagery", imageryShade,
                    "how much hillshade and shadows darken the imagery: 0 (its own colours) .. 1")
         ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
@@ -91,7 +91,7 @@ io::DrapedImagery ImageryFlags::load(const io::Dataset& dataset) const {
 
 void ImageryFlags::apply(const io::DrapedImagery& imagery, ShadingOptions& shading) const {
     shading.imageryLayers = imagery.layers();
-    shading.imageryShade = shadeImagery;
+    shading.imageryShade = imageryShade;
 }
 
 void printImageryStats(const io::DrapedImagery& imagery) {
@@ -129,9 +129,9 @@ void ViewOptions::add(CLI::App& cmd) {
                    "clockwise from north; pitch 0 level, -90 down)");
     cmd.add_option("--look-at", lookAt,
                    "orbit focus LAT,LON[,HEIGHT] (height default: the terrain)");
-    cmd.add_option("--range", range, "orbit: distance from the focus in metres");
-    cmd.add_option("--heading", heading, "orbit: heading in degrees clockwise from north");
-    cmd.add_option("--pitch", pitch, "orbit: pitch in degrees (negative looks down)");
+    cmd.add_option("--range", rangeMeters, "orbit: distance from the focus in metres");
+    cmd.add_option("--heading", headingDeg, "orbit: heading in degrees clockwise from north");
+    cmd.add_option("--pitch", pitchDeg, "orbit: pitch in degrees (negative looks down)");
     cmd.add_option("--fov", fovDeg, "vertical field of view in degrees");
     cmd.add_option("--size", size, "image size WxH");
     cmd.add_option("--exaggeration", exaggeration, "vertical exaggeration");
@@ -164,11 +164,11 @@ CameraSpec ViewOptions::spec() const {
         spec.pose = GeodeticPose{v[0], v[1], v[2], v[3], v[4], v.size() == 6 ? v[5] : 0.0};
         return spec;
     }
-    if (!lookAt.empty() || range) {
+    if (!lookAt.empty() || rangeMeters) {
         OrbitPose orbit;
-        orbit.headingDeg = heading;
-        orbit.pitchDeg = pitch;
-        orbit.rangeMeters = range.value_or(0.0);
+        orbit.headingDeg = headingDeg;
+        orbit.pitchDeg = pitchDeg;
+        orbit.rangeMeters = rangeMeters.value_or(0.0);
         orbit.latDeg = NAN;  // NaN: the dataset's centre
         orbit.lonDeg = NAN;
         if (!lookAt.empty()) {
@@ -179,14 +179,14 @@ CameraSpec ViewOptions::spec() const {
             orbit.lonDeg = v[1];
             if (v.size() == 3) orbit.heightMeters = v[2];
         }
-        if (range && !(*range > 0.0)) throw UserError{"--range must be positive"};
+        if (rangeMeters && !(*rangeMeters > 0.0)) throw UserError{"--range must be positive"};
         spec.orbit = orbit;
         return spec;
     }
-    if (heading != 0.0 || pitch != -35.0) {
+    if (headingDeg != 0.0 || pitchDeg != -35.0) {
         OrbitPose orbit;
-        orbit.headingDeg = heading;
-        orbit.pitchDeg = pitch;
+        orbit.headingDeg = headingDeg;
+        orbit.pitchDeg = pitchDeg;
         orbit.rangeMeters = 0.0;
         orbit.latDeg = orbit.lonDeg = NAN;
         spec.orbit = orbit;
@@ -231,17 +231,17 @@ ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHei
 
 void ShadingFlags::add(CLI::App& cmd) {
     cmd.add_option("--color-ramp", colorRamp, "gdaldem color-relief text file");
-    cmd.add_option("--sun-azimuth", sunAzimuth, "degrees clockwise from north")
+    cmd.add_option("--sun-azimuth", sunAzimuthDeg, "degrees clockwise from north")
         ->capture_default_str();
-    cmd.add_option("--sun-altitude", sunAltitude, "degrees above the horizon")
+    cmd.add_option("--sun-altitude", sunAltitudeDeg, "degrees above the horizon")
         ->capture_default_str();
     cmd.add_flag("--shadows", shadows, "cast shadows (secondary rays)");
 }
 
 void ShadingFlags::validate() const {
-    if (!(sunAltitude >= 0.0 && sunAltitude <= 90.0))
+    if (!(sunAltitudeDeg >= 0.0 && sunAltitudeDeg <= 90.0))
         throw UserError{"--sun-altitude must be in 0..90 degrees"};
-    if (!std::isfinite(sunAzimuth)) throw UserError{"--sun-azimuth must be a finite number"};
+    if (!std::isfinite(sunAzimuthDeg)) throw UserError{"--sun-azimuth must be a finite number"};
 }
 
 ShadingOptions ShadingFlags::base(const io::DatasetInfo& info) const {
@@ -249,20 +249,20 @@ ShadingOptions ShadingFlags::base(const io::DatasetInfo& info) const {
     shading.minHeight = info.minHeight;
     shading.maxHeight = info.maxHeight;
     if (!colorRamp.empty()) shading.ramp = loadColorRamp(colorRamp, info.minHeight, info.maxHeight);
-    shading.sunAzimuthDeg = sunAzimuth;
-    shading.sunAltitudeDeg = sunAltitude;
+    shading.sunAzimuthDeg = sunAzimuthDeg;
+    shading.sunAltitudeDeg = sunAltitudeDeg;
     shading.shadows = shadows;
     return shading;
 }
 
 void HazeOption::add(CLI::App& cmd) {
-    cmd.add_option("--haze", km,
+    cmd.add_option("--haze", distanceKm,
                    "aerial perspective distance in km (0: off; default: max(250, 4 x the "
                    "dataset's radius))");
 }
 
 void HazeOption::validate() const {
-    if (km && !(*km >= 0.0 && *km < 1e9))
+    if (distanceKm && !(*distanceKm >= 0.0 && *distanceKm < 1e9))
         throw UserError{"--haze must be a distance in km, 0 (off) or more"};
 }
 
@@ -270,8 +270,8 @@ ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryFlags&
                                   const io::DrapedImagery& imagery, const io::Dataset& dataset,
                                   const HazeOption& haze) {
     ShadingOptions shading = flags.base(dataset.info());
-    shading.hazeMeters =
-        haze.km ? *haze.km * 1000.0 : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
+    shading.hazeMeters = haze.distanceKm ? *haze.distanceKm * 1000.0
+                                         : std::max(250e3, 4.0 * datasetRadiusMeters(dataset));
     imageryFlags.apply(imagery, shading);
     return shading;
 }

@@ -73,11 +73,11 @@ struct EarthOptions {
 /// --camera / --look-at / --range / --heading / --pitch / --fov / --size / --exaggeration,
 /// and the Earth model.
 struct ViewOptions {
-    std::string camera;  ///< LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]
-    std::string lookAt;  ///< LAT,LON[,HEIGHT]
-    std::optional<double> range;
-    double heading = 0;
-    double pitch = -35;
+    std::string camera;                 ///< LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]
+    std::string lookAt;                 ///< LAT,LON[,HEIGHT]
+    std::optional<double> rangeMeters;  ///< orbit: distance from the focus
+    double headingDeg = 0;              ///< orbit: clockwise from true north
+    double pitchDeg = -35;              ///< orbit: 0 level, -90 straight down
     double fovDeg = 45;
     std::string size = "1280x720";
     double exaggeration = 1;
@@ -97,7 +97,7 @@ struct ViewOptions {
 struct ImageryFlags {
     std::vector<std::string> files;
     std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryLoadOptions)
-    double shadeImagery = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
+    double imageryShade = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
 
     void add(CLI::App& cmd);
     /// Warps and caches the imagery over `dataset` (cache beside the DEM's), or
@@ -120,9 +120,9 @@ ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHei
 
 /// --color-ramp / --sun-azimuth / --sun-altitude / --shadows, shared by render and ortho.
 struct ShadingFlags {
-    std::string colorRamp;  ///< gdaldem color-relief text file; empty: the built-in tint
-    double sunAzimuth = 315;
-    double sunAltitude = 45;
+    std::string colorRamp;       ///< gdaldem color-relief text file; empty: the built-in tint
+    double sunAzimuthDeg = 315;  ///< clockwise from north, as gdaldem
+    double sunAltitudeDeg = 45;  ///< above the horizon, 0..90
     bool shadows = false;
 
     void add(CLI::App& cmd);
@@ -135,7 +135,7 @@ struct ShadingFlags {
 
 /// --haze, shared by the perspective views (render and the viewer).
 struct HazeOption {
-    std::optional<double> km;  ///< default: max(250 km, 4 × the dataset's radius); 0: none
+    std::optional<double> distanceKm;  ///< default: max(250 km, 4 × the dataset's radius); 0: none
 
     void add(CLI::App& cmd);
     /// Throws UserError for a negative or absurd distance.

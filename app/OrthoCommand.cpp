@@ -21,7 +21,7 @@ struct OrthoOptions {
     DatasetOptions dataset;
     ImageryFlags imagery;
     std::string output;
-    std::optional<double> resolution;
+    std::optional<double> crsUnitsPerPixel;
     std::string extent;
     std::string targetCrs;
     ShadingFlags shading;
@@ -42,7 +42,7 @@ void run(const OrthoOptions& o) {
         throw UserError{"--traversal '" + o.traversal + "': expected grid or pyramid"};
     orUserError(io::checkGeoTiffPath(o.output));
     io::OrthoGridRequest gridRequest;
-    gridRequest.resolution = o.resolution;
+    gridRequest.crsUnitsPerPixel = o.crsUnitsPerPixel;
     gridRequest.targetCrs = o.targetCrs;
     if (!o.extent.empty()) {
         const auto v = parseNumbers(o.extent, "--extent");
@@ -82,7 +82,7 @@ void addOrthoCommand(CLI::App& app) {
     o->dataset.add(*cmd);
     o->imagery.add(*cmd);
     cmd->add_option("-o,--output", o->output, "GeoTIFF file (.tif)")->required();
-    cmd->add_option("--resolution", o->resolution,
+    cmd->add_option("--resolution", o->crsUnitsPerPixel,
                     "pixel size in output CRS units (default: the DEM's)");
     cmd->add_option("--extent", o->extent,
                     "xmin,ymin,xmax,ymax in the output CRS (default: the DEM's extent)");

@@ -132,9 +132,9 @@ void ViewerWindow::drawSettings() {
     float exaggeration = float(_cast.exaggeration);
     ImGui::SliderFloat("exaggeration", &exaggeration, 0.5f, 10.0f, "%.2f");
     if (ImGui::IsItemDeactivatedAfterEdit()) setExaggeration(exaggeration);
-    float az = float(_shade.sunAzimuth), alt = float(_shade.sunAltitude);
-    if (ImGui::SliderFloat("sun azimuth", &az, 0.0f, 360.0f, "%.0f")) _shade.sunAzimuth = az;
-    if (ImGui::SliderFloat("sun altitude", &alt, 0.0f, 90.0f, "%.0f")) _shade.sunAltitude = alt;
+    float az = float(_shade.sunAzimuthDeg), alt = float(_shade.sunAltitudeDeg);
+    if (ImGui::SliderFloat("sun azimuth", &az, 0.0f, 360.0f, "%.0f")) _shade.sunAzimuthDeg = az;
+    if (ImGui::SliderFloat("sun altitude", &alt, 0.0f, 90.0f, "%.0f")) _shade.sunAltitudeDeg = alt;
     ImGui::Checkbox("shadows", &_shade.shadows);
     if (!_imagery.layers().empty()) ImGui::Checkbox("imagery", &_shade.imagery);
     if (!_setup.shading.colorRamp.empty()) ImGui::Checkbox("colour ramp file", &_shade.colorRamp);

@@ -77,8 +77,8 @@ void RenderWorker::loop() {
 ShadingOptions RenderWorker::shading(const Job& job, const World& world, const Camera& camera) {
     if (!_shadeKey || !(*_shadeKey == job.shade)) {
         ShadingFlags flags = _setup.shading;
-        flags.sunAzimuth = job.shade.sunAzimuth;
-        flags.sunAltitude = job.shade.sunAltitude;
+        flags.sunAzimuthDeg = job.shade.sunAzimuthDeg;
+        flags.sunAltitudeDeg = job.shade.sunAltitudeDeg;
         flags.shadows = job.shade.shadows;
         if (!job.shade.colorRamp) flags.colorRamp.clear();
         static const io::DrapedImagery kNoImagery;

@@ -33,8 +33,8 @@ struct CastSettings {
 
 /// What only the shading depends on.
 struct ShadeSettings {
-    double sunAzimuth = 315;
-    double sunAltitude = 45;
+    double sunAzimuthDeg = 315;
+    double sunAltitudeDeg = 45;
     bool shadows = false;
     bool imagery = true;
     bool colorRamp = true;  ///< the --color-ramp file when one was given, else the tint

@@ -226,9 +226,9 @@ void ViewerWindow::applySetting(const ScriptStep& s) {
         if (s.text == "exaggeration")
             setExaggeration(number(0.1, 100));
         else if (s.text == "sun-azimuth")
-            _shade.sunAzimuth = number(0, 360);
+            _shade.sunAzimuthDeg = number(0, 360);
         else if (s.text == "sun-altitude")
-            _shade.sunAltitude = number(0, 90);
+            _shade.sunAltitudeDeg = number(0, 90);
         else if (s.text == "shadows")
             _shade.shadows = flag();
         else if (s.text == "imagery")

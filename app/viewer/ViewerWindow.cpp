@@ -44,8 +44,8 @@ ViewerWindow::ViewerWindow(const ViewerSetup& setup, const io::Dataset& dataset,
     _cast.exaggeration = setup.view.exaggeration;
     _cast.mode = setup.mode;
     _cast.boxes = setup.boxes;
-    _shade.sunAzimuth = setup.shading.sunAzimuth;
-    _shade.sunAltitude = setup.shading.sunAltitude;
+    _shade.sunAzimuthDeg = setup.shading.sunAzimuthDeg;
+    _shade.sunAltitudeDeg = setup.shading.sunAltitudeDeg;
     _shade.shadows = setup.shading.shadows;
     _shade.colorRamp = !setup.shading.colorRamp.empty();
     _shade.imagery = !imagery.layers().empty();

@@ -75,9 +75,10 @@ Result<OrthoGrid> orthoGridFor(const Dataset& dem, const OrthoGridRequest& reque
             return R::failure("--t_srs: the DEM has no CRS, so it cannot be reprojected");
     }
     const bool same = sameCrs(grid.crsWkt, info.crsWkt);
-    if (request.resolution && !(*request.resolution > 0.0 && std::isfinite(*request.resolution)))
+    if (request.crsUnitsPerPixel &&
+        !(*request.crsUnitsPerPixel > 0.0 && std::isfinite(*request.crsUnitsPerPixel)))
         return R::failure("--resolution must be a positive number");
-    if (same && !request.resolution && !request.extent) {
+    if (same && !request.crsUnitsPerPixel && !request.extent) {
         grid.width = info.width;
         grid.height = info.height;
         grid.geoTransform = info.geoTransform;
@@ -139,8 +140,8 @@ Result<OrthoGrid> orthoGridFor(const Dataset& dem, const OrthoGridRequest& reque
                 "--extent: expected xmin,ymin,xmax,ymax with xmin < xmax and "
                 "ymin < ymax");
     }
-    const double resX = request.resolution ? *request.resolution : demResX;
-    const double resY = request.resolution ? *request.resolution : demResY;
+    const double resX = request.crsUnitsPerPixel ? *request.crsUnitsPerPixel : demResX;
+    const double resY = request.crsUnitsPerPixel ? *request.crsUnitsPerPixel : demResY;
     const double w = std::ceil((extent[2] - extent[0]) / resX - 1e-9);
     const double h = std::ceil((extent[3] - extent[1]) / resY - 1e-9);
     if (!(w >= 1 && h >= 1 && w <= kMaxSide && h <= kMaxSide))

@@ -56,7 +56,7 @@ TEST_CASE("OrthoGrid: --extent and --resolution cut and resample the grid", "[io
     const io::Dataset dem = utmDem(dir);
     io::OrthoGridRequest request;
     request.extent = std::array<double, 4>{330300, 5099400, 330900, 5099700};
-    request.resolution = 15.0;
+    request.crsUnitsPerPixel = 15.0;
     auto grid = io::orthoGridFor(dem, request);
     REQUIRE(grid);
     CHECK_FALSE(grid->demGrid);
@@ -97,13 +97,13 @@ TEST_CASE("OrthoGrid: --t_srs reprojects the extent, and bad requests are errors
     badCrs.targetCrs = "EPSG:not-a-code";
     CHECK_FALSE(io::orthoGridFor(dem, badCrs));
     io::OrthoGridRequest badResolution;
-    badResolution.resolution = -1.0;
+    badResolution.crsUnitsPerPixel = -1.0;
     CHECK_FALSE(io::orthoGridFor(dem, badResolution));
     io::OrthoGridRequest emptyExtent;
     emptyExtent.extent = std::array<double, 4>{1, 1, 1, 2};
     CHECK_FALSE(io::orthoGridFor(dem, emptyExtent));
     io::OrthoGridRequest huge;
-    huge.resolution = 1e-3;
+    huge.crsUnitsPerPixel = 1e-3;
     const auto r = io::orthoGridFor(dem, huge);
     REQUIRE_FALSE(r);
     CHECK_THAT(r.error(), Catch::Contains("65536"));

@@ -17,7 +17,7 @@ namespace terracast::io {
 
 /// What the user asks of an ortho map's grid (all optional).
 struct OrthoGridRequest {
-    std::optional<double> resolution;             ///< output CRS units per pixel
+    std::optional<double> crsUnitsPerPixel;       ///< --resolution: output CRS units per pixel
     std::optional<std::array<double, 4>> extent;  ///< xmin, ymin, xmax, ymax (output CRS)
     std::string targetCrs;  ///< anything OGR's SetFromUserInput takes ("EPSG:3857", WKT, PROJ)
 };
