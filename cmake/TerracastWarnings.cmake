@@ -24,7 +24,7 @@ function(terracast_configure_target target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   target_compile_options(${target} PRIVATE
-    -Wall -Wextra -Wshadow -Wconversion -Wsign-conversion -Wno-sign-conversion
+    -Wall -Wextra -Wshadow -Wconversion  # not -Wsign-conversion: size_t(i) casts everywhere
     $<$<BOOL:${TERRACAST_WERROR}>:-Werror>
     ${_terracast_sanitize_flags})
   target_link_options(${target} PRIVATE ${_terracast_sanitize_flags})

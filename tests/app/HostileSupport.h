@@ -19,6 +19,7 @@
 #include <catch2/catch.hpp>
 
 #include "CliSupport.h"
+#include "TestFiles.h"
 
 namespace terracast::test {
 
@@ -102,19 +103,9 @@ inline std::vector<float> hill(int w = 64, int h = 48, double base = 500.0) {
     return v;
 }
 
-inline std::vector<unsigned char> readBytes(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 inline void writeBytes(const std::string& path, const std::vector<unsigned char>& bytes) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-}
-
-inline std::string readText(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 /// A classic little-endian TIFF whose header declares `width` x `height` Float32

@@ -19,6 +19,7 @@
 #include <terracast/io/Dataset.h>
 
 #include "CliSupport.h"
+#include "TestFiles.h"
 #include "io/IoTestSupport.h"
 
 using namespace terracast;
@@ -485,10 +486,7 @@ TEST_CASE("render --kml: a PhotoOverlay with the view's camera", "[cli][georef]"
                                 quote(kmlPath) + " -o " + quote(png));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
-    std::ifstream in(kmlPath);
-    std::stringstream text;
-    text << in.rdbuf();
-    const std::string kml = text.str();
+    const std::string kml = fileText(kmlPath);
     auto value = [&](const std::string& tag) {
         const auto a = kml.find("<" + tag + ">");
         REQUIRE(a != std::string::npos);

@@ -123,7 +123,7 @@ TEST_CASE("hostile fs: links planted at temporary and final names never redirect
                    " --georef --kml " + quote(dir.file("out.kml")));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
-    CHECK(readText(victim) == "secret\n");
+    CHECK(fileText(victim) == "secret\n");
     // The links at the final names were replaced by the new files, not followed.
     for (const auto& name : outputs) {
         INFO(name);
@@ -137,7 +137,7 @@ TEST_CASE("hostile fs: links planted at temporary and final names never redirect
     // those beside the image are still links to the untouched victim.
     CHECK_FALSE(hasTempFiles(cache));
     CHECK(isLink(dir.file("out.tmp." + std::to_string(pid) + ".png")));
-    CHECK(readText(victim) == "secret\n");
+    CHECK(fileText(victim) == "secret\n");
     CHECK(infoJson(quote(dem) + " --cache-dir " + quote(cache.string()))["cache_hit"] == true);
 }
 
@@ -257,7 +257,7 @@ TEST_CASE("hostile fs: builders with the same pid (PID namespaces) share a cache
                   dir.file("b.txt") + ") & wait");
         REQUIRE(std::system(both.c_str()) == 0);
         for (const char* name : {"a.txt", "b.txt"}) {
-            const std::string text = readText(dir.file(name));
+            const std::string text = fileText(dir.file(name));
             INFO("round " << round << ", " << name << ": " << text);
             REQUIRE(text.find("\"width\": 1500") != std::string::npos);
             REQUIRE(text.size() > 3);
@@ -297,7 +297,7 @@ TEST_CASE("hostile fs: a file size limit fails every output format cleanly, all 
         REQUIRE(r.exitCode == 1);
         REQUIRE(countOf(r.output, "terracast: error:") == 1);
         CHECK(r.output.find("view.georef.tif") != std::string::npos);
-        CHECK(readText(out.string()) == "the image of an earlier run\n");
+        CHECK(fileText(out.string()) == "the image of an earlier run\n");
         CHECK_FALSE(fs::exists(dir.file("view.georef.tif")));
         CHECK_FALSE(fs::exists(dir.file("view.camera.json")));
         CHECK_FALSE(hasTempFiles(dir.path()));
@@ -387,7 +387,7 @@ TEST_CASE("hostile fs: SIGTERM and SIGINT mid-write leave no temporaries", "[cli
             const bool sawTemp = pollFor([&] { return hasTempFiles(dir.path()); });
             ::kill(pid, signal);
             const int status = waitFor(pid);
-            INFO("signal " << signal << ": " << readText(dir.file("log.txt")));
+            INFO("signal " << signal << ": " << fileText(dir.file("log.txt")));
             REQUIRE(sawTemp);
             CHECK(WIFSIGNALED(status));
             if (WIFSIGNALED(status)) CHECK(WTERMSIG(status) == signal);
@@ -404,7 +404,7 @@ TEST_CASE("hostile fs: SIGTERM and SIGINT mid-write leave no temporaries", "[cli
             const bool sawTemp = pollFor([&] { return hasTempFiles(dir.path()); });
             ::kill(pid, signal);
             const int status = waitFor(pid);
-            INFO("signal " << signal << ": " << readText(dir.file("log.txt")));
+            INFO("signal " << signal << ": " << fileText(dir.file("log.txt")));
             REQUIRE(sawTemp);
             CHECK(WIFSIGNALED(status));
             CHECK_FALSE(hasTempFiles(dir.path()));
@@ -442,7 +442,7 @@ TEST_CASE("hostile fs: a cache truncated or overwritten while a --path run maps 
             REQUIRE(std::system(("cp " + quote(copy) + " " + quote(cacheFile.string())).c_str()) ==
                     0);
         const int status = waitFor(pid);
-        const std::string log = readText(dir.file("log.txt"));
+        const std::string log = fileText(dir.file("log.txt"));
         INFO(log);
         REQUIRE(WIFEXITED(status));  // no SIGBUS
         const int code = WEXITSTATUS(status);
@@ -584,7 +584,7 @@ TEST_CASE("hostile fs: random bytes in the cache body are found and never render
     std::mt19937 rng(16);
     for (int trial = 0; trial < 3; ++trial) {
         INFO("trial " << trial);
-        auto bytes = readBytes(cacheFile.string());
+        auto bytes = fileBytes(cacheFile.string());
         // Past the header: samples, pyramid or checksums, 4 KiB of noise.
         const std::size_t at = 4096 + std::size_t(rng()) % (bytes.size() - 8192);
         for (std::size_t k = at; k < at + 4096; ++k) bytes[k] = std::uint8_t(rng());
@@ -812,7 +812,7 @@ TEST_CASE("hostile fs: a read-only cache directory is used, a broken cache path 
         });
         const bool deleted = !temp.empty() && fs::remove(temp);
         const int status = waitFor(pid);
-        const std::string log = readText(dir.file("log.txt"));
+        const std::string log = fileText(dir.file("log.txt"));
         INFO(log);
         REQUIRE(WIFEXITED(status));
         CHECK(WEXITSTATUS(status) == 0);

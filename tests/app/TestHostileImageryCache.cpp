@@ -211,7 +211,7 @@ TEST_CASE(
     requireImageryCache(s.render(out), "written");
     CHECK_FALSE(fs::exists(killed));
     CHECK_FALSE(fs::exists(fs::symlink_status(link)));
-    CHECK(readText(victim.string()) == "secret");
+    CHECK(fileText(victim.string()) == "secret");
     CHECK_FALSE(hasTempFiles(s.cache));
     requireImageryCache(s.render(out), "hit");
 }
@@ -224,7 +224,7 @@ TEST_CASE("hostile imagery cache: a damaged cache is found and rebuilt, never sh
     const auto caches = imageryCaches(s.cache);
     REQUIRE(caches.size() == 1);
     const fs::path cache = caches.front();
-    const auto good = readBytes(cache.string());
+    const auto good = fileBytes(cache.string());
     fs::path demCache;
     for (const auto& e : fs::directory_iterator(s.cache))
         if (e.path().extension() == ".tcache") demCache = e.path();
@@ -235,7 +235,7 @@ TEST_CASE("hostile imagery cache: a damaged cache is found and rebuilt, never sh
         auto bytes = good;
         if (trial == 0) bytes.resize(bytes.size() / 2);
         if (trial == 1) bytes.resize(10);
-        if (trial == 2) bytes = readBytes(demCache.string());  // another cache's bytes
+        if (trial == 2) bytes = fileBytes(demCache.string());  // another cache's bytes
         if (trial == 3) bytes[100] ^= 0x20;                    // the header (its fingerprint)
         if (trial >= 4)                                        // random bytes in the pixels
             for (int k = 0; k < 16; ++k) {
@@ -246,7 +246,7 @@ TEST_CASE("hostile imagery cache: a damaged cache is found and rebuilt, never sh
         const fs::path out = s.dir.path() / "out.png";
         requireImageryCache(s.render(out), "written");
         requireSameImage(out, reference);
-        CHECK(readBytes(cache.string()) == good);
+        CHECK(fileBytes(cache.string()) == good);
     }
     CHECK_FALSE(hasTempFiles(s.cache));
 }
@@ -267,7 +267,7 @@ TEST_CASE("hostile imagery cache: two renders build it (and the DEM's) at once, 
                              quote(run("a") + " & " + run("b") + " & wait");
     REQUIRE(std::system(both.c_str()) == 0);
     for (const char* name : {"a", "b"}) {
-        const std::string log = readText(s.dir.file(std::string(name) + ".log"));
+        const std::string log = fileText(s.dir.file(std::string(name) + ".log"));
         INFO(name << ": " << log);
         REQUIRE(log.size() >= 2);
         REQUIRE(log.compare(log.size() - 2, 2, "0\n") == 0);  // exit code 0

@@ -57,7 +57,7 @@ TEST_CASE("hostile: broken files fail with one line naming the file and the cach
     const double gt[6] = {500000, 30, 0, 5000000, 0, -30};
     const std::string good = dir.file("good.tif");
     writeGeoTiff(good, 64, 48, hill(), 32632, gt);
-    const auto goodBytes = readBytes(good);
+    const auto goodBytes = fileBytes(good);
 
     SECTION("truncated GeoTIFFs, cut anywhere") {
         for (std::size_t cut : {std::size_t(1), std::size_t(7), std::size_t(64), std::size_t(300),
@@ -87,7 +87,7 @@ TEST_CASE("hostile: broken files fail with one line naming the file and the cach
         }
         std::mt19937 rng(7);
         for (const std::string& base : {good, deflated}) {
-            const auto bytes = readBytes(base);
+            const auto bytes = fileBytes(base);
             for (int trial = 0; trial < 6; ++trial) {
                 auto flipped = bytes;
                 // The header and directories hold the interesting fields: flip there
@@ -475,8 +475,7 @@ TEST_CASE("hostile: the cache under stress", "[cli][hostile][cache]") {
                   " 2>&1; echo $? >> " + dir.file("b.txt") + ") & wait");
         REQUIRE(std::system(both.c_str()) == 0);
         for (const char* name : {"a.txt", "b.txt"}) {
-            std::ifstream in(dir.file(name));
-            const std::string text{std::istreambuf_iterator<char>(in), {}};
+            const std::string text = fileText(dir.file(name));
             INFO(name << ": " << text);
             REQUIRE(text.find("\"width\": 1500") != std::string::npos);
             REQUIRE(text.size() > 3);
@@ -541,7 +540,7 @@ TEST_CASE("hostile: the cache under stress", "[cli][hostile][cache]") {
         REQUIRE(!file.empty());
         std::mt19937 rng(11);
         for (int trial = 0; trial < 4; ++trial) {
-            auto bytes = readBytes(file.string());
+            auto bytes = fileBytes(file.string());
             if (trial == 0) bytes.resize(bytes.size() / 2);
             if (trial == 1) bytes.resize(10);
             if (trial >= 2)

@@ -16,11 +16,13 @@
 
 #include <catch2/catch.hpp>
 
+#include <TestFiles.h>
 #include <io/IoTestSupport.h>
 #include <terracast/io/MappedCache.h>
 
 using namespace terracast;
 using namespace terracast::io;
+using terracast::test::fileBytes;
 using terracast::test::TempDir;
 namespace fs = std::filesystem;
 
@@ -78,11 +80,6 @@ Result<MappedFile> mapToy(const fs::path& path, const std::string& label = "toy"
             if (!r.get(bytes)) return H::failure("short header");
             return CheckedCacheHeader{bodyFor(bytes, label), cacheHeaderTableHash(h.value())};
         });
-}
-
-std::vector<unsigned char> fileBytes(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 void putBytes(const fs::path& path, const std::vector<unsigned char>& bytes) {

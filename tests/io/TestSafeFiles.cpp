@@ -19,6 +19,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <TestFiles.h>
 #include <io/IoTestSupport.h>
 #include <terracast/io/InputFile.h>
 #include <terracast/io/Limits.h>
@@ -31,15 +32,11 @@
 
 using namespace terracast;
 using namespace terracast::io;
+using terracast::test::fileText;
 using terracast::test::TempDir;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string readAll(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 bool hasTemp(const fs::path& dir) {
     for (const auto& e : fs::directory_iterator(dir))
@@ -72,7 +69,7 @@ TEST_CASE("StagedFile: two temporaries of one process for one target never share
     REQUIRE(a->commit().ok());
     REQUIRE(::stat(target.c_str(), &st) == 0);
     CHECK((st.st_mode & 0777) == (0666 & ~processUmask()));
-    CHECK(readAll(target) == "abc");
+    CHECK(fileText(target) == "abc");
     CHECK(fs::exists(b->writePath()));
 }
 
@@ -84,9 +81,9 @@ TEST_CASE(
     const fs::path target = dir.path() / "out.kml";
     fs::create_symlink(victim, target);
     REQUIRE(writeTextFile(target, "<kml/>", "the KML file").ok());
-    CHECK(readAll(victim) == "secret");
+    CHECK(fileText(victim) == "secret");
     CHECK_FALSE(fs::is_symlink(fs::symlink_status(target)));
-    CHECK(readAll(target) == "<kml/>");
+    CHECK(fileText(target) == "<kml/>");
 
     const fs::path fifo = dir.path() / "pipe.kml";
     REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
@@ -121,7 +118,7 @@ TEST_CASE("StagedFile: the stale sweep keeps locked temporaries and removes the 
     CHECK_FALSE(fs::exists(dead));
     CHECK_FALSE(fs::exists(fs::symlink_status(link)));
     CHECK(fs::exists(oldLive));
-    CHECK(readAll(dir.path() / "victim") == "secret");
+    CHECK(fileText(dir.path() / "victim") == "secret");
 }
 
 TEST_CASE("OutputSet: all outputs or none, and the old files stay when one fails") {
@@ -137,7 +134,7 @@ TEST_CASE("OutputSet: all outputs or none, and the old files stay when one fails
         fs::remove(b);
         fs::create_directories(b / "inside");
         REQUIRE_FALSE(outputs.commit().ok());
-        CHECK(readAll(a) == "old image");
+        CHECK(fileText(a) == "old image");
         CHECK(fs::is_directory(b));
         CHECK_FALSE(hasTemp(dir.path()));
     }
@@ -147,8 +144,8 @@ TEST_CASE("OutputSet: all outputs or none, and the old files stay when one fails
             REQUIRE(stageTextFile(outputs, a, "new image", "the image").ok());
             REQUIRE(stageTextFile(outputs, b, "new kml", "the KML file").ok());
         }
-        CHECK(readAll(a) == "old image");
-        CHECK(readAll(b) == "old kml");
+        CHECK(fileText(a) == "old image");
+        CHECK(fileText(b) == "old kml");
         CHECK_FALSE(hasTemp(dir.path()));
     }
     SECTION("a committed set replaces them all") {
@@ -156,8 +153,8 @@ TEST_CASE("OutputSet: all outputs or none, and the old files stay when one fails
         REQUIRE(stageTextFile(outputs, a, "new image", "the image").ok());
         REQUIRE(stageTextFile(outputs, b, "new kml", "the KML file").ok());
         REQUIRE(outputs.commit().ok());
-        CHECK(readAll(a) == "new image");
-        CHECK(readAll(b) == "new kml");
+        CHECK(fileText(a) == "new image");
+        CHECK(fileText(b) == "new kml");
         CHECK_FALSE(hasTemp(dir.path()));
     }
 }
