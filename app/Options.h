@@ -8,10 +8,13 @@
 #include <CLI/CLI.hpp>
 
 #include <terracast/core/Camera.h>
+#include <terracast/core/CameraPlacement.h>
+#include <terracast/core/FrameLoop.h>
 #include <terracast/core/RayCaster.h>
 #include <terracast/core/Shading.h>
+#include <terracast/gpu/FramePipeline.h>
 #include <terracast/io/Dataset.h>
-#include <terracast/io/ImageryLoader.h>
+#include <terracast/io/DrapedImagery.h>
 
 namespace terracast::app {
 
@@ -33,34 +36,29 @@ struct DatasetOptions {
     io::Dataset open() const;
 };
 
-/// Where a camera is, before it meets a dataset: a geodetic pose, an orbit
-/// viewpoint, or neither (the default view of the whole dataset).
-struct CameraSpec {
-    std::optional<GeodeticPose> pose;
-    std::optional<OrbitPose> orbit;  ///< rangeMeters <= 0: fit the dataset
-    double fovDeg = 45;
-};
+/// The value of `result`, or a UserError with its message: where a library's
+/// failure value becomes the command's one error line.
+template <typename T>
+T orUserError(Result<T> result) {
+    if (!result) throw UserError{result.error()};
+    return std::move(result).value();
+}
+inline void orUserError(const Status& status) {
+    if (!status) throw UserError{status.error()};
+}
 
-/// The camera for `spec` on the dataset in `world` (Dataset::world: its Earth model
-/// and exaggeration), validated: finite, sane ranges, inside a sensible distance of
-/// the data, above the terrain. Throws UserError.
-Camera resolveCamera(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
-                     int width, int height);
+/// The camera for `spec` over `dataset` as seen in `terrain`'s `world`: placeCamera
+/// (CameraPlacement.h) and cameraFromPose. Throws UserError.
+Camera resolveCamera(const io::Dataset& dataset, const Terrain& terrain, const World& world,
+                     const CameraSpec& spec, int width, int height);
 
-/// The geodetic pose resolveCamera turns into its camera (with cameraFromPose and
-/// spec.fovDeg), validated the same way: what camera files record, so that a view
-/// can be reproduced exactly. Throws UserError.
-GeodeticPose resolvePose(const io::Dataset& dataset, const World& world, const CameraSpec& spec,
-                         int width, int height);
+/// The geodetic pose resolveCamera turns into its camera: what camera files record,
+/// so that a view can be reproduced exactly. Throws UserError.
+GeodeticPose resolvePose(const io::Dataset& dataset, const Terrain& terrain, const World& world,
+                         const CameraSpec& spec, int width, int height);
 
 /// Half the diagonal of the dataset's footprint in the world frame (metres).
 double datasetRadiusMeters(const io::Dataset& dataset);
-
-/// Reads a camera path file: a JSON list of cameras (or {"cameras": [...]}, or one
-/// camera object such as a view.camera.json) in the
-/// --camera form {"lat", "lon", "height", "heading", "pitch", "roll", "fov"} or the
-/// orbit form {"look_at": {"lat", "lon", "height"?}, "range", "heading", "pitch", "fov"}.
-std::vector<CameraSpec> readCameraPath(const std::string& path, double defaultFovDeg);
 
 /// --earth / --refraction: the Earth model of a view.
 struct EarthOptions {
@@ -75,11 +73,11 @@ struct EarthOptions {
 /// --camera / --look-at / --range / --heading / --pitch / --fov / --size / --exaggeration,
 /// and the Earth model.
 struct ViewOptions {
-    std::string camera;  ///< LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]
-    std::string lookAt;  ///< LAT,LON[,HEIGHT]
-    std::optional<double> range;
-    double heading = 0;
-    double pitch = -35;
+    std::string camera;                 ///< LAT,LON,HEIGHT,HEADING,PITCH[,ROLL]
+    std::string lookAt;                 ///< LAT,LON[,HEIGHT]
+    std::optional<double> rangeMeters;  ///< orbit: distance from the focus
+    double headingDeg = 0;              ///< orbit: clockwise from true north
+    double pitchDeg = -35;              ///< orbit: 0 level, -90 straight down
     double fovDeg = 45;
     std::string size = "1280x720";
     double exaggeration = 1;
@@ -96,21 +94,21 @@ struct ViewOptions {
 
 /// --imagery FILE... / --bands / --shade-imagery: imagery draped over the DEM, shared
 /// by the commands that shade terrain (render, ortho, and the viewer).
-struct ImageryOptions {
+struct ImageryFlags {
     std::vector<std::string> files;
-    std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryOptions)
-    double shadeImagery = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
+    std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryLoadOptions)
+    double imageryShade = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
 
     void add(CLI::App& cmd);
     /// Warps and caches the imagery over `dataset` (cache beside the DEM's), or
     /// throws UserError naming the file. Empty when no --imagery was given.
-    io::Imagery load(const io::Dataset& dataset) const;
+    io::DrapedImagery load(const io::Dataset& dataset) const;
     /// Hands the layers and --shade-imagery to the shading.
-    void apply(const io::Imagery& imagery, ShadingOptions& shading) const;
+    void apply(const io::DrapedImagery& imagery, ShadingOptions& shading) const;
 };
 
 /// One stderr line per imagery source: grid, bands, stretch, cache; then the time.
-void printImageryStats(const io::Imagery& imagery);
+void printImageryStats(const io::DrapedImagery& imagery);
 
 /// Comma-separated numbers ("45.9,6.8,4000"), throws UserError naming the option.
 std::vector<double> parseNumbers(const std::string& text, const std::string& option);
@@ -122,9 +120,9 @@ ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHei
 
 /// --color-ramp / --sun-azimuth / --sun-altitude / --shadows, shared by render and ortho.
 struct ShadingFlags {
-    std::string colorRamp;  ///< gdaldem color-relief text file; empty: the built-in tint
-    double sunAzimuth = 315;
-    double sunAltitude = 45;
+    std::string colorRamp;       ///< gdaldem color-relief text file; empty: the built-in tint
+    double sunAzimuthDeg = 315;  ///< clockwise from north, as gdaldem
+    double sunAltitudeDeg = 45;  ///< above the horizon, 0..90
     bool shadows = false;
 
     void add(CLI::App& cmd);
@@ -137,7 +135,7 @@ struct ShadingFlags {
 
 /// --haze, shared by the perspective views (render and the viewer).
 struct HazeOption {
-    std::optional<double> km;  ///< default: max(250 km, 4 × the dataset's radius); 0: none
+    std::optional<double> distanceKm;  ///< default: max(250 km, 4 × the dataset's radius); 0: none
 
     void add(CLI::App& cmd);
     /// Throws UserError for a negative or absurd distance.
@@ -148,8 +146,8 @@ struct HazeOption {
 /// camera is: `flags`' tint or ramp (the ramp file is read here), sun and shadows;
 /// aerial perspective over `haze`; the imagery layers. Throws UserError for a bad
 /// ramp file. Compute it once per view settings, then orientShading per camera.
-ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryOptions& imageryOptions,
-                                  const io::Imagery& imagery, const io::Dataset& dataset,
+ShadingOptions perspectiveShading(const ShadingFlags& flags, const ImageryFlags& imageryFlags,
+                                  const io::DrapedImagery& imagery, const io::Dataset& dataset,
                                   const HazeOption& haze);
 
 /// Sets true north, east and up (for the sun and the sky) and the height at
@@ -158,5 +156,24 @@ void orientShading(ShadingOptions& shading, const World& world, const Camera& ca
 
 /// A pose as the --camera value: "LAT,LON,HEIGHT,HEADING,PITCH,ROLL".
 std::string poseString(const GeodeticPose& pose);
+
+/// The --camera-file option of render, pick and view.
+struct CameraFileOption {
+    std::string path;
+
+    void add(CLI::App& cmd);
+    /// With a file (io::readCameraFile): its camera, and `view`'s --fov, --size,
+    /// --exaggeration, --earth and --refraction set from it unless given on the
+    /// command line; nullopt without a file. Throws UserError when combined with
+    /// another way of placing the camera.
+    std::optional<CameraSpec> apply(const CLI::App& cmd, ViewOptions& view) const;
+};
+
+/// --traversal NAME; throws UserError for an unknown mode.
+TraversalMode parseMode(const std::string& name);
+/// --boxes LEVEL or auto; throws UserError.
+gpu::BoxChoice parseBoxes(const std::string& text);
+/// gpu::openFrameLoop with the app's warnings on stderr.
+FrameLoop openFrameLoop(const Terrain& terrain, TraversalMode mode, const gpu::BoxChoice& boxes);
 
 }  // namespace terracast::app

@@ -1,10 +1,9 @@
 // terracast view: the interactive viewer.
 #include <memory>
 
-#include "CameraFile.h"
 #include "Commands.h"
-#include "Viewer.h"
-#include "ViewerScript.h"
+#include "viewer/Viewer.h"
+#include "viewer/ViewerScript.h"
 
 namespace terracast::app {
 

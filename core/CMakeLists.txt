@@ -8,8 +8,9 @@ add_library(terracast_core STATIC
   src/DepthCompare.cpp
   src/RayCaster.cpp
   src/FrameCast.cpp
+  src/FrameLoop.cpp
   src/Shading.cpp
-  src/Imagery.cpp
+  src/ImageryLayer.cpp
   src/Picking.cpp
   src/CameraControls.cpp
   src/GeoCoordinates.cpp
@@ -24,6 +25,8 @@ add_library(terracast_core STATIC
   src/Peaks.cpp
   src/Labels.cpp
   src/ViewshedOverlay.cpp
+  src/CameraPlacement.cpp
+  src/CameraFlight.cpp
 )
 target_include_directories(terracast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(terracast_core PUBLIC glm::glm TBB::tbb PRIVATE GeographicLib::GeographicLib)

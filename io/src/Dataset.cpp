@@ -1,7 +1,6 @@
 #include <terracast/io/Dataset.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +15,7 @@
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <terracast/core/Timing.h>
 #include <terracast/io/CacheDirectory.h>
 #include <terracast/io/CacheFile.h>
 #include <terracast/io/GdalError.h>
@@ -218,7 +218,7 @@ void fillInfo(DatasetInfo& info, const CacheMetadata& meta, const GdalGeoReferen
 
 Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenOptions& options) {
     using R = Result<Dataset>;
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = SteadyClock::now();
     ensureGdalRegistered();
     GdalErrorCapture errors;
     const auto warn = options.warn ? options.warn : [](const std::string&) {};
@@ -249,8 +249,7 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
         impl->geo = std::move(geo).value();
         fillInfo(impl->info, meta, *impl->geo);
         if (meta.crsWkt.empty()) warn(name + " has no CRS: rendering in pixel units");
-        impl->info.prepareSeconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        impl->info.prepareSeconds = secondsSince(start);
         return R(Dataset(std::move(impl)));
     };
     auto useCache = [&](CacheFile file, bool hit) {
@@ -415,10 +414,8 @@ World Dataset::world(const Terrain& terrain) const {
 }
 
 std::optional<double> Dataset::heightAt(double lonDeg, double latDeg) const {
-    const glm::dvec3 world = _impl->geo->worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
-    if (!std::isfinite(world.x) || !std::isfinite(world.y)) return std::nullopt;
-    const glm::dvec3 g = gridFrame(1.0).gridFromWorld(world);
-    return surfaceHeight(_impl->heights, g.x, g.y);
+    return surfaceHeightAt(_impl->heights, World::flat(*_impl->geo, gridFrame(1.0)), lonDeg,
+                           latDeg);
 }
 
 }  // namespace terracast::io

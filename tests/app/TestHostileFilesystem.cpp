@@ -64,50 +64,6 @@ fs::path cacheFileFor(const fs::path& cacheDir, const std::string& dem) {
                                         terracast::kDefaultPyramidTileLog2);
 }
 
-/// Starts `terracast ARGS...` with stdout and stderr into `log`; returns its pid.
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-    const pid_t pid = ::fork();
-    REQUIRE(pid >= 0);
-    if (pid == 0) {
-        const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
-        const std::string bin = terracastBinary();
-        std::vector<char*> argv{const_cast<char*>(bin.c_str())};
-        for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-        argv.push_back(nullptr);
-        ::execv(bin.c_str(), argv.data());
-        ::_exit(127);
-    }
-    return pid;
-}
-
-/// Waits for `pid` (killing it after `seconds`); its wait status.
-int waitFor(pid_t pid, int seconds = kTimeLimitSeconds) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-    int status = 0;
-    while (::waitpid(pid, &status, WNOHANG) == 0) {
-        if (std::chrono::steady_clock::now() > deadline) {
-            ::kill(pid, SIGKILL);
-            ::waitpid(pid, &status, 0);
-            FAIL("the command hung and was killed");
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return status;
-}
-
-/// Polls until `ready()` or `seconds` pass; whether it became ready.
-template <typename F>
-bool pollFor(F ready, int seconds = 60) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-    while (std::chrono::steady_clock::now() < deadline) {
-        if (ready()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    return false;
-}
-
 bool isLink(const fs::path& p) {
     std::error_code ec;
     return fs::is_symlink(fs::symlink_status(p, ec));
@@ -167,7 +123,7 @@ TEST_CASE("hostile fs: links planted at temporary and final names never redirect
                    " --georef --kml " + quote(dir.file("out.kml")));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
-    CHECK(readText(victim) == "secret\n");
+    CHECK(fileText(victim) == "secret\n");
     // The links at the final names were replaced by the new files, not followed.
     for (const auto& name : outputs) {
         INFO(name);
@@ -181,7 +137,7 @@ TEST_CASE("hostile fs: links planted at temporary and final names never redirect
     // those beside the image are still links to the untouched victim.
     CHECK_FALSE(hasTempFiles(cache));
     CHECK(isLink(dir.file("out.tmp." + std::to_string(pid) + ".png")));
-    CHECK(readText(victim) == "secret\n");
+    CHECK(fileText(victim) == "secret\n");
     CHECK(infoJson(quote(dem) + " --cache-dir " + quote(cache.string()))["cache_hit"] == true);
 }
 
@@ -301,7 +257,7 @@ TEST_CASE("hostile fs: builders with the same pid (PID namespaces) share a cache
                   dir.file("b.txt") + ") & wait");
         REQUIRE(std::system(both.c_str()) == 0);
         for (const char* name : {"a.txt", "b.txt"}) {
-            const std::string text = readText(dir.file(name));
+            const std::string text = fileText(dir.file(name));
             INFO("round " << round << ", " << name << ": " << text);
             REQUIRE(text.find("\"width\": 1500") != std::string::npos);
             REQUIRE(text.size() > 3);
@@ -341,7 +297,7 @@ TEST_CASE("hostile fs: a file size limit fails every output format cleanly, all 
         REQUIRE(r.exitCode == 1);
         REQUIRE(countOf(r.output, "terracast: error:") == 1);
         CHECK(r.output.find("view.georef.tif") != std::string::npos);
-        CHECK(readText(out.string()) == "the image of an earlier run\n");
+        CHECK(fileText(out.string()) == "the image of an earlier run\n");
         CHECK_FALSE(fs::exists(dir.file("view.georef.tif")));
         CHECK_FALSE(fs::exists(dir.file("view.camera.json")));
         CHECK_FALSE(hasTempFiles(dir.path()));
@@ -431,7 +387,7 @@ TEST_CASE("hostile fs: SIGTERM and SIGINT mid-write leave no temporaries", "[cli
             const bool sawTemp = pollFor([&] { return hasTempFiles(dir.path()); });
             ::kill(pid, signal);
             const int status = waitFor(pid);
-            INFO("signal " << signal << ": " << readText(dir.file("log.txt")));
+            INFO("signal " << signal << ": " << fileText(dir.file("log.txt")));
             REQUIRE(sawTemp);
             CHECK(WIFSIGNALED(status));
             if (WIFSIGNALED(status)) CHECK(WTERMSIG(status) == signal);
@@ -448,7 +404,7 @@ TEST_CASE("hostile fs: SIGTERM and SIGINT mid-write leave no temporaries", "[cli
             const bool sawTemp = pollFor([&] { return hasTempFiles(dir.path()); });
             ::kill(pid, signal);
             const int status = waitFor(pid);
-            INFO("signal " << signal << ": " << readText(dir.file("log.txt")));
+            INFO("signal " << signal << ": " << fileText(dir.file("log.txt")));
             REQUIRE(sawTemp);
             CHECK(WIFSIGNALED(status));
             CHECK_FALSE(hasTempFiles(dir.path()));
@@ -486,7 +442,7 @@ TEST_CASE("hostile fs: a cache truncated or overwritten while a --path run maps 
             REQUIRE(std::system(("cp " + quote(copy) + " " + quote(cacheFile.string())).c_str()) ==
                     0);
         const int status = waitFor(pid);
-        const std::string log = readText(dir.file("log.txt"));
+        const std::string log = fileText(dir.file("log.txt"));
         INFO(log);
         REQUIRE(WIFEXITED(status));  // no SIGBUS
         const int code = WEXITSTATUS(status);
@@ -628,7 +584,7 @@ TEST_CASE("hostile fs: random bytes in the cache body are found and never render
     std::mt19937 rng(16);
     for (int trial = 0; trial < 3; ++trial) {
         INFO("trial " << trial);
-        auto bytes = readBytes(cacheFile.string());
+        auto bytes = fileBytes(cacheFile.string());
         // Past the header: samples, pyramid or checksums, 4 KiB of noise.
         const std::size_t at = 4096 + std::size_t(rng()) % (bytes.size() - 8192);
         for (std::size_t k = at; k < at + 4096; ++k) bytes[k] = std::uint8_t(rng());
@@ -856,7 +812,7 @@ TEST_CASE("hostile fs: a read-only cache directory is used, a broken cache path 
         });
         const bool deleted = !temp.empty() && fs::remove(temp);
         const int status = waitFor(pid);
-        const std::string log = readText(dir.file("log.txt"));
+        const std::string log = fileText(dir.file("log.txt"));
         INFO(log);
         REQUIRE(WIFEXITED(status));
         CHECK(WEXITSTATUS(status) == 0);
