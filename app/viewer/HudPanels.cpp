@@ -214,6 +214,16 @@ void ViewerWindow::drawMeasurePanel() {
     if (points.size() > 1) {
         ImGui::Text("total %s (geodesic, WGS84)",
                     formatDistance(_measurement.totalGeodesicMeters()).c_str());
+        if (_lineOfSight) {
+            // From the second-last point (eye 1.7 m) to the last, over the exact surface.
+            if (_lineOfSight->visible)
+                ImGui::Text("line of sight %zu -> %zu: clear, %.1f m above the ground at worst",
+                            points.size() - 1, points.size(), _lineOfSight->clearanceMeters);
+            else
+                ImGui::Text("line of sight %zu -> %zu: blocked %s from %zu", points.size() - 1,
+                            points.size(), formatDistance(_lineOfSight->obstructionMeters).c_str(),
+                            points.size() - 1);
+        }
         if (!_profilePlot.empty()) {
             float lo = INFINITY, hi = -INFINITY;
             for (float h : _profilePlot)
@@ -271,6 +281,7 @@ void ViewerWindow::drawHelp() {
         {"Backspace / Ctrl+Z", "remove the last point"},
         {"Delete / Escape", "clear the points"},
         {"Ctrl+C", "copy the measurements"},
+        {"O", "observer at the last point: tint what it sees (O again: off)"},
         {"C", "copy the camera as a --camera argument"},
         {"Ctrl+S / Ctrl+L", "save / load the camera file named in the panel"},
         {"F12 or P", "snapshot: PNG + .georef.tif + .camera.json"},

@@ -149,6 +149,9 @@ void ViewerWindow::onKey(int key, int mods) {
         case GLFW_KEY_L:
             if (ctrl) loadCamera(_cameraPath);
             break;
+        case GLFW_KEY_O:
+            toggleObserver();
+            break;
         case GLFW_KEY_F12:
         case GLFW_KEY_P:
             _snapshotPending = snapshotName();

@@ -6,6 +6,8 @@
 #include <GLFW/glfw3.h>
 
 #include <terracast/core/Timing.h>
+#include <terracast/core/ViewshedOverlay.h>
+#include <terracast/core/Visibility.h>
 
 namespace terracast::app::viewer {
 
@@ -58,6 +60,9 @@ void RenderWorker::loop() {
                 inFlight.pop_front();
                 const auto shadeStart = SteadyClock::now();
                 frame.image = shadeFrame(terrain, camera, hits, shading(frame.job, world, camera));
+                if (frame.job.shade.observerGrid)
+                    tintObserver(frame.image, *frame.job.shade.observerGrid, terrain, camera,
+                                 hits);
                 frame.shadeMs = 1000.0 * secondsSince(shadeStart);
                 frame.camera = camera;
                 frame.hits = hits;
@@ -72,6 +77,16 @@ void RenderWorker::loop() {
             });
         if (!streamed) throw UserError{streamed.error()};
     }
+}
+
+void RenderWorker::tintObserver(RgbImage& image, glm::dvec2 observerGrid, const Terrain& terrain,
+                                const Camera& camera, const HitBuffer& hits) {
+    // Sight lines are real geometry: the terrain and world without exaggeration.
+    Terrain real = terrain;
+    real.frame.exaggeration = 1.0;
+    const World realWorld = _dataset.world(real);
+    const auto eye = pointAboveGround(real, realWorld, observerGrid, kObserverEyeMeters);
+    if (eye) tintViewshed(image, terrain, camera, hits, real, realWorld, *eye);
 }
 
 ShadingOptions RenderWorker::shading(const Job& job, const World& world, const Camera& camera) {

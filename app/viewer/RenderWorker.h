@@ -20,6 +20,9 @@
 
 namespace terracast::app::viewer {
 
+/// The viewer's observers and sight lines: an eye this high above the ground.
+inline constexpr double kObserverEyeMeters = 1.7;
+
 /// What the cast depends on: a change rebuilds the worker's FrameLoop.
 struct CastSettings {
     double exaggeration = 1;
@@ -38,6 +41,9 @@ struct ShadeSettings {
     bool shadows = false;
     bool imagery = true;
     bool colorRamp = true;  ///< the --color-ramp file when one was given, else the tint
+    /// The viewshed overlay's observer (key O): where it stands over the grid, its
+    /// eye 1.7 m above the ground; none: no overlay.
+    std::optional<glm::dvec2> observerGrid;
     bool operator==(const ShadeSettings&) const = default;
 };
 
@@ -119,6 +125,9 @@ class RenderWorker {
     /// The job's shading: the camera-independent part (which reads the ramp file)
     /// once per shade settings, oriented at each camera.
     ShadingOptions shading(const Job& job, const World& world, const Camera& camera);
+    /// The viewshed overlay of an observer standing at `observerGrid`.
+    void tintObserver(RgbImage& image, glm::dvec2 observerGrid, const Terrain& terrain,
+                      const Camera& camera, const HitBuffer& hits);
 
     const io::Dataset& _dataset;
     const io::DrapedImagery& _imagery;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <limits>
 
 #include <GL/gl.h>
 
@@ -16,6 +17,7 @@
 #include <imgui.h>
 
 #include <terracast/core/GeoCoordinates.h>
+#include <terracast/core/Visibility.h>
 #include <terracast/io/CameraFile.h>
 #include <terracast/io/ImageOutput.h>
 #include <terracast/io/MappedFile.h>
@@ -85,6 +87,46 @@ void ViewerWindow::measurementChanged() {
     _profilePlot.clear();
     for (const ProfileSample& p : _profile)
         _profilePlot.push_back(std::isnan(p.elevation) ? NAN : float(p.elevation));
+    _lineOfSight.reset();
+    const auto& points = _measurement.points();
+    if (points.size() >= 2) {
+        Terrain real = _terrain;  // sight lines are real geometry
+        real.frame.exaggeration = 1.0;
+        const World world = _dataset.world(real);
+        const auto a = pointAboveGround(real, world, points[points.size() - 2].grid,
+                                        kObserverEyeMeters);
+        const auto b = pointAboveGround(real, world, points.back().grid, 0.0);
+        if (a && b && glm::length(*b - *a) > 1e-3) {
+            const HoleTiles holes(real.heights);
+            const SightLine line(real, holes, world, *a, *b);
+            TraversalStats stats;
+            const auto hit = line.obstruction(stats);
+            LineOfSight los;
+            los.visible = !hit;
+            los.obstructionMeters = hit ? hit->distanceMeters : 0.0;
+            los.clearanceMeters = std::numeric_limits<double>::infinity();
+            for (const SightProfilePoint& q : line.profile())
+                if (q.fraction > 0.0 && q.fraction < 1.0 && !std::isnan(q.terrainHeight))
+                    los.clearanceMeters =
+                        std::min(los.clearanceMeters, q.lineHeight - q.terrainHeight);
+            _lineOfSight = los;
+        }
+    }
+}
+
+void ViewerWindow::toggleObserver() {
+    const auto& points = _measurement.points();
+    if (_shade.observerGrid && (points.empty() || *_shade.observerGrid == points.back().grid)) {
+        _shade.observerGrid.reset();
+        status("viewshed overlay off");
+        return;
+    }
+    if (points.empty()) {
+        status("observer: click a point first (the overlay shows what it sees)");
+        return;
+    }
+    _shade.observerGrid = points.back().grid;
+    status("viewshed overlay: what an eye 1.7 m above the last point sees");
 }
 
 Json ViewerWindow::measurementJson() const {
@@ -116,6 +158,14 @@ Json ViewerWindow::measurementJson() const {
     out["total_geodesic_m"] = _measurement.totalGeodesicMeters();
     out["profile_samples"] = _profile.size();
     out["height_unit"] = _dataset.info().heightUnit;
+    if (_lineOfSight) {
+        Json los;
+        los["visible"] = _lineOfSight->visible;
+        if (std::isfinite(_lineOfSight->clearanceMeters))
+            los["clearance_m"] = _lineOfSight->clearanceMeters;
+        if (!_lineOfSight->visible) los["obstruction_m"] = _lineOfSight->obstructionMeters;
+        out["line_of_sight"] = los;
+    }
     return out;
 }
 

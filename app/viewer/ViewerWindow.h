@@ -121,6 +121,8 @@ class ViewerWindow {
 
     void placePoint(double x, double y);
     void measurementChanged();
+    /// Key O: the viewshed overlay from the last measured point, or off.
+    void toggleObserver();
 
     Json measurementJson() const;
 
@@ -241,6 +243,14 @@ class ViewerWindow {
     std::vector<std::pair<int, int>> _clicks;  ///< the pixel of each point's click
     std::vector<ProfileSample> _profile;
     std::vector<float> _profilePlot;
+    /// The line of sight from the second-last measured point (an eye 1.7 m up) to the
+    /// last (on the ground): what the measure panel and its JSON report.
+    struct LineOfSight {
+        bool visible = false;
+        double clearanceMeters = 0;     ///< least height over the ground (negative: blocked)
+        double obstructionMeters = 0;   ///< along the line to the first obstruction
+    };
+    std::optional<LineOfSight> _lineOfSight;
 
     bool _hoverDirty = true;
     std::optional<SurfacePoint> _hover;

@@ -252,7 +252,7 @@ TEST_CASE("render: without OpenGL one warning, the CPU pyramid walk and the same
     REQUIRE(readFloats(dir.file("gl.exr")) == readFloats(dir.file("nogl.exr")));
 }
 
-TEST_CASE("an option typo exits 1 and suggests the option meant; --help exits 0", "[cli]") {
+TEST_CASE("an option typo exits 1 and suggests the option meant, and --help exits 0", "[cli]") {
     TempDir dir;
     const auto typo = runTerracast("render " + quote(samplePath()) + " --fvo 30 -o " +
                                    quote(dir.file("x.png")));

@@ -363,3 +363,44 @@ TEST_CASE("viewer: bad scripts, bad coordinates and no display are one clear err
         }
     }
 }
+
+TEST_CASE("viewer: the measure panel's line of sight is los's, and O tints what the last "
+          "point sees",
+          "[cli][viewer][viewshed]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const std::string dem = samplePath();
+    const auto f = [&](const char* name) { return dir.file(name); };
+    std::ostringstream script;
+    script << "size 640 360\n"
+           << "wait-refined\n"
+           << "click 200 220\n"
+           << "click 450 160\n"
+           << "save-measurements " << f("measure.json") << "\n"
+           << "screenshot " << f("plain.png") << "\n"
+           << "key o\n"
+           << "wait-refined\n"
+           << "screenshot " << f("observer.png") << "\n";
+    const auto r = runViewer(dir, dem, script.str());
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const Json m = readJson(f("measure.json"));
+    REQUIRE(m["points"].size() == 2);
+    REQUIRE(m.contains("line_of_sight"));
+    const Json& a = m["points"][0];
+    const Json& b = m["points"][1];
+    char from[96], to[96];
+    std::snprintf(from, sizeof from, "%.10f,%.10f,1.7", a["lat"].get<double>(),
+                  a["lon"].get<double>());
+    std::snprintf(to, sizeof to, "%.10f,%.10f,0", b["lat"].get<double>(), b["lon"].get<double>());
+    const auto los = runTerracast("los " + quote(dem) + " --cache-dir " + quote(f("cache")) +
+                                  " --json --from " + from + " --to " + to);
+    INFO(los.output);
+    REQUIRE(los.exitCode == 0);
+    const Json l = Json::parse(los.output);
+    CHECK(m["line_of_sight"]["visible"] == l["visible"]);
+    CHECK(m["line_of_sight"]["clearance_m"].get<double>() ==
+          Approx(l["clearance"].get<double>()).margin(0.05));
+    // The overlay changes the picture.
+    CHECK(readImage8(f("plain.png")).pixels != readImage8(f("observer.png")).pixels);
+}
