@@ -8,9 +8,11 @@
 #include <terracast/core/World.h>
 #include <terracast/io/Dataset.h>
 
+#include "core/CoreTestSupport.h"
 #include "TestData.h"
 
 using namespace terracast;
+using terracast::test::requireSameHits;
 
 namespace {
 
@@ -52,17 +54,6 @@ std::vector<Camera> camerasFor(const io::Dataset& ds, const World& world, unsign
     return cams;
 }
 
-void requireSameHits(const HitBuffer& a, const HitBuffer& b) {
-    REQUIRE(a.hits.size() == b.hits.size());
-    for (std::size_t p = 0; p < a.hits.size(); ++p) {
-        INFO("pixel " << p);
-        REQUIRE(a.hits[p].t == b.hits[p].t);
-        REQUIRE(a.hits[p].i == b.hits[p].i);
-        REQUIRE(a.hits[p].j == b.hits[p].j);
-        REQUIRE(a.hits[p].triangle == b.hits[p].triangle);
-        REQUIRE(a.hits[p].segment == b.hits[p].segment);
-    }
-}
 
 }  // namespace
 

@@ -8,9 +8,11 @@
 
 #include <terracast/core/FrameLoop.h>
 
+#include "CoreTestSupport.h"
 #include "TerrainFixtures.h"
 
 using namespace terracast;
+using terracast::test::requireSameHits;
 
 namespace {
 
@@ -50,16 +52,6 @@ std::vector<Camera> cameras(const Terrain& terrain, const World& world, int coun
     return out;
 }
 
-void requireSameHits(const HitBuffer& a, const HitBuffer& b) {
-    REQUIRE(a.hits.size() == b.hits.size());
-    for (std::size_t p = 0; p < a.hits.size(); ++p) {
-        INFO("pixel " << p);
-        REQUIRE(a.hits[p].t == b.hits[p].t);
-        REQUIRE(a.hits[p].i == b.hits[p].i);
-        REQUIRE(a.hits[p].j == b.hits[p].j);
-        REQUIRE(a.hits[p].triangle == b.hits[p].triangle);
-    }
-}
 
 }  // namespace
 

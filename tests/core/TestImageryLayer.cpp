@@ -6,23 +6,14 @@
 #include <terracast/core/ImageryLayer.h>
 #include <terracast/core/Shading.h>
 
+#include "core/CoreTestSupport.h"
 #include "core/TerrainFixtures.h"
 
 using namespace terracast;
+using namespace terracast::test;
 
 namespace {
 
-/// A width × height RGBA image whose sample (c, r) is `color(c, r)`.
-template <typename F>
-std::vector<std::uint8_t> makePixels(int width, int height, F&& color) {
-    std::vector<std::uint8_t> px(std::size_t(4 * width * height));
-    for (int r = 0; r < height; ++r)
-        for (int c = 0; c < width; ++c) {
-            const glm::u8vec4 v = color(c, r);
-            for (int k = 0; k < 4; ++k) px[std::size_t(4 * (r * width + c) + k)] = v[k];
-        }
-    return px;
-}
 
 // 10 m pixels, rows running south, sample (0, 0) at world (100, 200).
 const glm::dmat2 kXyFromSample(glm::dvec2(10.0, 0.0), glm::dvec2(0.0, -10.0));
