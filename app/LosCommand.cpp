@@ -4,7 +4,6 @@
 // (Visibility.h).
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -68,18 +67,9 @@ void run(const LosOptions& o) {
     // The least clearance over the ground between the ends, and the Fresnel zone's.
     const double length = line.lengthMeters();
     const double wavelength = o.frequencyMhz > 0 ? kSpeedOfLight / (o.frequencyMhz * 1e6) : 0.0;
-    double clearance = std::numeric_limits<double>::infinity(), clearanceAt = 0;
-    double fresnel = std::numeric_limits<double>::infinity(), fresnelAt = 0;
-    for (const SightProfilePoint& p : profile) {
-        if (!(p.fraction > 0.0 && p.fraction < 1.0) || std::isnan(p.terrainHeight)) continue;
-        const double c = p.lineHeight - p.terrainHeight;
-        if (c < clearance) clearance = c, clearanceAt = p.distanceMeters;
-        if (wavelength > 0) {
-            const double d1 = p.distanceMeters, d2 = length - p.distanceMeters;
-            const double r1 = std::sqrt(wavelength * d1 * d2 / length);
-            if (r1 > 0 && c / r1 < fresnel) fresnel = c / r1, fresnelAt = p.distanceMeters;
-        }
-    }
+    const SightClearance c = sightClearance(profile, length, wavelength);
+    const double clearance = c.meters, clearanceAt = c.atMeters;
+    const double fresnel = c.fresnelFraction, fresnelAt = c.fresnelAtMeters;
     const bool anyInterior = std::isfinite(clearance);
 
     Json out = Json::object();

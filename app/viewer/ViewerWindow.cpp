@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <limits>
 
 #include <GL/gl.h>
 
@@ -104,11 +103,7 @@ void ViewerWindow::measurementChanged() {
             LineOfSight los;
             los.visible = !hit;
             los.obstructionMeters = hit ? hit->distanceMeters : 0.0;
-            los.clearanceMeters = std::numeric_limits<double>::infinity();
-            for (const SightProfilePoint& q : line.profile())
-                if (q.fraction > 0.0 && q.fraction < 1.0 && !std::isnan(q.terrainHeight))
-                    los.clearanceMeters =
-                        std::min(los.clearanceMeters, q.lineHeight - q.terrainHeight);
+            los.clearanceMeters = sightClearance(line.profile(), line.lengthMeters()).meters;
             _lineOfSight = los;
         }
     }

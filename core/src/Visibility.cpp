@@ -245,6 +245,24 @@ std::vector<SightProfilePoint> SightLine::profile() const {
     return out;
 }
 
+SightClearance sightClearance(const std::vector<SightProfilePoint>& profile,
+                              double lengthMeters, double wavelengthMeters) {
+    SightClearance c;
+    c.meters = c.fresnelFraction = std::numeric_limits<double>::infinity();
+    for (const SightProfilePoint& p : profile) {
+        if (!(p.fraction > 0.0 && p.fraction < 1.0) || std::isnan(p.terrainHeight)) continue;
+        const double above = p.lineHeight - p.terrainHeight;
+        if (above < c.meters) c.meters = above, c.atMeters = p.distanceMeters;
+        if (wavelengthMeters > 0.0) {
+            const double d1 = p.distanceMeters, d2 = lengthMeters - p.distanceMeters;
+            const double r1 = std::sqrt(wavelengthMeters * d1 * d2 / lengthMeters);
+            if (r1 > 0.0 && above / r1 < c.fresnelFraction)
+                c.fresnelFraction = above / r1, c.fresnelAtMeters = p.distanceMeters;
+        }
+    }
+    return c;
+}
+
 std::optional<glm::dvec3> pointAboveGround(const Terrain& terrain, const World& world,
                                            glm::dvec2 grid, double heightAboveGround) {
     const auto ground = surfaceHeight(terrain.heights, grid.x, grid.y);

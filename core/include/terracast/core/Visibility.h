@@ -113,6 +113,19 @@ class SightLine {
     glm::dvec2 _gridA{0.0}, _gridB{0.0};  ///< the ends over the grid
 };
 
+/// How far a sight line stays above the ground between its ends (the interior
+/// points of its profile, not over holes); `meters` is +inf when it has none.
+struct SightClearance {
+    double meters = 0;     ///< least height of the line over the surface (< 0: blocked)
+    double atMeters = 0;   ///< where, along the line
+    /// With a wavelength: the least of the clearance over the first Fresnel zone's
+    /// radius sqrt(λ d1 d2 / (d1 + d2)) (1: the zone just clear), and where.
+    double fresnelFraction = 0;
+    double fresnelAtMeters = 0;
+};
+SightClearance sightClearance(const std::vector<SightProfilePoint>& profile,
+                              double lengthMeters, double wavelengthMeters = 0.0);
+
 /// What a viewshed computes per sample of the grid.
 enum class ViewshedMode {
     Visible,    ///< 1 where the target there is visible, 0 where it is not
