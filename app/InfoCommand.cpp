@@ -1,6 +1,8 @@
 #include <cstdio>
 #include <memory>
 
+#include <terracast/core/Voids.h>
+
 #include <nlohmann/json.hpp>
 
 #include "Commands.h"
@@ -9,6 +11,52 @@
 namespace terracast::app {
 
 namespace {
+
+constexpr int kLargestVoids = 5;
+
+/// (lon, lat) of grid position (i, j).
+glm::dvec2 lonLatOfGrid(const io::Dataset& ds, double i, double j) {
+    const glm::dvec3 w = ds.gridFrame(1.0).worldFromGrid({i, j, 0.0});
+    const glm::dvec3 llh = ds.geo().lonLatHeightFromWorld(w);
+    return {llh.x, llh.y};
+}
+
+nlohmann::json voidsJson(const io::Dataset& ds, const VoidSummary& voids) {
+    nlohmann::json j;
+    j["samples"] = voids.holeSamples;
+    j["regions"] = voids.regions;
+    j["interior_regions"] = voids.interiorRegions;
+    j["largest"] = nlohmann::json::array();
+    for (const VoidRegion& r : voids.largest) {
+        const glm::dvec2 c = lonLatOfGrid(ds, 0.5 * (r.minI + r.maxI), 0.5 * (r.minJ + r.maxJ));
+        j["largest"].push_back({{"samples", r.samples},
+                                {"centre_lon", c.x},
+                                {"centre_lat", c.y},
+                                {"grid_box", {r.minI, r.minJ, r.maxI, r.maxJ}},
+                                {"touches_border", r.touchesBorder}});
+    }
+    return j;
+}
+
+void printVoids(const io::Dataset& ds, const VoidSummary& voids) {
+    if (voids.regions == 0) {
+        std::printf("voids        none\n");
+        return;
+    }
+    std::printf("voids        %llu region%s, %llu samples (%llu inside the data, %llu reaching "
+                "the border); --fill-voids fills them\n",
+                static_cast<unsigned long long>(voids.regions), voids.regions == 1 ? "" : "s",
+                static_cast<unsigned long long>(voids.holeSamples),
+                static_cast<unsigned long long>(voids.interiorRegions),
+                static_cast<unsigned long long>(voids.regions - voids.interiorRegions));
+    for (const VoidRegion& r : voids.largest) {
+        const glm::dvec2 c = lonLatOfGrid(ds, 0.5 * (r.minI + r.maxI), 0.5 * (r.minJ + r.maxJ));
+        std::printf("             %llu samples around lat %.5f, lon %.5f (samples %d..%d x "
+                    "%d..%d)%s\n",
+                    static_cast<unsigned long long>(r.samples), c.y, c.x, r.minI, r.maxI, r.minJ,
+                    r.maxJ, r.touchesBorder ? ", reaching the border" : "");
+    }
+}
 
 nlohmann::json infoJson(const io::DatasetInfo& info) {
     nlohmann::json j;
@@ -78,10 +126,15 @@ void addInfoCommand(CLI::App& app) {
     cmd->add_flag("--json", *json, "print JSON");
     cmd->callback([dataset, json] {
         const io::Dataset ds = dataset->open();
-        if (*json)
-            std::printf("%s\n", infoJson(ds.info()).dump(2).c_str());
-        else
+        const VoidSummary voids = summarizeVoids(ds.heights(), kLargestVoids);
+        if (*json) {
+            nlohmann::json j = infoJson(ds.info());
+            j["voids"] = voidsJson(ds, voids);
+            std::printf("%s\n", j.dump(2).c_str());
+        } else {
             printText(ds.info());
+            printVoids(ds, voids);
+        }
     });
 }
 

@@ -41,6 +41,10 @@ void DatasetOptions::add(CLI::App& cmd) {
     cmd.add_option("--cache-dir", cacheDir,
                    "cache directory (default $XDG_CACHE_HOME/terracast or ~/.cache/terracast)");
     cmd.add_flag("--no-cache", noCache, "work in memory, write no cache file");
+    cmd.add_flag("--fill-voids{100}", fillVoidsCells,
+                 "fill voids from the valid samples around them (GDAL FillNodata, as "
+                 "gdal_fillnodata), searching up to 100 cells, or --fill-voids=N cells; the "
+                 "filled dataset gets its own cache");
     cmd.add_option("--tile-size", pyramidTile,
                    "cells per side of a pyramid level-0 box (power of two)")
         ->check(CLI::Range(1, 4096));
@@ -52,6 +56,7 @@ io::Dataset DatasetOptions::open() const {
     io::OpenOptions options;
     if (!cacheDir.empty()) options.cacheDir = cacheDir;
     options.useCache = !noCache;
+    options.fillVoidsCells = fillVoidsCells;
     options.pyramidTileLog2 = int(std::lround(std::log2(pyramidTile)));
     options.warn = [](const std::string& m) { warn(m); };
     auto dataset = io::Dataset::open(files, options);
@@ -209,8 +214,11 @@ double datasetRadiusMeters(const io::Dataset& dataset) {
 GeodeticPose resolvePose(const io::Dataset& dataset, const Terrain& terrain, const World& world,
                          const CameraSpec& spec, int width, int height) {
     const io::DatasetInfo& info = dataset.info();
-    return orUserError(
-        placeCamera({terrain, world, info.minHeight, info.maxHeight}, spec, width, height));
+    std::string note;
+    GeodeticPose pose = orUserError(
+        placeCamera({terrain, world, info.minHeight, info.maxHeight}, spec, width, height, &note));
+    if (!note.empty()) warn(note);
+    return pose;
 }
 
 Camera resolveCamera(const io::Dataset& dataset, const Terrain& terrain, const World& world,

@@ -29,6 +29,7 @@ struct DatasetOptions {
     std::vector<std::string> files;
     std::string cacheDir;
     bool noCache = false;
+    double fillVoidsCells = 0;  ///< --fill-voids: search distance, cells; 0 off
     int pyramidTile = 1 << kDefaultPyramidTileLog2;
 
     void add(CLI::App& cmd);

@@ -10,6 +10,8 @@ add_library(terracast_core STATIC
   src/FrameCast.cpp
   src/FrameLoop.cpp
   src/Shading.cpp
+  src/VoidFloor.cpp
+  src/Voids.cpp
   src/ImageryLayer.cpp
   src/Picking.cpp
   src/CameraControls.cpp

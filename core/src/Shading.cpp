@@ -1,4 +1,5 @@
 #include <terracast/core/Shading.h>
+#include <terracast/core/VoidFloor.h>
 
 #include <tbb/parallel_for.h>
 #include <glm/gtc/constants.hpp>
@@ -90,9 +91,10 @@ std::optional<ColorRamp> ColorRamp::parse(std::string_view text, double minHeigh
         std::string key = f[0];
         std::transform(key.begin(), key.end(), key.begin(),
                        [](unsigned char c) { return char(std::tolower(c)); });
-        if (key == "nv") continue;  // nodata colour: holes show what lies behind them
+        const bool nodata = key == "nv";  // the void colour (VoidFloor.h)
         double height = 0;
-        if (!key.empty() && key.back() == '%') {
+        if (nodata) {
+        } else if (!key.empty() && key.back() == '%') {
             double pct = 0;
             if (!parseNumber(key.substr(0, key.size() - 1), pct) || pct < 0 || pct > 100)
                 return fail("bad percentage '" + f[0] + "'");
@@ -114,7 +116,10 @@ std::optional<ColorRamp> ColorRamp::parse(std::string_view text, double minHeigh
         } else {
             return fail("expected 'elevation R G B [A]'");
         }
-        ramp._entries.push_back({height, c});
+        if (nodata)
+            ramp._nodata = glm::vec3(c);
+        else
+            ramp._entries.push_back({height, c});
     }
     if (ramp._entries.empty()) {
         error = "no colour entries";
@@ -197,8 +202,18 @@ std::uint8_t toByte(float v) {
 RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
                     const ShadingOptions& options) {
     const PrimaryGridRays rays(camera, terrain.frame);
-    const PixelRays pixelRays{[&](int x, int y) { return rays(x, y); },
-                              [&](int x, int y) { return rays.worldDir(x, y); }};
+    PixelRays pixelRays{[&](int x, int y) { return rays(x, y); },
+                        [&](int x, int y) { return rays.worldDir(x, y); }, {}};
+    const double floorHeight = options.minHeight;
+    if (terrain.globe)
+        pixelRays.voidMeters = [&, floorHeight](int x, int y) {
+            return roundVoidFloorMeters(*terrain.globe, camera.position, rays.worldDir(x, y),
+                                        floorHeight * terrain.frame.exaggeration);
+        };
+    else
+        pixelRays.voidMeters = [&, floorHeight](int x, int y) {
+            return flatVoidFloorMeters(terrain.heights, rays(x, y), floorHeight);
+        };
     return shadeHits(terrain, pixelRays, hits, options);
 }
 
@@ -210,6 +225,7 @@ RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffe
     img.rgb.resize(std::size_t(img.width) * std::size_t(img.height) * 3);
     const ColorRamp ramp =
         options.ramp ? *options.ramp : ColorRamp::hypsometric(options.minHeight, options.maxHeight);
+    const glm::vec3 voidColor = ramp.nodataColor().value_or(options.voidColor);
     const double az = glm::radians(options.sunAzimuthDeg);
     const double alt = glm::radians(options.sunAltitudeDeg);
     const glm::dvec3 sun = glm::normalize(
@@ -226,7 +242,15 @@ RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffe
             const std::size_t p = std::size_t(y) * std::size_t(img.width) + std::size_t(x);
             const Hit& hit = hits.hits[p];
             glm::vec3 c;
-            if (!hit.valid()) {
+            const float voidMeters =
+                hit.valid() || !rays.voidMeters ? std::nanf("") : rays.voidMeters(x, y);
+            if (std::isfinite(voidMeters)) {
+                // Through a hole onto the void floor: flat, and hazed like terrain.
+                c = voidColor;
+                if (options.hazeMeters > 0.0)
+                    c = glm::mix(c, kHorizon,
+                                 float(1.0 - std::exp(-double(voidMeters) / options.hazeMeters)));
+            } else if (!hit.valid()) {
                 c = skyColor(rays.worldDir(x, y), options);
             } else {
                 const glm::dvec3 g =

@@ -86,4 +86,42 @@ std::optional<double> surfaceHeightAt(const HeightField& heights, const World& w
     return surfaceHeight(heights, g.x, g.y);
 }
 
+std::optional<NearestSurface> nearestSurfaceAt(const HeightField& heights, const World& world,
+                                               double lonDeg, double latDeg, int maxCells) {
+    const glm::dvec3 w = world.geo().worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
+    if (!std::isfinite(w.x) || !std::isfinite(w.y)) return std::nullopt;
+    const glm::dvec3 g = world.mapFrame().gridFromWorld(w);
+    const int width = heights.width(), height = heights.height();
+    if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= width - 1 && g.y <= height - 1)) return std::nullopt;
+    const int ci = int(std::lround(g.x)), cj = int(std::lround(g.y));
+    std::optional<NearestSurface> best;
+    double bestCells2 = 1e300;
+    // Square rings around the nearest sample; once one holds a valid sample, rings
+    // out to √2 times its distance may still hold a nearer one.
+    for (int r = 0; r <= maxCells; ++r) {
+        if (best && double(r - 1) * double(r - 1) > bestCells2) break;
+        for (int dj = -r; dj <= r; ++dj) {
+            const int j = cj + dj;
+            if (j < 0 || j >= height) continue;
+            const int step = (dj == -r || dj == r) ? 1 : 2 * r;
+            for (int di = -r; di <= r; di += std::max(1, step)) {
+                const int i = ci + di;
+                if (i < 0 || i >= width) continue;
+                const float z = heights.at(i, j);
+                if (!std::isfinite(z)) continue;
+                const double d2 = (i - g.x) * (i - g.x) + (j - g.y) * (j - g.y);
+                if (d2 < bestCells2) {
+                    bestCells2 = d2;
+                    best = NearestSurface{{double(i), double(j)}, double(z), 0.0};
+                }
+            }
+        }
+    }
+    if (best) {
+        const glm::dvec3 p = world.mapFrame().worldFromGrid({best->grid.x, best->grid.y, 0.0});
+        best->meters = glm::length(glm::dvec2(p.x - w.x, p.y - w.y));
+    }
+    return best;
+}
+
 }  // namespace terracast

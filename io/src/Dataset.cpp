@@ -25,6 +25,8 @@
 #include <terracast/io/Progress.h>
 #include <terracast/io/SourceFingerprint.h>
 
+#include "VoidFill.h"
+
 #include "IoSupport.h"
 
 namespace terracast::io {
@@ -230,6 +232,17 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
     //    FIFO or device), with size, times and inode.
     auto fp = fingerprintSources(files);
     if (!fp) return R::failure(fp.error());
+    if (!(options.fillVoidsCells >= 0.0 && options.fillVoidsCells <= 1e6))
+        return R::failure("--fill-voids " + std::to_string(options.fillVoidsCells) +
+                          ": the search distance must be in 0..1000000 cells");
+    // Filled samples are another dataset: their own cache name and fingerprint.
+    std::vector<std::string> cacheKey = fp->canonicalPaths;
+    if (options.fillVoidsCells > 0) {
+        char fill[64];
+        std::snprintf(fill, sizeof fill, "fill-voids=%.9g", options.fillVoidsCells);
+        cacheKey.emplace_back(fill);
+        fp->text += std::string("\n") + fill;
+    }
 
     auto impl = std::make_unique<Impl>();
     impl->info.sources = files;
@@ -237,7 +250,7 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
     if (options.useCache) cacheDir = openCacheDirectory(options.cacheDir, warn);
     std::optional<fs::path> cachePath;
     if (cacheDir)
-        cachePath = cacheFilePath(cacheDir->path, fp->canonicalPaths, options.pyramidTileLog2);
+        cachePath = cacheFilePath(cacheDir->path, cacheKey, options.pyramidTileLog2);
     bool canWrite = cacheDir && cacheDir->writable;
     bool warned = false;  // one warning per open about the cache
 
@@ -300,6 +313,24 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
     const int w = mosaic.width, h = mosaic.height;
     if (auto ok = checkGridSize(mosaic.name, w, h); !ok) return R::failure(ok.error());
     CacheMetadata meta = metadataFor(mosaic, fp.value(), options.pyramidTileLog2);
+    // --fill-voids on freshly read samples; their statistics follow.
+    auto fillIfAsked = [&](const Mosaic& m, float* tiled, SampleStats& stats) -> Status {
+        if (!(options.fillVoidsCells > 0)) return success();
+        auto filled = detail::fillVoids(tiled, m.width, m.height, options.fillVoidsCells,
+                                        options.showProgress, m.name);
+        if (!filled) return Status::failure(filled.error());
+        stats.valid = filled->valid;
+        stats.min = filled->min;
+        stats.max = filled->max;
+        char text[256];
+        std::snprintf(text, sizeof text,
+                      "%s: --fill-voids filled %llu void samples (GDAL FillNodata, up to %.9g "
+                      "cells away); %llu remain",
+                      m.name.c_str(), static_cast<unsigned long long>(filled->filled),
+                      options.fillVoidsCells, static_cast<unsigned long long>(filled->remaining));
+        warn(text);
+        return success();
+    };
     const CacheLayout layout = CacheLayout::make(meta);
 
     if (cacheDir && !canWrite && !warned) {
@@ -325,6 +356,9 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
             auto stats = readTiledSamples(mosaic, writer->samples(), options.showProgress,
                                           [&] { return writer->checkIntact(); });
             if (!stats && writer->checkIntact()) return R::failure(stats.error());
+            if (stats)
+                if (auto ok = fillIfAsked(mosaic, writer->samples(), stats.value()); !ok)
+                    return R::failure(ok.error());
             if (stats) {
                 warnImplausible(mosaic, stats.value(), warn);
                 meta.validCount = stats->valid;
@@ -368,6 +402,7 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
     auto* samples = static_cast<float*>(impl->samples.data());
     auto stats = readTiledSamples(mosaic, samples, options.showProgress, [] { return success(); });
     if (!stats) return R::failure(stats.error());
+    if (auto ok = fillIfAsked(mosaic, samples, stats.value()); !ok) return R::failure(ok.error());
     warnImplausible(mosaic, stats.value(), warn);
     meta.validCount = stats->valid;
     meta.minHeight = stats->min;

@@ -60,7 +60,8 @@ Result<OrthoStats> renderOrtho(const Dataset& dataset, const OrthoRequest& reque
         stats.cast.castMs += cast.castMs;
         const auto shadeStart = SteadyClock::now();
         const PixelRays rays{[&](int x, int y) { return orthoRay(terrain, at(x, y)); },
-                             [](int, int) { return glm::dvec3(0.0, 0.0, -1.0); }};
+                             [](int, int) { return glm::dvec3(0.0, 0.0, -1.0); },
+                             {}};
         const RgbImage image = shadeHits(terrain, rays, hits, shading);
         rgba.assign(std::size_t(w) * std::size_t(rows) * 4, 0);
         for (std::size_t p = 0; p < hits.hits.size(); ++p) {

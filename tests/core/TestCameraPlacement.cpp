@@ -17,18 +17,22 @@ std::pair<double, double> heightRange(const Terrain& terrain) {
     return {terrain.pyramid.root().min, terrain.pyramid.root().max};
 }
 
-/// Whether every corner of the grid, at both ends of the height range, projects
-/// into the image of `camera`.
-bool seesWholeGrid(const Terrain& terrain, const World& world, const Camera& camera,
-                   double minHeight, double maxHeight) {
-    const double w = terrain.heights.width() - 1, h = terrain.heights.height() - 1;
-    for (double gx : {0.0, w})
-        for (double gy : {0.0, h})
-            for (double gz : {minHeight, maxHeight}) {
-                const auto p = imagePointFromWorld(camera, world.worldFromGrid({gx, gy, gz}));
-                if (!p || p->x < 0 || p->y < 0 || p->x > camera.width || p->y > camera.height)
-                    return false;
-            }
+/// Whether every valid sample, at its own height, projects into the image of
+/// `camera`; `rows` (when given) gets the image rows of the highest and lowest.
+bool seesEverySample(const Terrain& terrain, const World& world, const Camera& camera,
+                     std::pair<double, double>* rows = nullptr) {
+    double top = 1e300, bottom = -1e300;
+    for (int j = 0; j < terrain.heights.height(); ++j)
+        for (int i = 0; i < terrain.heights.width(); ++i) {
+            const float z = terrain.heights.at(i, j);
+            if (!std::isfinite(z)) continue;
+            const auto p = imagePointFromWorld(camera, world.worldFromGrid({i, j, z}));
+            if (!p || p->x < 0 || p->y < 0 || p->x > camera.width || p->y > camera.height)
+                return false;
+            top = std::min(top, p->y);
+            bottom = std::max(bottom, p->y);
+        }
+    if (rows) *rows = {top, bottom};
     return true;
 }
 
@@ -36,7 +40,7 @@ std::string failureOf(const Result<GeodeticPose>& r) { return r ? std::string() 
 
 }  // namespace
 
-TEST_CASE("CameraPlacement: the default view and a rangeless orbit fit the whole dataset",
+TEST_CASE("CameraPlacement: the default view and a rangeless orbit fit every sample, centred",
           "[placement]") {
     const auto flat = test::makeRandomTerrain(120, 90, 3, 0.0);
     const PlainGeoReference geo;
@@ -59,7 +63,11 @@ TEST_CASE("CameraPlacement: the default view and a rangeless orbit fit the whole
             INFO(failureOf(pose));
             REQUIRE(pose);
             const Camera cam = cameraFromPose(world, pose.value(), spec.fovDeg, 320, 180);
-            REQUIRE(seesWholeGrid(terrain, world, cam, lo, hi));
+            std::pair<double, double> rows;
+            REQUIRE(seesEverySample(terrain, world, cam, &rows));
+            // The default focus slides along the heading to centre the data (the
+            // boxes that bound it, which reach a little beyond the samples).
+            CHECK(std::abs(0.5 * (rows.first + rows.second) - 90.0) < 0.1 * 180);
             // The fitting range is the smallest that fits: 20 % closer does not.
             OrbitPose closer;
             const Footprint fp =
@@ -75,7 +83,7 @@ TEST_CASE("CameraPlacement: the default view and a rangeless orbit fit the whole
             closer.rangeMeters = 0.8 * range;
             const Camera near =
                 cameraFromPose(world, poseFromOrbit(world, closer, focus), 45.0, 320, 180);
-            REQUIRE_FALSE(seesWholeGrid(terrain, world, near, lo, hi));
+            REQUIRE_FALSE(seesEverySample(terrain, world, near));
         }
     }
 }

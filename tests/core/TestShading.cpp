@@ -81,7 +81,7 @@ TEST_CASE("Shading: imagery replaces the tint where it covers, --shade-imagery 0
     const PixelRays rays{[&](int x, int y) {
                              return orthoRay(terrain, {x + 0.3, y + 0.6});
                          },
-                         [](int, int) { return glm::dvec3(0, 0, -1); }};
+                         [](int, int) { return glm::dvec3(0, 0, -1); }, {}};
     ShadingOptions options;
     options.minHeight = -1000;
     options.maxHeight = 2000;

@@ -35,9 +35,12 @@ class ColorRamp {
 
     glm::vec3 colorAt(double height) const;
     const std::vector<Entry>& entries() const { return _entries; }
+    /// The file's "nv" colour, the void colour of holes (VoidFloor.h), if it gave one.
+    const std::optional<glm::vec3>& nodataColor() const { return _nodata; }
 
   private:
     std::vector<Entry> _entries;
+    std::optional<glm::vec3> _nodata;
 };
 
 /// How hits become colours.
@@ -57,8 +60,11 @@ struct ShadingOptions {
     /// The camera's height above the terrain's height reference, metres: the sky
     /// darkens to space above the atmosphere (round Earth views from orbit).
     double cameraHeightMeters = 0;
-    double minHeight = 0;
+    double minHeight = 0;  ///< also the height of the void floor (VoidFloor.h)
     double maxHeight = 1;
+    /// The colour of the void floor seen through holes, unless the ramp has an "nv"
+    /// line: a neutral dark grey, unlike sky, snow or any tint.
+    glm::vec3 voidColor{0.36f, 0.34f, 0.33f};
     /// Imagery draped over the terrain, later layers on top ("over" with their
     /// alpha); where none covers a hit, the tint shows.
     std::vector<ImageryLayer> imageryLayers;
@@ -84,6 +90,9 @@ struct RgbImage {
 struct PixelRays {
     std::function<GridRay(int x, int y)> grid;
     std::function<glm::dvec3(int x, int y)> worldDir;
+    /// World metres to the void floor of a ray that hits no terrain, NaN for sky;
+    /// empty: no floor (ortho: holes stay transparent).
+    std::function<float(int x, int y)> voidMeters;
 };
 
 /// Shades cast hits: tint, hillshade, optional cast shadows (secondary rays via

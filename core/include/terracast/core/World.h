@@ -82,4 +82,16 @@ class World {
 std::optional<double> surfaceHeightAt(const HeightField& heights, const World& world, double lonDeg,
                                       double latDeg);
 
+/// The valid sample nearest a position over a hole of the grid.
+struct NearestSurface {
+    glm::dvec2 grid{0.0};  ///< the sample (i, j)
+    double height = 0;     ///< its height, DEM unit
+    double meters = 0;     ///< horizontal map-frame metres from the position to it
+};
+/// For a longitude and latitude inside the grid, the nearest valid sample within
+/// `maxCells` cells (Euclidean in grid cells); nullopt outside the grid, where the
+/// position does not map, or with none that near.
+std::optional<NearestSurface> nearestSurfaceAt(const HeightField& heights, const World& world,
+                                               double lonDeg, double latDeg, int maxCells);
+
 }  // namespace terracast

@@ -29,6 +29,10 @@ struct OpenOptions {
     bool showProgress = true;
     /// One-line notices (e.g. "tile X is in EPSG:32632, warped to EPSG:4326").
     std::function<void(const std::string&)> warn;
+    /// --fill-voids: > 0 fills voids from valid samples within this many cells
+    /// (GDAL FillNodata, as gdal_fillnodata -md) when the samples are read; part of
+    /// the cache's name and fingerprint, so filled and unfilled caches coexist.
+    double fillVoidsCells = 0;
 };
 
 /// What `terracast info` reports about the dataset some files form.
