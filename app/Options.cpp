@@ -63,9 +63,13 @@ void ImageryFlags::add(CLI::App& cmd) {
     cmd.add_option("--imagery", files,
                    "imagery draped over the terrain: any GDAL raster (GeoTIFF, JPEG/PNG with a "
                    "world file, ...); several files mosaic, later ones on top");
+    cmd.add_option("--imagery-bands", bandFiles,
+                   "single-band files of one grid shown as R G B (e.g. Landsat's B4 B3 B2), or "
+                   "1 file as grey; on top of --imagery");
     cmd.add_option("--bands", bands,
                    "imagery bands to show: R,G,B (e.g. 3,2,1 for Landsat), R,G,B,A, GREY or "
-                   "GREY,A (default: the RGB(A) bands, else 1,2,3)");
+                   "GREY,A, the last of 2 or 4 an alpha band (default: the RGB(A) bands, "
+                   "else 1,2,3)");
     cmd.add_option("--shade-imagery", imageryShade,
                    "how much hillshade and shadows darken the imagery: 0 (its own colours) .. 1")
         ->check(CLI::Range(0.0, 1.0))
@@ -73,7 +77,11 @@ void ImageryFlags::add(CLI::App& cmd) {
 }
 
 io::DrapedImagery ImageryFlags::load(const io::Dataset& dataset) const {
-    if (files.empty()) return io::DrapedImagery();
+    if (files.empty() && bandFiles.empty()) return io::DrapedImagery();
+    if (files.empty() && !bands.empty())
+        throw UserError{"--bands '" + bands +
+                        "' chooses the bands of --imagery files; --imagery-bands takes its "
+                        "files in R G B order"};
     io::ImageryLoadOptions options;
     if (!bands.empty())
         for (double b : parseNumbers(bands, "--bands")) {
@@ -84,7 +92,10 @@ io::DrapedImagery ImageryFlags::load(const io::Dataset& dataset) const {
     options.useCache = !dataset.info().cachePath.empty();
     options.cacheWritable = dataset.info().cacheWritable;
     options.warn = [](const std::string& m) { warn(m); };
-    auto imagery = io::DrapedImagery::load(files, dataset, options);
+    std::vector<io::ImagerySource> sources;
+    for (const auto& file : files) sources.push_back(io::ImagerySource{{file}, false});
+    if (!bandFiles.empty()) sources.push_back(io::ImagerySource{bandFiles, true});
+    auto imagery = io::DrapedImagery::load(sources, dataset, options);
     if (!imagery) throw UserError{imagery.error()};
     return std::move(imagery).value();
 }

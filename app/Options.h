@@ -92,16 +92,21 @@ struct ViewOptions {
     Terrain terrain(const io::Dataset& dataset) const;
 };
 
-/// --imagery FILE... / --bands / --shade-imagery: imagery draped over the DEM, shared
-/// by the commands that shade terrain (render, ortho, and the viewer).
+/// --imagery FILE... / --imagery-bands R G B / --bands / --shade-imagery: imagery
+/// draped over the DEM, shared by the commands that shade terrain (render, ortho, and
+/// the viewer).
 struct ImageryFlags {
     std::vector<std::string> files;
+    /// Single-band files of one grid composed as R, G, B (or 1 as grey), drawn on top
+    /// of `files`.
+    std::vector<std::string> bandFiles;
     std::string bands;          ///< "3,2,1"; empty: automatic (see io::ImageryLoadOptions)
     double imageryShade = 0.5;  ///< 0: the imagery's own colours .. 1: shaded like the tint
 
     void add(CLI::App& cmd);
     /// Warps and caches the imagery over `dataset` (cache beside the DEM's), or
-    /// throws UserError naming the file. Empty when no --imagery was given.
+    /// throws UserError naming the file. Empty when no --imagery or --imagery-bands
+    /// was given.
     io::DrapedImagery load(const io::Dataset& dataset) const;
     /// Hands the layers and --shade-imagery to the shading.
     void apply(const io::DrapedImagery& imagery, ShadingOptions& shading) const;

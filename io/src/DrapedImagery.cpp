@@ -1,8 +1,11 @@
-// Imagery draped over a DEM: for each source, open it, choose its bands, place it
-// over the DEM and plan the warped grid, then map its cache or warp it (into the
-// cache's reserved temporary when one can be written, else into memory).
+// Imagery draped over a DEM: for each source, open it (or compose its band files),
+// choose its bands, place it over the DEM and plan the warped grid, then map its cache
+// or warp it (into the cache's reserved temporary when one can be written, else into
+// memory). Last, warn of sources that later ones hide completely.
 #include <terracast/io/DrapedImagery.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -32,11 +35,20 @@ struct Pixels {
     const std::uint8_t* data = nullptr;
 };
 
+/// Where a layer came from, for the warning about hidden sources.
+struct LayerOrigin {
+    std::string file;
+    std::array<double, 6> geoTransform{};  ///< the layer's grid, in the DEM's CRS
+    /// A single-band file (not band files): its size, geotransform and CRS, else empty.
+    std::string singleBandGrid;
+};
+
 }  // namespace
 
 struct DrapedImagery::Impl {
     std::vector<std::unique_ptr<Pixels>> pixels;
     std::vector<ImageryLayer> layers;
+    std::vector<LayerOrigin> origins;  ///< one per layer
     std::vector<ImagerySourceInfo> sources;
     double prepareSeconds = 0;
 };
@@ -73,17 +85,29 @@ ImagerySourceInfo skippedSource(const std::string& file) {
 }
 
 /// Loads one source into `impl` (or warns and skips it). Errors name the file.
-Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOptions& options,
+Status loadOne(const ImagerySource& source, const Dataset& dem, const ImageryLoadOptions& options,
                DrapedImagery::Impl& impl) {
     const auto warn = options.warn ? options.warn : [](const std::string&) {};
     GdalErrorCapture errors;
-    // 1. Open the source: a georeferenced raster over a DEM with a CRS.
-    auto fp = fingerprintSources({file});
+    // 1. Open the source (compose its band files): a georeferenced raster over a DEM
+    //    with a CRS.
+    if (source.files.empty()) return Status::failure("imagery: a source without a file");
+    const std::string file =
+        source.bandFiles ? detail::bandFilesName(source.files) : source.files.front();
+    auto fp = fingerprintSources(source.files);
     if (!fp) return Status::failure(fp.error());
-    GdalDatasetPtr src(GDALOpenEx(gdalPathFor(file).c_str(),
-                                  GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR,
-                                  nullptr, nullptr, nullptr));
-    auto* ds = static_cast<GDALDatasetH>(src.get());
+    std::optional<detail::ComposedBands> composed;
+    GdalDatasetPtr src;
+    if (source.bandFiles) {
+        auto c = detail::composeBandFiles(source.files);
+        if (!c) return Status::failure(c.error());
+        composed.emplace(std::move(c).value());
+    } else {
+        src.reset(GDALOpenEx(gdalPathFor(file).c_str(),
+                             GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR, nullptr,
+                             nullptr, nullptr));
+    }
+    auto* ds = static_cast<GDALDatasetH>(composed ? composed->dataset.get() : src.get());
     if (!ds) return Status::failure(file + ": not a raster GDAL can read" + errors.detail());
     std::array<double, 6> srcGt{};
     if (GDALGetGeoTransform(ds, srcGt.data()) != CE_None)
@@ -99,7 +123,12 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOpt
     // 2. Its CRS against the DEM's, its bands, and the grid it is warped to.
     auto placement = detail::placeSource(ds, file, info, warn);
     if (!placement) return Status::failure(placement.error());
-    auto bands = detail::chooseBands(ds, file, options.bands);
+    // Band files are the bands, in order.
+    const std::vector<int> requested =
+        source.bandFiles
+            ? (source.files.size() == 3 ? std::vector<int>{1, 2, 3} : std::vector<int>{1})
+            : options.bands;
+    auto bands = detail::chooseBands(ds, file, requested);
     if (!bands) return Status::failure(bands.error());
     if (!bands->note.empty()) warn(bands->note);
     auto skipNoOverlap = [&]() {
@@ -123,13 +152,13 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOpt
     for (int k = 0; k < colourBands && !expand; ++k)
         wide = wide || GDALGetRasterDataType(GDALGetRasterBand(ds, bands->bands[std::size_t(k)])) !=
                            GDT_Byte;
-    std::string description =
-        "bands " + detail::joinBands(bands->bands) + (expand ? " (palette)" : "");
+    std::string description = "bands " + detail::joinBands(bands->bands) +
+                              (source.bandFiles ? " (one per file)" : "") +
+                              (expand ? " (palette)" : "");
     if (wide)
         description += CPLSPrintf(", stretched %g-%g %%", options.stretchLowPercent,
                                   options.stretchHighPercent);
-    description += ", " + grid.resampling + " to " + std::to_string(grid.width) + "x" +
-                   std::to_string(grid.height);
+    description += ", " + detail::describeWarp(grid);
     detail::ImageryCacheKey key;
     key.fingerprint = fp->text;
     key.fingerprint +=
@@ -141,29 +170,32 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOpt
     key.height = grid.height;
     key.geoTransform = grid.gt;
 
-    ImagerySourceInfo source;
-    source.file = file;
-    source.overlaps = true;
-    source.width = grid.width;
-    source.height = grid.height;
-    source.geoTransform = grid.gt;
-    source.description = description;
+    ImagerySourceInfo loaded;
+    loaded.file = file;
+    loaded.overlaps = true;
+    loaded.width = grid.width;
+    loaded.height = grid.height;
+    loaded.geoTransform = grid.gt;
+    loaded.description = description;
 
     // 4. The cache if it checks out; else the warp, into the cache being written or
     //    into memory.
     std::optional<fs::path> cachePath;
-    if (options.useCache && !info.cachePath.empty())
-        cachePath =
-            detail::imageryCachePath(fp->canonicalPaths.front(), info.cachePath, options.bands,
-                                     options.stretchLowPercent, options.stretchHighPercent);
+    if (options.useCache && !info.cachePath.empty()) {
+        std::string identity = source.bandFiles ? "band files" : "";
+        for (const auto& path : fp->canonicalPaths)
+            identity += (identity.empty() ? "" : "\n") + path;
+        cachePath = detail::imageryCachePath(identity, info.cachePath, requested,
+                                             options.stretchLowPercent, options.stretchHighPercent);
+    }
     auto pixels = std::make_unique<Pixels>();
     std::optional<detail::MappedImagery> cached;
     if (cachePath) cached = detail::mapImageryCache(*cachePath, key);
     if (cached) {
         pixels->map = std::move(cached->mapping);
         pixels->data = cached->pixels;
-        source.cachePath = cachePath->string();
-        source.cacheHit = true;
+        loaded.cachePath = cachePath->string();
+        loaded.cacheHit = true;
     } else {
         detail::SourcePlan plan;
         plan.bands = bands.value();
@@ -178,7 +210,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOpt
             std::string warped = description;
             auto ok = detail::warpToRgba(ds, file, plan, info.crsWkt, options, out, covered, warped,
                                          intact);
-            if (ok) source.description = warped;
+            if (ok) loaded.description = warped;
             return ok;
         };
         auto cannotCache = [&](const std::string& why) {
@@ -212,7 +244,7 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOpt
                     pixels->data = writer->pixelsOf(committed->mapping);
                     pixels->map = std::move(committed->mapping);
                     if (committed->saved)
-                        source.cachePath = cachePath->string();
+                        loaded.cachePath = cachePath->string();
                     else
                         cannotCache(committed->whyNotSaved);
                 } else {
@@ -228,24 +260,108 @@ Status loadOne(const std::string& file, const Dataset& dem, const ImageryLoadOpt
     }
     impl.layers.push_back(imageryLayerFor(grid.width, grid.height, pixels->data, grid.gt,
                                           info.geoTransform, dem.gridFrame(1.0)));
+    LayerOrigin origin;
+    origin.file = file;
+    origin.geoTransform = grid.gt;
+    if (!source.bandFiles && GDALGetRasterCount(ds) == 1) {
+        origin.singleBandGrid =
+            CPLSPrintf("%dx%d ", GDALGetRasterXSize(ds), GDALGetRasterYSize(ds));
+        for (double g : srcGt) origin.singleBandGrid += CPLSPrintf("%.17g ", g);
+        origin.singleBandGrid += placement->srcWkt;
+    }
+    impl.origins.push_back(std::move(origin));
     impl.pixels.push_back(std::move(pixels));
-    impl.sources.push_back(std::move(source));
+    impl.sources.push_back(std::move(loaded));
     return success();
+}
+
+/// Whether `top` is opaque (bilinear alpha 1) at every sample of `below` (every
+/// k-th, at most about 1 M of them) that shows on the DEM's surface (`surface`: xmin,
+/// ymin, xmax, ymax of its sample centres in its CRS; `belowGt` is `below`'s grid
+/// there). False when no sample of `below` shows there.
+bool hides(const ImageryLayer& top, const ImageryLayer& below, const std::array<double, 6>& belowGt,
+           const std::array<double, 4>& surface) {
+    const double samples = double(below.width()) * double(below.height());
+    const int stride = std::max(1, int(std::ceil(std::sqrt(samples / 1.0e6))));
+    bool any = false;
+    for (int r = 0; r < below.height(); r += stride) {
+        const double y = belowGt[3] + (r + 0.5) * belowGt[5];
+        if (y < surface[1] || y > surface[3]) continue;
+        for (int c = 0; c < below.width(); c += stride) {
+            const double x = belowGt[0] + (c + 0.5) * belowGt[1];
+            if (x < surface[0] || x > surface[2] || below.at(c, r).w == 0) continue;
+            const glm::dvec2 world = below.xyFromSample() * glm::dvec2(c, r) + below.xyOffset();
+            const auto seen = top.bilinear(world);
+            if (!seen || seen->w < 0.999f) return false;
+            any = true;
+        }
+    }
+    return any;
+}
+
+/// One warning per layer that hides earlier ones completely over the DEM.
+void warnOfHiddenSources(const DrapedImagery::Impl& impl, const DatasetInfo& info,
+                         const std::function<void(const std::string&)>& warn) {
+    const std::size_t n = impl.layers.size();
+    // The surface spans the DEM's sample centres, half a pixel inside its extent.
+    const auto& e = info.extentCrs;
+    const std::array<double, 4> surface{e[0] + 0.5 * info.pixelSizeX, e[1] + 0.5 * info.pixelSizeY,
+                                        e[2] - 0.5 * info.pixelSizeX, e[3] - 0.5 * info.pixelSizeY};
+    std::vector<bool> hidden(n, false);
+    for (std::size_t top = n; top-- > 1;) {
+        std::vector<std::size_t> below;
+        for (std::size_t k = 0; k < top; ++k)
+            if (!hidden[k] &&
+                hides(impl.layers[top], impl.layers[k], impl.origins[k].geoTransform, surface)) {
+                hidden[k] = true;
+                below.push_back(k);
+            }
+        if (below.empty()) continue;
+        std::string names;
+        bool sameGridBands = !impl.origins[top].singleBandGrid.empty();
+        for (std::size_t k : below) {
+            names += (names.empty() ? "" : ", ") + impl.origins[k].file;
+            sameGridBands =
+                sameGridBands && impl.origins[k].singleBandGrid == impl.origins[top].singleBandGrid;
+        }
+        std::string message = impl.origins[top].file + " hides " + names +
+                              " completely over the DEM (later imagery lies on top)";
+        if (sameGridBands) {
+            // Every single-band file of that grid, in the order given: the bands to compose.
+            std::vector<std::string> bandFiles;
+            for (const auto& o : impl.origins)
+                if (o.singleBandGrid == impl.origins[top].singleBandGrid)
+                    bandFiles.push_back(o.file);
+            message +=
+                "; to show single-band files of one grid as R, G, B: --imagery-bands " +
+                (bandFiles.size() == 3 ? bandFiles[0] + " " + bandFiles[1] + " " + bandFiles[2]
+                                       : std::string("R.tif G.tif B.tif"));
+        }
+        warn(message);
+    }
 }
 
 }  // namespace
 
-Result<DrapedImagery> DrapedImagery::load(const std::vector<std::string>& files, const Dataset& dem,
-                                          const ImageryLoadOptions& options) {
+Result<DrapedImagery> DrapedImagery::load(const std::vector<ImagerySource>& sources,
+                                          const Dataset& dem, const ImageryLoadOptions& options) {
     using R = Result<DrapedImagery>;
     const auto start = SteadyClock::now();
     ensureGdalRegistered();
     DrapedImagery imagery;
-    for (const auto& file : files)
-        if (auto ok = loadOne(file, dem, options, *imagery._impl); !ok)
+    for (const auto& source : sources)
+        if (auto ok = loadOne(source, dem, options, *imagery._impl); !ok)
             return R::failure(ok.error());
+    if (options.warn) warnOfHiddenSources(*imagery._impl, dem.info(), options.warn);
     imagery._impl->prepareSeconds = secondsSince(start);
     return R(std::move(imagery));
+}
+
+Result<DrapedImagery> DrapedImagery::load(const std::vector<std::string>& files, const Dataset& dem,
+                                          const ImageryLoadOptions& options) {
+    std::vector<ImagerySource> sources;
+    for (const auto& file : files) sources.push_back(ImagerySource{{file}, false});
+    return load(sources, dem, options);
 }
 
 }  // namespace terracast::io

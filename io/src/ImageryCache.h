@@ -34,7 +34,8 @@ struct ImageryCacheKey {
 };
 
 /// `<the DEM cache's directory>/<16 hex>.timagery`: the name hashes the source's
-/// canonical path, the DEM cache's name, the bands asked for and the stretch.
+/// identity (its canonical path; for band files "band files" and each one's, in
+/// order), the DEM cache's name, the bands asked for and the stretch.
 std::filesystem::path imageryCachePath(const std::string& canonicalSource,
                                        const std::string& demCachePath,
                                        const std::vector<int>& bands, double stretchLowPercent,

@@ -284,6 +284,15 @@ Result<std::optional<TargetGrid>> planTargetGrid(
     return R(std::optional<TargetGrid>(std::move(grid)));
 }
 
+std::string describeWarp(const TargetGrid& grid) {
+    const std::string size = std::to_string(grid.width) + "x" + std::to_string(grid.height);
+    if (grid.resampling == "near")
+        return "copied to " + size + " (same CRS: its own pixels, no resampling)";
+    if (grid.resampling == "average")
+        return "average to " + size + " (coarser than its own pixels)";
+    return grid.resampling + " to " + size;
+}
+
 Status warpToRgba(GDALDatasetH ds, const std::string& file, const SourcePlan& plan,
                   const std::string& demWkt, const ImageryLoadOptions& options, std::uint8_t* rgba,
                   std::uint64_t& covered, std::string& description,

@@ -45,9 +45,12 @@ struct TargetGrid {
     int width = 0, height = 0;
     std::array<double, 6> gt{};
     std::array<double, 4> extent{};  ///< xmin, ymin, xmax, ymax (DEM CRS)
-    std::string resampling;          ///< GDAL's -r: near (a copy), cubic, or average
-    bool downsampled = false;        ///< coarser than the source (kMaxImagerySide)
-    double ownResolution = 0;        ///< the source's resolution in the DEM's CRS units
+    /// GDAL's -r: near when the CRS is the same (the grid is the source's own pixels,
+    /// so the warp copies them, whatever their offset and size against the DEM's
+    /// grid), cubic across CRSs, average when downsampled past kMaxImagerySide.
+    std::string resampling;
+    bool downsampled = false;  ///< coarser than the source (kMaxImagerySide)
+    double ownResolution = 0;  ///< the source's resolution in the DEM's CRS units
 };
 
 /// The grid over the DEM's extent (plus one image pixel) where the source covers
@@ -59,6 +62,11 @@ Result<std::optional<TargetGrid>> planTargetGrid(
     GDALDatasetH ds, const std::string& file, const std::array<double, 6>& srcGt,
     const DatasetInfo& info, const SourcePlacement& placement,
     const std::function<void(const std::string&)>& warn);
+
+/// How the warp treats the source, for --stats: "copied to WxH (same CRS: its own
+/// pixels, no resampling)", "cubic to WxH" or "average to WxH (coarser than its own
+/// pixels)".
+std::string describeWarp(const TargetGrid& grid);
 
 /// What warpToRgba reads: the bands, the CRS and the grid.
 struct SourcePlan {

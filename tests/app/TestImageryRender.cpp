@@ -167,3 +167,65 @@ TEST_CASE("render --imagery: unreadable imagery is one error naming it, and no i
     REQUIRE(r.output.find("broken.tif") != std::string::npos);
     REQUIRE_FALSE(fs::exists(out));
 }
+
+TEST_CASE("render --imagery-bands: Landsat split into band files renders as the RGB file does",
+          "[cli][imagery][realdata]") {
+    const std::string dem = dataFile("drape/olinda/olinda_dem_utm25s.tif");
+    const std::string landsat = dataFile("drape/olinda/L7_ETMs.tif");
+    if (dem.empty() || landsat.empty()) return;
+    TempDir dir;
+    std::vector<std::string> bands;  // true colour: bands 3, 2, 1
+    for (int b : {3, 2, 1}) {
+        bands.push_back(dir.file("L7_B" + std::to_string(b) + ".tif"));
+        writeBandFile(landsat, b, bands.back());
+    }
+    const std::string bandArgs = quote(bands[0]) + " " + quote(bands[1]) + " " + quote(bands[2]);
+    const std::string common = "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                               " --size 200x120 --exaggeration 3 --look-at -8.0,-34.87 --range "
+                               "9000 --heading 30 --pitch -40";
+    const auto wholePng = dir.file("whole.png"), splitPng = dir.file("split.png");
+    const auto whole = runTerracast(common + " --imagery " + quote(landsat) + " --bands 3,2,1 -o " +
+                                    quote(wholePng));
+    REQUIRE(whole.exitCode == 0);
+    const auto split =
+        runTerracast(common + " --imagery-bands " + bandArgs + " --stats -o " + quote(splitPng));
+    INFO(split.output);
+    REQUIRE(split.exitCode == 0);
+    REQUIRE(split.output.find("warning") == std::string::npos);
+    REQUIRE(split.output.find("imagery " + bands[0] + "+" + bands[1] + "+" + bands[2] +
+                              ": bands 1,2,3 (one per file), copied to ") != std::string::npos);
+    REQUIRE(split.output.find("(same CRS: its own pixels, no resampling), cache written") !=
+            std::string::npos);
+    const Image8 a = readImage8(wholePng), b = readImage8(splitPng);
+    REQUIRE(a.pixels == b.pixels);
+
+    SECTION("the same files as --imagery: the last hides the others, and the warning says how") {
+        const auto r =
+            runTerracast(common + " --imagery " + bandArgs + " -o " + quote(dir.file("grey.png")));
+        INFO(r.output);
+        REQUIRE(r.exitCode == 0);
+        REQUIRE(countOf(r.output, "terracast: warning: " + bands[2] + " hides " + bands[0] + ", " +
+                                      bands[1] + " completely over the DEM") == 1);
+        REQUIRE(countOf(r.output,
+                        "--imagery-bands " + bands[0] + " " + bands[1] + " " + bands[2]) == 1);
+    }
+    SECTION("refused: band files of two grids, --bands with them, --bands 3,2") {
+        const fs::path out = dir.path() / "refused.png";
+        const std::string dem2 = dir.file("dem_b1.tif");
+        writeBandFile(dem, 1, dem2);  // one band, but the DEM's 90 m grid
+        for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+                 {"--imagery-bands " + quote(bands[0]) + " " + quote(dem2) + " " + quote(bands[2]),
+                  dem2 + ": its grid (111x111 pixels of "},
+                 {"--imagery-bands " + bandArgs + " --bands 3,2,1",
+                  "--bands '3,2,1' chooses the bands of --imagery files"},
+                 {"--imagery " + quote(landsat) + " --bands 3,2",
+                  landsat + ": --bands 3,2 would show band 3 as grey with band 2 as alpha"}}) {
+            const auto r = runTerracast(common + " " + args + " -o " + quote(out.string()));
+            INFO(r.output);
+            REQUIRE(r.exitCode == 1);
+            REQUIRE(countOf(r.output, "terracast: error:") == 1);
+            REQUIRE(r.output.find(message) != std::string::npos);
+            REQUIRE_FALSE(fs::exists(out));
+        }
+    }
+}

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <gdal.h>
+#include <gdal_utils.h>
 #include <ogr_spatialref.h>
 
 #include <catch2/catch.hpp>
@@ -52,6 +53,23 @@ inline void writeRaster(const std::string& path, int width, int height, int band
         }
     }
     GDALClose(ds);
+}
+
+/// Writes band `band` (1-based) of `source` as a single-band GeoTIFF `path` with the
+/// same grid, CRS and data type (gdal_translate -b), as Landsat ships its bands.
+inline void writeBandFile(const std::string& source, int band, const std::string& path) {
+    io::ensureGdalRegistered();
+    GDALDatasetH src = GDALOpen(source.c_str(), GA_ReadOnly);
+    REQUIRE(src);
+    const std::string b = std::to_string(band);
+    const char* const args[] = {"-of", "GTiff", "-b", b.c_str(), nullptr};
+    GDALTranslateOptions* options = GDALTranslateOptionsNew(const_cast<char**>(args), nullptr);
+    REQUIRE(options);
+    GDALDatasetH out = GDALTranslate(path.c_str(), src, options, nullptr);
+    GDALTranslateOptionsFree(options);
+    REQUIRE(out);
+    GDALClose(out);
+    GDALClose(src);
 }
 
 /// A raster opened read-only and sampled bilinearly in its own pixel space, with

@@ -38,9 +38,18 @@ struct ImageryLoadOptions {
     std::function<void(const std::string&)> warn;
 };
 
+/// One imagery source: a raster file, or band files composed into one raster.
+struct ImagerySource {
+    /// One raster; with bandFiles, 3 single-band rasters of one grid (size,
+    /// geotransform, CRS) as R, G, B, or 1 as grey (Landsat and Sentinel-2 ship one
+    /// band per file). ImageryLoadOptions::bands does not apply to band files.
+    std::vector<std::string> files;
+    bool bandFiles = false;
+};
+
 /// What became of one imagery source.
 struct ImagerySourceInfo {
-    std::string file;
+    std::string file;       ///< band files: "R.tif+G.tif+B.tif"
     bool overlaps = false;  ///< false: skipped, the tint shows
     int width = 0;          ///< warped grid, samples
     int height = 0;
@@ -56,9 +65,15 @@ struct ImagerySourceInfo {
 /// DEM, in the order given (later ones on top). Move-only.
 class DrapedImagery {
   public:
-    /// Loads `files` over `dem`. Never throws. Errors (a file missing, unreadable or
-    /// corrupt, bad --bands, no georeferencing) name the file; a source that overlaps
-    /// no part of the DEM is not an error: one warning, and no layer for it.
+    /// Loads `sources` over `dem`. Never throws. Errors (a file missing, unreadable or
+    /// corrupt, bad --bands, no georeferencing, band files of different grids) name the
+    /// file; a source that overlaps no part of the DEM is not an error: one warning,
+    /// and no layer for it. A source that a later one hides completely over the DEM
+    /// gets one warning naming both (pointing at --imagery-bands when both are
+    /// single-band files of one grid).
+    static Result<DrapedImagery> load(const std::vector<ImagerySource>& sources, const Dataset& dem,
+                                      const ImageryLoadOptions& options);
+    /// One source per file.
     static Result<DrapedImagery> load(const std::vector<std::string>& files, const Dataset& dem,
                                       const ImageryLoadOptions& options);
 
