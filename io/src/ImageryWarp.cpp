@@ -183,8 +183,14 @@ Result<std::optional<TargetGrid>> planTargetGrid(
     full.minY = 0;
     full.maxX = srcW;
     full.maxY = srcH;
-    const Box clipped = window.empty() ? Box{} : window.intersect(full);
-    if (clipped.empty()) return R(std::nullopt);
+    if (window.empty() || window.intersect(full).empty()) return R(std::nullopt);
+    // One source pixel more on every side where it has them: bilinear sampling at the
+    // DEM's border needs the pixels beyond it (else coarse imagery fades out there).
+    window.minX -= 1.0;
+    window.minY -= 1.0;
+    window.maxX += 1.0;
+    window.maxY += 1.0;
+    const Box clipped = window.intersect(full);
 
     // The source's footprint over the DEM, in the DEM's CRS.
     auto srcPixelToCrs = [&](double c, double r) {
@@ -230,8 +236,8 @@ Result<std::optional<TargetGrid>> planTargetGrid(
         return R::failure(file + ": cannot find its resolution in the DEM's CRS");
     grid.ownResolution = std::sqrt(resX * resY);
 
-    // Over the DEM's extent plus a margin of one image pixel (bilinear sampling at
-    // the DEM's border needs the neighbours), within the source's footprint.
+    // Over the DEM's extent plus a margin of one image pixel, within the source's
+    // footprint.
     Box wanted = demBox;
     wanted.minX -= resX;
     wanted.maxX += resX;

@@ -777,3 +777,26 @@ TEST_CASE(
         REQUIRE(compared > 10000);
     }
 }
+
+TEST_CASE("ImageryLoader: imagery coarser than the DEM is opaque up to the DEM's edges",
+          "[imagery]") {
+    TempDir dir, cache;
+    const io::Dataset dem = openDem(writeGeographicDem(dir), cache);
+    // 0.01 degree pixels (5 DEM pixels) well beyond the DEM on every side.
+    const std::string img = dir.file("coarse.tif");
+    writeRaster(img, 60, 60, 3, GDT_Byte, {9.8, 0.01, 0.0, 45.3, 0.0, -0.01}, 4326,
+                [](int c, int r, int b) { return testPattern(10 * c, 10 * r, b); });
+    Warnings warnings;
+    auto imagery = io::DrapedImagery::load({img}, dem, quietOptions(warnings));
+    REQUIRE(imagery);
+    INFO(imagery->sources().front().description);
+    // Bilinear sampling at the DEM's border samples needs the image pixels beyond it.
+    for (double j = 0.0; j <= 50.0; j += 0.5)
+        for (double i : {0.0, 0.25, 30.0, 59.75, 60.0}) {
+            INFO("DEM sample " << i << ", " << j);
+            REQUIRE(compositeImagery(imagery->layers(), samplePoint(dem, i, j).world).w == 1.0f);
+            REQUIRE(compositeImagery(imagery->layers(),
+                                     samplePoint(dem, j * 1.2, i * 50.0 / 60.0).world)
+                        .w == 1.0f);
+        }
+}
