@@ -183,8 +183,14 @@ Result<std::optional<TargetGrid>> planTargetGrid(
     full.minY = 0;
     full.maxX = srcW;
     full.maxY = srcH;
-    const Box clipped = window.empty() ? Box{} : window.intersect(full);
-    if (clipped.empty()) return R(std::nullopt);
+    if (window.empty() || window.intersect(full).empty()) return R(std::nullopt);
+    // One source pixel more on every side where it has them: bilinear sampling at the
+    // DEM's border needs the pixels beyond it (else coarse imagery fades out there).
+    window.minX -= 1.0;
+    window.minY -= 1.0;
+    window.maxX += 1.0;
+    window.maxY += 1.0;
+    const Box clipped = window.intersect(full);
 
     // The source's footprint over the DEM, in the DEM's CRS.
     auto srcPixelToCrs = [&](double c, double r) {
@@ -230,8 +236,8 @@ Result<std::optional<TargetGrid>> planTargetGrid(
         return R::failure(file + ": cannot find its resolution in the DEM's CRS");
     grid.ownResolution = std::sqrt(resX * resY);
 
-    // Over the DEM's extent plus a margin of one image pixel (bilinear sampling at
-    // the DEM's border needs the neighbours), within the source's footprint.
+    // Over the DEM's extent plus a margin of one image pixel, within the source's
+    // footprint.
     Box wanted = demBox;
     wanted.minX -= resX;
     wanted.maxX += resX;
@@ -282,6 +288,15 @@ Result<std::optional<TargetGrid>> planTargetGrid(
              CPLSPrintf("%.6g", resX) + " CRS units per pixel (at most " +
              std::to_string(kMaxImagerySide) + " pixels a side over the DEM)");
     return R(std::optional<TargetGrid>(std::move(grid)));
+}
+
+std::string describeWarp(const TargetGrid& grid) {
+    const std::string size = std::to_string(grid.width) + "x" + std::to_string(grid.height);
+    if (grid.resampling == "near")
+        return "copied to " + size + " (same CRS: its own pixels, no resampling)";
+    if (grid.resampling == "average")
+        return "average to " + size + " (coarser than its own pixels)";
+    return grid.resampling + " to " + size;
 }
 
 Status warpToRgba(GDALDatasetH ds, const std::string& file, const SourcePlan& plan,
