@@ -236,6 +236,9 @@ void ShadingFlags::add(CLI::App& cmd) {
     cmd.add_option("--sun-altitude", sunAltitudeDeg, "degrees above the horizon")
         ->capture_default_str();
     cmd.add_flag("--shadows", shadows, "cast shadows (secondary rays)");
+    cmd.add_flag("--flat-shading", flatShading,
+                 "shade each triangle with its own normal (the exact facets) instead of the "
+                 "smooth surface normal (the default)");
 }
 
 void ShadingFlags::validate() const {
@@ -252,6 +255,7 @@ ShadingOptions ShadingFlags::base(const io::DatasetInfo& info) const {
     shading.sunAzimuthDeg = sunAzimuthDeg;
     shading.sunAltitudeDeg = sunAltitudeDeg;
     shading.shadows = shadows;
+    shading.flatShading = flatShading;
     return shading;
 }
 

@@ -118,12 +118,14 @@ void warn(const std::string& message);
 /// throws UserError naming the file.
 ColorRamp loadColorRamp(const std::string& path, double minHeight, double maxHeight);
 
-/// --color-ramp / --sun-azimuth / --sun-altitude / --shadows, shared by render and ortho.
+/// --color-ramp / --sun-azimuth / --sun-altitude / --shadows / --flat-shading, shared by
+/// render, ortho and the viewer.
 struct ShadingFlags {
     std::string colorRamp;       ///< gdaldem color-relief text file; empty: the built-in tint
     double sunAzimuthDeg = 315;  ///< clockwise from north, as gdaldem
     double sunAltitudeDeg = 45;  ///< above the horizon, 0..90
     bool shadows = false;
+    bool flatShading = false;  ///< each triangle's own normal instead of the smooth one
 
     void add(CLI::App& cmd);
     /// Throws UserError for an altitude outside 0..90 degrees or a non-finite azimuth.

@@ -32,6 +32,7 @@ struct RenderOptions {
     std::string boxes = "auto";
     std::string path;
     ShadingFlags shading;
+    int samples = 1;  ///< rays per pixel for the colour (a square number)
     HazeOption haze;
     bool stats = false;
     bool georef = false;  ///< also <output>.georef.tif and <output>.camera.json
@@ -114,6 +115,10 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
     const gpu::BoxChoice boxes = parseBoxes(o.boxes);
     o.shading.validate();
     o.haze.validate();
+    if (!validSampleCount(o.samples))
+        throw UserError{"--samples " + std::to_string(o.samples) +
+                        ": expected a square number of rays per pixel, 1 to " +
+                        std::to_string(kMaxSamples) + " (1, 4, 9, 16, ...)"};
     if (!o.path.empty()) checkFramePattern(o.output);
     const std::string firstOutput = o.path.empty() ? o.output : framePath(o.output, 0);
     if (auto ok = io::checkImagePath(firstOutput); !ok) throw UserError{ok.error()};
@@ -170,7 +175,12 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
         const auto shadeStart = std::chrono::steady_clock::now();
         ShadingOptions shading = baseShading;
         orientShading(shading, world, camera);
-        RgbImage image = shadeFrame(terrain, camera, hits, shading);
+        // The sub-pixel rays colour the image; `hits`, the centre rays, stay what
+        // --depth, --georef and the annotations report. They walk the pyramid from the
+        // camera (no GPU starts: castFrameSample), or the grid for --traversal grid.
+        const Traversal sampleWalk =
+            loop.mode() == TraversalMode::Grid ? Traversal::Grid : Traversal::Pyramid;
+        RgbImage image = shadeFrameSampled(terrain, camera, hits, shading, o.samples, sampleWalk);
         const GeodeticPose pose = viewPose ? *viewPose : poseFromCamera(world, camera);
         const std::string out = o.path.empty() ? o.output : framePath(o.output, k);
         // Every output of the view is written and checked, then all are put in place
@@ -237,6 +247,10 @@ void addRenderCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--path", o->path, "camera path JSON: render every camera (-o frame_%04d.png)");
     o->shading.add(*cmd);
+    cmd->add_option("--samples", o->samples,
+                    "rays per pixel for the colour, a square number (4: 2x2 stratified jitter); "
+                    "--depth and --georef keep the centre ray")
+        ->capture_default_str();
     o->annotations.add(*cmd);
     o->haze.add(*cmd);
     cmd->add_flag("--stats", o->stats, "print timings and traversal counters");

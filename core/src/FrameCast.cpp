@@ -74,8 +74,11 @@ bool startOf(const CastOptions& options, std::size_t p, float& tStart, CastStats
     return true;
 }
 
+/// Casts the round Earth's ray through image-plane point pointOf(x, y) of every pixel
+/// (within the pixel, so in its lattice cell).
+template <typename PointOf>
 void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
-                    HitBuffer& out, CastStats& total) {
+                    PointOf&& pointOf, HitBuffer& out, CastStats& total) {
     const PrimaryEarthRays rays(terrain, camera);
     out.hitRays.assign(out.hits.size(), HitRay{});
     const bool useStart = !options.startDistance.empty();
@@ -89,14 +92,28 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
                                 std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
                             float tStart = 0.0f;
                             if (!startOf(options, p, tStart, s)) continue;
-                            const PathHit hit = rays.cast(
-                                cell, double(x) + 0.5, double(y) + 0.5, double(tStart),
-                                options.traversal, s.traversal, useStart ? options.startLevel : -1);
+                            const glm::dvec2 point = pointOf(x, y);
+                            const PathHit hit =
+                                rays.cast(cell, point.x, point.y, double(tStart), options.traversal,
+                                          s.traversal, useStart ? options.startLevel : -1);
                             out.hits[p] = hit.hit;
                             out.hitRays[p] = {hit.ray, hit.rayT};
                         }
                 });
 }
+
+/// A 32-bit integer hash (the "lowbias32" finaliser of Wellons' hash prospector).
+std::uint32_t hash32(std::uint32_t v) {
+    v ^= v >> 16;
+    v *= 0x7feb352dU;
+    v ^= v >> 15;
+    v *= 0x846ca68bU;
+    v ^= v >> 16;
+    return v;
+}
+
+/// A number in [0, 1) from a hash.
+double unitFrom(std::uint32_t v) { return double(v >> 8) * (1.0 / double(1U << 24)); }
 
 }  // namespace
 
@@ -117,7 +134,9 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
 
     CastStats total;
     if (terrain.round()) {
-        castRoundFrame(terrain, camera, options, out, total);
+        castRoundFrame(
+            terrain, camera, options,
+            [](int x, int y) { return glm::dvec2(double(x) + 0.5, double(y) + 0.5); }, out, total);
     } else {
         const PrimaryGridRays rays(camera, terrain.frame);
         forEachPixelTiled(
@@ -129,6 +148,57 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
                 const GridRay ray = rays(x, y);
                 out.hits[p] = castRay(terrain, ray, options.traversal, tStart, s.traversal,
                                       useStart ? options.startLevel : -1);
+            });
+    }
+    total.castMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (stats) *stats = total;
+    return out;
+}
+
+bool validSampleCount(int samples) {
+    if (samples < 1 || samples > kMaxSamples) return false;
+    const int side = int(std::lround(std::sqrt(double(samples))));
+    return side * side == samples;
+}
+
+glm::dvec2 subpixelPoint(int x, int y, int k, int samples) {
+    TERRACAST_DCHECK(validSampleCount(samples) && k >= 0 && k < samples);
+    if (samples == 1) return {double(x) + 0.5, double(y) + 0.5};
+    const int side = int(std::lround(std::sqrt(double(samples))));
+    const std::uint32_t seed =
+        hash32(std::uint32_t(x) * 0x9e3779b9U ^
+               hash32(std::uint32_t(y) * 0x85ebca6bU ^ std::uint32_t(k) * 0xc2b2ae35U));
+    const double jx = unitFrom(hash32(seed ^ 0x68e31da4U));
+    const double jy = unitFrom(hash32(seed ^ 0xb5297a4dU));
+    // Below 1 by construction: the point stays inside pixel (x, y).
+    return {double(x) + (double(k % side) + jx) / side, double(y) + (double(k / side) + jy) / side};
+}
+
+HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, int samples,
+                          Traversal traversal, CastStats* stats) {
+    const auto start = std::chrono::steady_clock::now();
+    TERRACAST_CHECK(validSampleCount(samples) && k >= 0 && k < samples);
+    TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
+    HitBuffer out;
+    out.width = camera.width;
+    out.height = camera.height;
+    out.hits.assign(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
+    CastOptions options;
+    options.traversal = traversal;
+    auto pointOf = [&](int x, int y) { return subpixelPoint(x, y, k, samples); };
+    CastStats total;
+    if (terrain.round()) {
+        castRoundFrame(terrain, camera, options, pointOf, out, total);
+    } else {
+        const double tanY = camera.tanHalfFovY(), tanX = tanY * camera.aspect();
+        forEachPixelTiled(
+            camera.width, camera.height, options.tileSize, total, [&](int x, int y, CastStats& s) {
+                const glm::dvec2 p = pointOf(x, y);
+                const WorldRay ray{camera.position,
+                                   glm::normalize(camera.dirThrough(p.x, p.y, tanX, tanY))};
+                out.hits[std::size_t(y) * std::size_t(camera.width) + std::size_t(x)] = castRay(
+                    terrain, gridRayFromWorld(terrain.frame, ray), traversal, 0.0f, s.traversal);
             });
     }
     total.castMs =

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 #include <glm/gtc/constants.hpp>
 
+#include <terracast/core/Check.h>
 #include <terracast/core/PrimaryEarthRays.h>
 
 #include <algorithm>
@@ -188,18 +189,164 @@ glm::dvec3 triangleNormal(const Terrain& terrain, const Hit& hit) {
     return len > 0 ? n / len : up;
 }
 
+/// The coarsest lattice stride level of the smooth normals: 2^L cells, with at least
+/// one lattice cell across the grid, and at most 2^12 cells.
+int maxNormalLevel(const HeightField& hf) {
+    const int cells = std::min(hf.cellsX(), hf.cellsY());
+    int level = 0;
+    while (level < 12 && (2 << level) <= cells) ++level;
+    return level;
+}
+
+/// The smooth gradient (dh/di, dh/dj per cell) at grid point (x, y) on the lattice of
+/// stride 2^level: hornGradient at the lattice cell's four corners, bilinear between
+/// them (a corner that is nodata drops out, its weight shared by the others).
+/// Level 0's cell is the hit cell (cellI, cellJ), whose corners all exist.
+std::optional<glm::dvec2> latticeGradient(const HeightField& hf, double x, double y, int cellI,
+                                          int cellJ, int level) {
+    const int stride = 1 << level;
+    const int lastI = hf.width() - 1, lastJ = hf.height() - 1;
+    int i0 = cellI, j0 = cellJ;
+    if (level > 0) {
+        i0 = std::clamp(int(std::floor(x / stride)), 0, (lastI - 1) / stride) * stride;
+        j0 = std::clamp(int(std::floor(y / stride)), 0, (lastJ - 1) / stride) * stride;
+    }
+    const int i1 = std::min(i0 + stride, lastI), j1 = std::min(j0 + stride, lastJ);
+    const double u = std::clamp((x - i0) / double(i1 - i0), 0.0, 1.0);
+    const double v = std::clamp((y - j0) / double(j1 - j0), 0.0, 1.0);
+    const int ci[4] = {i0, i1, i0, i1}, cj[4] = {j0, j0, j1, j1};
+    const double w[4] = {(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v};
+    glm::dvec2 sum(0.0);
+    double weight = 0;
+    for (int k = 0; k < 4; ++k) {
+        if (w[k] == 0.0) continue;
+        if (const auto g = hornGradient(hf, ci[k], cj[k], stride)) {
+            sum += w[k] * *g;
+            weight += w[k];
+        }
+    }
+    if (!(weight > 0.0)) return std::nullopt;
+    return sum / weight;
+}
+
+/// The angle a pixel at the image centre subtends, radians.
+double pixelAngleRad(const Camera& camera) {
+    return 2.0 * camera.tanHalfFovY() / double(camera.height);
+}
+
 std::uint8_t toByte(float v) {
     return std::uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
 }
 
 }  // namespace
 
+std::optional<glm::dvec2> hornGradient(const HeightField& hf, int i, int j, int stride) {
+    const int w = hf.width(), h = hf.height();
+    auto sample = [&](int a, int b) {
+        return a >= 0 && a < w && b >= 0 && b < h ? double(hf.at(a, b)) : double(NAN);
+    };
+    const double e = sample(i, j);
+    if (std::isnan(e)) return std::nullopt;
+    const int s = stride;
+    // a b c
+    // d e f   rows j − s, j, j + s; columns i − s, i, i + s
+    // g h k
+    const double a = sample(i - s, j - s), b = sample(i, j - s), c = sample(i + s, j - s);
+    const double d = sample(i - s, j), f = sample(i + s, j);
+    const double g = sample(i - s, j + s), hh = sample(i, j + s), k = sample(i + s, j + s);
+    const double all = a + b + c + d + f + g + hh + k;
+    if (!std::isnan(all))
+        return glm::dvec2(((c + 2 * f + k) - (a + 2 * d + g)) / (8.0 * s),
+                          ((g + 2 * hh + k) - (a + 2 * b + c)) / (8.0 * s));
+    auto axis = [&](double before, double after) {
+        if (!std::isnan(before) && !std::isnan(after)) return (after - before) / (2.0 * s);
+        if (!std::isnan(after)) return (after - e) / s;
+        if (!std::isnan(before)) return (e - before) / s;
+        return 0.0;
+    };
+    return glm::dvec2(axis(d, f), axis(b, hh));
+}
+
+glm::dvec3 shadingNormal(const Terrain& terrain, const Hit& hit, const glm::dvec3& gridPoint,
+                         double footprintMeters, bool flat) {
+    if (flat) return triangleNormal(terrain, hit);
+    const HeightField& hf = terrain.heights;
+    const Globe* globe = terrain.globe;
+    const double zx = terrain.frame.exaggeration;
+    // The world steps of one cell along i and j at the point, and its up.
+    glm::dvec3 stepI, stepJ, up;
+    if (globe) {
+        const glm::dvec2 xy(gridPoint);
+        const double hm = gridPoint.z * zx;
+        stepI = globe->ecefAt(xy + glm::dvec2(0.5, 0.0), hm) -
+                globe->ecefAt(xy - glm::dvec2(0.5, 0.0), hm);
+        stepJ = globe->ecefAt(xy + glm::dvec2(0.0, 0.5), hm) -
+                globe->ecefAt(xy - glm::dvec2(0.0, 0.5), hm);
+        up = globe->normalAt(xy);
+    } else {
+        stepI = terrain.frame.worldDirFromGrid({1.0, 0.0, 0.0});
+        stepJ = terrain.frame.worldDirFromGrid({0.0, 1.0, 0.0});
+        up = glm::dvec3(0.0, 0.0, 1.0);
+    }
+    // The footprint's level: 2^L cells. Between levels the gradients blend, so the
+    // shade changes smoothly with distance instead of in rings.
+    const double cellMeters = std::sqrt(glm::length(stepI) * glm::length(stepJ));
+    const double level =
+        cellMeters > 0.0 && footprintMeters > cellMeters
+            ? std::min(std::log2(footprintMeters / cellMeters), double(maxNormalLevel(hf)))
+            : 0.0;
+    const int l0 = int(std::floor(level));
+    const double blend = level - l0;
+    // Level 0's corners are the hit cell's, which all exist; a coarser lattice's
+    // corners may all be holes.
+    auto fine = latticeGradient(hf, gridPoint.x, gridPoint.y, hit.i, hit.j, l0);
+    if (!fine) fine = latticeGradient(hf, gridPoint.x, gridPoint.y, hit.i, hit.j, 0);
+    glm::dvec2 gradient = fine.value_or(glm::dvec2(0.0));
+    if (blend > 0.0)
+        if (const auto coarse = latticeGradient(hf, gridPoint.x, gridPoint.y, hit.i, hit.j, l0 + 1))
+            gradient = glm::mix(gradient, *coarse, blend);
+    glm::dvec3 n = glm::cross(stepI + (zx * gradient.x) * up, stepJ + (zx * gradient.y) * up);
+    if (glm::dot(n, up) < 0) n = -n;
+    const double len = glm::length(n);
+    return len > 0 ? n / len : up;
+}
+
 RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
                     const ShadingOptions& options) {
     const PrimaryGridRays rays(camera, terrain.frame);
     const PixelRays pixelRays{[&](int x, int y) { return rays(x, y); },
-                              [&](int x, int y) { return rays.worldDir(x, y); }};
+                              [&](int x, int y) { return rays.worldDir(x, y); },
+                              pixelAngleRad(camera)};
     return shadeHits(terrain, pixelRays, hits, options);
+}
+
+RgbImage shadeFrameSampled(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
+                           const ShadingOptions& options, int samples, Traversal traversal) {
+    TERRACAST_CHECK(validSampleCount(samples));
+    if (samples == 1) return shadeFrame(terrain, camera, hits, options);
+    const double tanY = camera.tanHalfFovY(), tanX = tanY * camera.aspect();
+    std::vector<std::uint32_t> sum(std::size_t(camera.width) * std::size_t(camera.height) * 3, 0);
+    for (int k = 0; k < samples; ++k) {
+        const HitBuffer sampleHits = castFrameSample(terrain, camera, k, samples, traversal);
+        auto dir = [&](int x, int y) {
+            const glm::dvec2 p = subpixelPoint(x, y, k, samples);
+            return glm::normalize(camera.dirThrough(p.x, p.y, tanX, tanY));
+        };
+        const PixelRays rays{
+            [&](int x, int y) {
+                return gridRayFromWorld(terrain.frame, {camera.position, dir(x, y)});
+            },
+            dir, pixelAngleRad(camera)};
+        const RgbImage image = shadeHits(terrain, rays, sampleHits, options);
+        for (std::size_t p = 0; p < sum.size(); ++p) sum[p] += image.rgb[p];
+    }
+    RgbImage out;
+    out.width = camera.width;
+    out.height = camera.height;
+    out.rgb.resize(sum.size());
+    const auto n = std::uint32_t(samples);
+    for (std::size_t p = 0; p < sum.size(); ++p) out.rgb[p] = std::uint8_t((sum[p] + n / 2) / n);
+    return out;
 }
 
 RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffer& hits,
@@ -231,16 +378,20 @@ RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffe
             } else {
                 const glm::dvec3 g =
                     round ? hits.hitRays[p].gridPoint() : hitPointGrid(rays.grid(x, y), hit);
-                const glm::dvec3 n = triangleNormal(terrain, hit);
+                const glm::dvec3 n = shadingNormal(
+                    terrain, hit, g, double(hit.t) * rays.pixelAngleRad, options.flatShading);
                 double light = std::max(0.0, glm::dot(n, sun));
                 if (options.shadows && light > 0.0) {
-                    // Secondary ray towards the sun from just above the hit point.
+                    // Secondary ray towards the sun from just above the hit point,
+                    // lifted off the exact surface: along the triangle's own normal.
                     const double lift = 1e-3 * (1.0 + std::abs(g.z));
                     if (round) {
+                        const glm::dvec3 facet =
+                            options.flatShading ? n : triangleNormal(terrain, hit);
                         const glm::dvec3 from =
                             terrain.globe->ecefAt(glm::dvec2(g), g.z * terrain.frame.exaggeration) +
-                            (lift * terrain.frame.exaggeration) * n;
-                        const CurvedRay ray = CurvedRay::make(from, sun, n, 0.0);
+                            (lift * terrain.frame.exaggeration) * facet;
+                        const CurvedRay ray = CurvedRay::make(from, sun, facet, 0.0);
                         if (castEarthRay(terrain, *earthRays, ray, g.x, 0.0, Traversal::Pyramid,
                                          unused)
                                 .hit.valid())

@@ -61,3 +61,10 @@ TEST_CASE("Golden image: the sample render matches tests/golden/sample_round_320
           "[golden]") {
     checkGolden("", "sample_round_320x180.png");
 }
+
+// The facets as they were lit before smooth normals became the default: this golden is
+// the flat-Earth render of the version before them, kept unchanged.
+TEST_CASE("Golden image: --flat-shading matches tests/golden/sample_flat_shading_320x180.png",
+          "[golden]") {
+    checkGolden("--earth flat --flat-shading", "sample_flat_shading_320x180.png");
+}

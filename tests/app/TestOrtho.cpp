@@ -2,6 +2,7 @@
 // imagery sampled by GDAL at each pixel's place, and the perspective render.
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include <gdal.h>
 #include <gdal_utils.h>
@@ -351,4 +352,61 @@ TEST_CASE("ortho: bad arguments are one error line and no file", "[cli][ortho]")
     REQUIRE_FALSE(fs::exists(out));
     for (const auto& e : fs::directory_iterator(dir.path()))
         REQUIRE(e.path().string().find(".tmp.") == std::string::npos);
+}
+
+TEST_CASE("ortho: the hillshade is gdaldem hillshade's in place, not a pixel off",
+          "[cli][ortho][realdata]") {
+    const std::string dem = dataFile("dem/projected/lf_elev_220_mt_hood_utm.tif");
+    if (dem.empty()) return;
+    TempDir dir;
+    // One white for every height: the red channel is 255 · (0.3 + 0.7 · max(0, n · sun)).
+    const std::string ramp = dir.file("white.txt");
+    std::ofstream(ramp) << "0 255 255 255\n";
+    const auto tif = dir.file("map.tif");
+    const auto r = runTerracast("ortho " + quote(dem) + " --no-cache --color-ramp " + quote(ramp) +
+                                " -o " + quote(tif));
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const OrthoMap map = readOrtho(tif);
+    // gdaldem hillshade (Horn's method, azimuth 315°, altitude 45°): 1..255, 0 at the edges.
+    io::ensureGdalRegistered();
+    GDALDatasetH src = GDALOpen(dem.c_str(), GA_ReadOnly);
+    REQUIRE(src);
+    GDALDEMProcessingOptions* options = GDALDEMProcessingOptionsNew(nullptr, nullptr);
+    GDALDatasetH shade = GDALDEMProcessing(dir.file("hillshade.tif").c_str(), src, "hillshade",
+                                           nullptr, options, nullptr);
+    GDALDEMProcessingOptionsFree(options);
+    REQUIRE(shade);
+    REQUIRE(GDALGetRasterXSize(shade) == map.width);
+    REQUIRE(GDALGetRasterYSize(shade) == map.height);
+    std::vector<std::uint8_t> gdal(std::size_t(map.width) * std::size_t(map.height));
+    REQUIRE(GDALRasterIO(GDALGetRasterBand(shade, 1), GF_Read, 0, 0, map.width, map.height,
+                         gdal.data(), map.width, map.height, GDT_Byte, 0, 0) == CE_None);
+    GDALClose(shade);
+    GDALClose(src);
+    // Pearson correlation of ortho's shade at (i, j) with gdaldem's at (i + dx, j).
+    auto correlation = [&](int dx) {
+        double n = 0, sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+        for (int j = 2; j < map.height - 2; ++j)
+            for (int i = 2; i < map.width - 3; ++i) {
+                const std::uint8_t g =
+                    gdal[std::size_t(j) * std::size_t(map.width) + std::size_t(i + dx)];
+                if (g == 0 || map.at(i, j)[3] != 255) continue;  // gdaldem's nodata, holes
+                const double a = map.at(i, j)[0], b = g;
+                n += 1;
+                sa += a;
+                sb += b;
+                saa += a * a;
+                sbb += b * b;
+                sab += a * b;
+            }
+        REQUIRE(n > 0.9 * (map.width - 5) * (map.height - 4));
+        const double cov = sab / n - (sa / n) * (sb / n);
+        return cov / std::sqrt((saa / n - (sa / n) * (sa / n)) * (sbb / n - (sb / n) * (sb / n)));
+    };
+    const double inPlace = correlation(0), shifted = correlation(1);
+    WARN("ortho's shade vs gdaldem hillshade: correlation " << inPlace << " in place, " << shifted
+                                                            << " one pixel east");
+    REQUIRE(inPlace > shifted);
+    REQUIRE(inPlace > 0.99);
 }

@@ -1,3 +1,4 @@
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -5,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include "CliSupport.h"
+#include "app/ImageSupport.h"
 #include "io/IoTestSupport.h"
 
 using namespace terracast::test;
@@ -263,4 +265,90 @@ TEST_CASE("an option typo exits 1 and suggests the option meant, and --help exit
     CHECK(far.exitCode == 1);
     CHECK(far.output.find("did you mean") == std::string::npos);
     CHECK(runTerracast("render --help").exitCode == 0);
+}
+
+namespace {
+
+/// The two files hold the same numbers bit for bit (NaN for sky in a georef raster).
+bool sameBits(const std::string& a, const std::string& b) {
+    const std::vector<float> va = readFloats(a), vb = readFloats(b);
+    return va.size() == vb.size() &&
+           std::memcmp(va.data(), vb.data(), va.size() * sizeof(float)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "render: --samples and --flat-shading change the colours, not the hits that --depth "
+    "and --georef report",
+    "[cli][shading]") {
+    TempDir dir;
+    const std::string common =
+        "render " + quote(samplePath()) + " --no-cache --size 160x90 --shadows --georef ";
+    auto render = [&](const std::string& name, const std::string& args) {
+        const auto r = runTerracast(common + args + " -o " + quote(dir.file(name + ".png")) +
+                                    " --depth " + quote(dir.file(name + ".exr")));
+        INFO(r.output);
+        REQUIRE(r.exitCode == 0);
+    };
+    render("smooth", "");
+    render("flat", "--flat-shading");
+    render("samples", "--samples 4");
+    render("flat_earth", "--earth flat --samples 9");
+    render("flat_earth_one", "--earth flat");
+    for (const char* name : {"flat", "samples"}) {
+        INFO(name);
+        REQUIRE(sameBits(dir.file(std::string(name) + ".exr"), dir.file("smooth.exr")));
+        REQUIRE(
+            sameBits(dir.file(std::string(name) + ".georef.tif"), dir.file("smooth.georef.tif")));
+        REQUIRE(readFloats(dir.file(std::string(name) + ".png")) !=
+                readFloats(dir.file("smooth.png")));
+    }
+    REQUIRE(sameBits(dir.file("flat_earth.exr"), dir.file("flat_earth_one.exr")));
+    REQUIRE(sameBits(dir.file("flat_earth.georef.tif"), dir.file("flat_earth_one.georef.tif")));
+    // Not a square number of rays: one error, no image.
+    const auto bad = runTerracast(common + "--samples 3 -o " + quote(dir.file("bad.png")));
+    requireCleanFailure(bad, "--samples 3", dir.path() / "bad.png");
+}
+
+TEST_CASE(
+    "render: a far view of Mt Hood is not striped with the smooth normals, and its hits "
+    "are --flat-shading's",
+    "[cli][shading][realdata]") {
+    const std::string dem = dataFile("dem/projected/lf_elev_220_mt_hood_utm.tif");
+    if (dem.empty()) return;
+    TempDir dir;
+    const std::string common = "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                               " --look-at 45.3736,-121.6960 --range 40000 --heading 0 --pitch -5 "
+                               "--fov 25 --size 480x270 --haze 0 --color-ramp " +
+                               quote(dir.file("white.txt")) + " ";
+    std::ofstream(dir.file("white.txt")) << "0 255 255 255\n";
+    auto render = [&](const std::string& name, const std::string& args) {
+        const auto r = runTerracast(common + args + " -o " + quote(dir.file(name + ".png")) +
+                                    " --depth " + quote(dir.file(name + ".exr")));
+        INFO(r.output);
+        REQUIRE(r.exitCode == 0);
+        return readImage8(dir.file(name + ".png"));
+    };
+    const Image8 smooth = render("smooth", ""), flat = render("flat", "--flat-shading");
+    const std::vector<float> depth = readFloats(dir.file("smooth.exr"));
+    REQUIRE(depth == readFloats(dir.file("flat.exr")));
+    // Stripe energy: the mean difference between horizontal neighbours on the terrain.
+    auto stripes = [&](const Image8& img) {
+        double sum = 0;
+        int n = 0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x + 1 < img.width; ++x) {
+                const std::size_t p = std::size_t(y * img.width + x);
+                if (!std::isfinite(depth[p]) || !std::isfinite(depth[p + 1])) continue;
+                sum += std::abs(int(img.at(x, y)[0]) - int(img.at(x + 1, y)[0]));
+                ++n;
+            }
+        REQUIRE(n > img.width * img.height / 10);
+        return sum / n;
+    };
+    const double flatStripes = stripes(flat), smoothStripes = stripes(smooth);
+    WARN("Mt Hood from 40 km, pitch -5: mean horizontal neighbour difference "
+         << flatStripes << " levels flat, " << smoothStripes << " smooth");
+    REQUIRE(smoothStripes < 0.5 * flatStripes);
 }

@@ -56,6 +56,30 @@ struct CastStats {
 HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     CastStats* stats = nullptr);
 
+/// The most sub-pixel samples per pixel castFrameSample takes (8 × 8).
+constexpr int kMaxSamples = 64;
+
+/// True for a sample count castFrameSample takes: a square number in 1 .. kMaxSamples.
+bool validSampleCount(int samples);
+
+/// The image-plane point (pixels from the top-left) of sub-pixel sample k of
+/// `samples` in pixel (x, y): stratified jitter (Cook 1986) over a √samples ×
+/// √samples lattice of the pixel, one point per stratum at an offset drawn from a
+/// fixed hash of (x, y, k), so renders are deterministic. One sample: the centre
+/// (x + ½, y + ½). @attention validSampleCount(samples), 0 <= k < samples.
+glm::dvec2 subpixelPoint(int x, int y, int k, int samples);
+
+/// Casts sub-pixel sample k of `samples` (subpixelPoint) of every pixel of `camera`,
+/// as castFrame casts the centres (the round Earth's rays too), but from the camera
+/// with no start distances: a GPU start distance is conservative for the ray through
+/// the pixel centre the box pass rasterised, not for another ray through the pixel
+/// (a box smaller than a pixel, far away, can cover the sample and no pixel centre:
+/// even the least start over a 3 × 3 neighbourhood could skip its hit). The walks
+/// from the camera are exact by castRay's argument; they cost what the CPU-only
+/// pyramid walk costs. With samples 1 the hits equal castFrame's without starts.
+HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, int samples,
+                          Traversal traversal, CastStats* stats = nullptr);
+
 /// The straight-down (orthographic) ray through grid position `gridXY` (sample
 /// (i, j) at (i, j)), starting above the highest sample. Positions a rounding
 /// error outside the grid are clamped onto its border.

@@ -66,6 +66,12 @@ struct ShadingOptions {
     /// imagery's own colours (with hazeMeters 0 a hit shows exactly the bilinear
     /// imagery sample), 1 shades it as the tint is shaded.
     double imageryShade = 0.5;
+    /// Shading normals. false (the default): the surface's smooth normal, Horn's
+    /// gradient of the heights at the samples interpolated bilinearly to the hit and
+    /// taken over a stride matching the pixel's footprint far away (shadingNormal);
+    /// true (--flat-shading): each hit triangle's own normal, the exact facets. The
+    /// hits themselves are the same either way.
+    bool flatShading = false;
 };
 
 /// The imagery layers composited at a world position (later layers over earlier
@@ -84,7 +90,30 @@ struct RgbImage {
 struct PixelRays {
     std::function<GridRay(int x, int y)> grid;
     std::function<glm::dvec3(int x, int y)> worldDir;
+    /// The angle one pixel subtends, radians: a hit t metres away covers about
+    /// t · pixelAngleRad metres of terrain, over which its smooth normal is filtered.
+    /// 0: no filtering (the ortho map, one pixel per sample).
+    double pixelAngleRad = 0;
 };
+
+/// Horn's (1981) gradient of the heights at sample (i, j) over a stride of `stride`
+/// samples, (dh/di, dh/dj) in DEM units per cell: the 3 × 3 weighted differences
+/// gdaldem hillshade uses. Where one of the nine samples is nodata or outside the
+/// grid, centred differences along the row and column, one-sided where only one
+/// neighbour exists, 0 along an axis with neither. nullopt where (i, j) itself is
+/// outside the grid or nodata.
+std::optional<glm::dvec2> hornGradient(const HeightField& heights, int i, int j, int stride);
+
+/// The world normal (unit, pointing up) that shades `hit` at grid point `gridPoint`.
+/// `flat`: the hit triangle's own normal. Otherwise the smooth normal: hornGradient
+/// at the samples, interpolated bilinearly to the point (continuous across triangle
+/// and cell edges; at a sample it is that sample's Horn normal, as gdaldem's), over
+/// the sample lattice of stride 2^L where the footprint covers about 2^L cells
+/// (L = log2(footprintMeters / cell size), blended between the two nearest levels,
+/// clamped to the grid's size), so that a far pixel's shade is its footprint's
+/// mean slope rather than one arbitrary triangle of the many it covers.
+glm::dvec3 shadingNormal(const Terrain& terrain, const Hit& hit, const glm::dvec3& gridPoint,
+                         double footprintMeters, bool flat);
 
 /// Shades cast hits: tint, hillshade, optional cast shadows (secondary rays via
 /// the pyramid walk), aerial perspective, sky gradient. Any projection.
@@ -94,5 +123,12 @@ RgbImage shadeHits(const Terrain& terrain, const PixelRays& rays, const HitBuffe
 /// shadeHits for the primary rays of a perspective camera.
 RgbImage shadeFrame(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
                     const ShadingOptions& options);
+
+/// The frame's colours from `samples` rays per pixel (a square number, 1..64): the
+/// mean of shadeHits over castFrameSample's hits for k = 0 .. samples − 1 (the
+/// centre rays' `hits` alone when samples is 1). `hits` stays what --depth, --georef
+/// and pick report; the sub-pixel rays walk with `traversal` from the camera.
+RgbImage shadeFrameSampled(const Terrain& terrain, const Camera& camera, const HitBuffer& hits,
+                           const ShadingOptions& options, int samples, Traversal traversal);
 
 }  // namespace terracast
