@@ -8,6 +8,7 @@
 
 #include <terracast/io/CameraFile.h>
 #include <terracast/io/InputFile.h>
+#include <terracast/io/InputPaths.h>
 
 namespace terracast::app {
 
@@ -36,8 +37,16 @@ std::vector<double> parseNumbers(const std::string& text, const std::string& opt
 
 void DatasetOptions::add(CLI::App& cmd) {
     cmd.add_option("files", files,
-                   "DEM files forming one dataset (GeoTIFF, .hgt, .hgt.zip, DTED, VRT, ...)")
-        ->required();
+                   "DEM files forming one dataset (GeoTIFF, .hgt, .hgt.zip, DTED, VRT, GDAL "
+                   "virtual paths such as /vsizip/A.zip/N00E011.hgt or /vsicurl/URL, ...); a "
+                   "directory stands for its raster files, a quoted pattern ('tiles/*.hgt') "
+                   "for the files it matches");
+    cmd.add_option("--file-list", fileList,
+                   "a text file naming DEM inputs, one per line (blank lines and # comments "
+                   "ignored, relative paths relative to the list), after any given above");
+    cmd.add_flag("--allow-sparse-mosaic", allowSparseMosaic,
+                 "build a mosaic of far-apart files (under 10 % of its extent covered) instead "
+                 "of refusing it");
     cmd.add_option("--cache-dir", cacheDir,
                    "cache directory (default $XDG_CACHE_HOME/terracast or ~/.cache/terracast)");
     cmd.add_flag("--no-cache", noCache, "work in memory, write no cache file");
@@ -54,7 +63,10 @@ io::Dataset DatasetOptions::open() const {
     options.useCache = !noCache;
     options.pyramidTileLog2 = int(std::lround(std::log2(pyramidTile)));
     options.warn = [](const std::string& m) { warn(m); };
-    auto dataset = io::Dataset::open(files, options);
+    options.allowSparseMosaic = allowSparseMosaic;
+    if (files.empty() && fileList.empty())
+        throw UserError{"no DEM files given: name them, a directory of them, or --file-list FILE"};
+    auto dataset = io::Dataset::open(orUserError(io::expandInputs(files, fileList)), options);
     if (!dataset) throw UserError{dataset.error()};
     return std::move(dataset).value();
 }

@@ -24,15 +24,18 @@ struct UserError {
     std::string message;
 };
 
+/// The DEM inputs (files, directories, quoted globs, --file-list), --allow-sparse-mosaic,
 /// --cache-dir / --no-cache / --tile-size.
 struct DatasetOptions {
-    std::vector<std::string> files;
+    std::vector<std::string> files;  ///< as given; io::expandInputs turns them into files
+    std::string fileList;
+    bool allowSparseMosaic = false;
     std::string cacheDir;
     bool noCache = false;
     int pyramidTile = 1 << kDefaultPyramidTileLog2;
 
     void add(CLI::App& cmd);
-    /// Opens the dataset or throws UserError with io's message.
+    /// Expands the inputs and opens the dataset, or throws UserError with io's message.
     io::Dataset open() const;
 };
 

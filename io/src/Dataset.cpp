@@ -292,8 +292,9 @@ Result<Dataset> Dataset::open(const std::vector<std::string>& files, const OpenO
             warned = true;
         }
     }
-    // 3. Read the sources.
-    auto mosaicResult = openMosaic(files);
+    // 3. Describe the sources as one raster; far-apart files fail here, before any
+    //    sample is read or cache space reserved.
+    auto mosaicResult = openMosaic(files, {options.allowSparseMosaic});
     if (!mosaicResult) return R::failure(mosaicResult.error());
     const Mosaic& mosaic = mosaicResult.value();
     for (const auto& note : mosaic.notes) warn(note);

@@ -18,7 +18,12 @@ Status typeError(const std::filesystem::path& path, const std::string& what, mod
 
 }  // namespace
 
+bool isGdalVirtualPath(std::string_view path) { return path.rfind("/vsi", 0) == 0; }
+
 Status checkRegularInput(const std::filesystem::path& path, const std::string& what) {
+    if (isGdalVirtualPath(path.native()))
+        return Status::failure(path.string() + ": " + what +
+                               " must be a local file, not a GDAL virtual path");
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0)
         return Status::failure(path.string() +

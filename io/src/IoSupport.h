@@ -1,9 +1,12 @@
 #pragma once
 // Small helpers shared by io's sources (not part of its API).
 
+#include <algorithm>
+#include <cctype>
 #include <cstddef>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <ogr_spatialref.h>
 
@@ -11,6 +14,15 @@
 #include <terracast/io/StagedFile.h>
 
 namespace terracast::io::detail {
+
+/// Whether `s` ends with `suffix`, ignoring ASCII case (".HGT" ends with ".hgt").
+inline bool endsWithNoCase(std::string_view s, std::string_view suffix) {
+    return s.size() >= suffix.size() &&
+           std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(), [](char a, char b) {
+               return std::tolower(static_cast<unsigned char>(a)) ==
+                      std::tolower(static_cast<unsigned char>(b));
+           });
+}
 
 /// The CRS as one-line WKT2 (2019); empty when GDAL cannot export it.
 std::string toWkt(const OGRSpatialReference& srs);

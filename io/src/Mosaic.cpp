@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -15,8 +14,9 @@
 #include <ogr_spatialref.h>
 
 #include <terracast/io/GdalError.h>
-
 #include <terracast/io/GdalGeoReference.h>
+#include <terracast/io/InputFile.h>
+#include <terracast/io/InputPaths.h>
 #include <terracast/io/Limits.h>
 #include "IoSupport.h"
 
@@ -34,12 +34,7 @@ Mosaic::MemFiles::~MemFiles() {
 
 namespace {
 
-bool endsWithNoCase(const std::string& s, const std::string& suffix) {
-    if (s.size() < suffix.size()) return false;
-    return std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
-                      [](char a, char b) { return std::tolower(a) == std::tolower(b); });
-}
-
+using detail::endsWithNoCase;
 using detail::toWkt;
 
 /// A CPLStringList of options, for the gdal_utils option constructors.
@@ -106,10 +101,10 @@ Result<Source> openSource(const std::string& file) {
     using R = Result<Source>;
     std::error_code ec;
     VSIStatBufL vst{};
-    const bool inMemory = file.rfind("/vsimem/", 0) == 0;  // GDAL's in-memory files
-    if (inMemory ? VSIStatL(file.c_str(), &vst) != 0 : !std::filesystem::exists(file, ec))
+    const bool isVirtual = isGdalVirtualPath(file);  // /vsizip/, /vsicurl/, /vsimem/, ...
+    if (isVirtual ? VSIStatL(file.c_str(), &vst) != 0 : !std::filesystem::exists(file, ec))
         return R::failure(file + ": no such file");
-    if (!inMemory && std::filesystem::is_directory(file, ec))
+    if (isVirtual ? VSI_ISDIR(vst.st_mode) : std::filesystem::is_directory(file, ec))
         return R::failure(file + ": is a directory; pass the DEM files it holds");
     GdalErrorCapture errors;
     Source s;
@@ -202,22 +197,110 @@ Result<GdalDatasetPtr> warpTo(GDALDatasetH in, const Source& src, const Source& 
     return R(std::move(out));
 }
 
+/// A part's extent in the mosaic's CRS (pixel edges): minX, minY, maxX, maxY.
+using Extent = std::array<double, 4>;
+
+Extent extentOf(GDALDatasetH ds) {
+    std::array<double, 6> gt{};
+    GDALGetGeoTransform(ds, gt.data());
+    const double x1 = gt[0] + gt[1] * GDALGetRasterXSize(ds);
+    const double y1 = gt[3] + gt[5] * GDALGetRasterYSize(ds);
+    return {std::min(gt[0], x1), std::min(gt[3], y1), std::max(gt[0], x1), std::max(gt[3], y1)};
+}
+
+/// The fraction of the mosaic's samples inside some part's extent, counted on a
+/// grid of at most kCells x kCells blocks of samples where a block a part touches
+/// counts as covered: never less than the true fraction, so rounding can only let
+/// a mosaic through, never refuse one.
+double coveredFraction(const Mosaic& m, const std::vector<Extent>& parts) {
+    constexpr int kCells = 1024;
+    const int cols = std::min(m.width, kCells), rows = std::min(m.height, kCells);
+    const double cellW = double(m.width) / cols, cellH = double(m.height) / rows;
+    std::vector<unsigned char> covered(std::size_t(cols) * std::size_t(rows), 0);
+    const auto& gt = m.geoTransform;  // north-up: every part is
+    for (const Extent& e : parts) {
+        const double px0 = (e[0] - gt[0]) / gt[1], px1 = (e[2] - gt[0]) / gt[1];
+        const double py0 = (e[3] - gt[3]) / gt[5], py1 = (e[1] - gt[3]) / gt[5];
+        // Clamped as doubles first: a part is inside the mosaic, but no cast may overflow.
+        auto block = [](double at, int blocks) { return int(std::clamp(at, 0.0, double(blocks))); };
+        const int i0 = block(std::floor(std::min(px0, px1) / cellW), cols);
+        const int i1 = block(std::ceil(std::max(px0, px1) / cellW), cols);
+        const int j0 = block(std::floor(std::min(py0, py1) / cellH), rows);
+        const int j1 = block(std::ceil(std::max(py0, py1) / cellH), rows);
+        for (int j = j0; j < j1; ++j)
+            std::fill_n(covered.begin() + std::ptrdiff_t(j) * cols + i0, i1 - i0, 1);
+    }
+    return double(std::count(covered.begin(), covered.end(), 1)) / double(covered.size());
+}
+
+/// "FILE: lon A..B, lat C..D; ..." for the first few parts (CRS units without a CRS).
+std::string describeExtents(const std::vector<std::string>& files, const std::vector<Extent>& parts,
+                            const std::string& crsWkt) {
+    constexpr std::size_t kListed = 8;
+    std::unique_ptr<OGRCoordinateTransformation> toLonLat;
+    if (!crsWkt.empty()) {
+        OGRSpatialReference crs, wgs84;
+        crs.importFromWkt(crsWkt.c_str());
+        wgs84.SetWellKnownGeogCS("WGS84");
+        wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        crs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        toLonLat.reset(OGRCreateCoordinateTransformation(&crs, &wgs84));
+    }
+    std::string text;
+    for (std::size_t k = 0; k < parts.size() && k < kListed; ++k) {
+        Extent e = parts[k];
+        const bool lonLat = toLonLat && toLonLat->TransformBounds(e[0], e[1], e[2], e[3], &e[0],
+                                                                  &e[1], &e[2], &e[3], 21);
+        text +=
+            (k ? "; " : "") + files[k] +
+            CPLSPrintf(lonLat ? ": lon %.4f..%.4f, lat %.4f..%.4f" : ": x %.9g..%.9g, y %.9g..%.9g",
+                       e[0], e[2], e[1], e[3]);
+    }
+    if (parts.size() > kListed)
+        text += "; and " + std::to_string(parts.size() - kListed) + " more files";
+    return text;
+}
+
+/// The far-apart check (Mosaic.h): a note under kSparseMosaicWarnCoverage, an
+/// error under kSparseMosaicErrorCoverage unless `allowSparse`.
+Status checkCoverage(Mosaic& m, const std::vector<std::string>& files,
+                     const std::vector<Extent>& parts, bool allowSparse) {
+    const double covered = coveredFraction(m, parts);
+    if (covered >= kSparseMosaicWarnCoverage) return success();
+    const std::string what =
+        m.name +
+        CPLSPrintf(
+            ": the files cover only %.1f %% of the mosaic's extent, so %.1f %% of its %d x "
+            "%d samples ",
+            100 * covered, 100 * (1 - covered), m.width, m.height);
+    const std::string extents = describeExtents(files, parts, m.crsWkt);
+    if (covered < kSparseMosaicErrorCoverage && !allowSparse)
+        return Status::failure(
+            what + "would be empty (the limit is " +
+            CPLSPrintf("%.0f %%", 100 * (1 - kSparseMosaicErrorCoverage)) + "): " + extents +
+            ". Files this far apart are separate datasets: run terracast once per group of "
+            "neighbouring files (or pass --allow-sparse-mosaic to build it anyway)");
+    m.notes.push_back(what + "are empty: " + extents);
+    return success();
+}
+
 }  // namespace
 
 std::string gdalPathFor(const std::string& file) {
     if (!endsWithNoCase(file, ".zip")) return file;
     std::error_code ec;
-    const std::string archive = "/vsizip/" + std::filesystem::absolute(file, ec).string();
+    const std::string archive =
+        file.rfind("/vsizip/", 0) == 0
+            ? file
+            : "/vsizip/" +
+                  (isGdalVirtualPath(file) ? file : std::filesystem::absolute(file, ec).string());
     char** entries = VSIReadDirRecursive(archive.c_str());
     std::string member, firstFile;
     for (int k = 0; entries && entries[k]; ++k) {
         const std::string e = entries[k];
         if (e.empty() || e.back() == '/') continue;
         if (firstFile.empty()) firstFile = e;
-        if (member.empty() &&
-            (endsWithNoCase(e, ".hgt") || endsWithNoCase(e, ".tif") || endsWithNoCase(e, ".tiff") ||
-             endsWithNoCase(e, ".dt1") || endsWithNoCase(e, ".dt2") || endsWithNoCase(e, ".dem")))
-            member = e;
+        if (member.empty() && hasRasterExtension(e)) member = e;
     }
     CSLDestroy(entries);
     if (member.empty()) member = firstFile;
@@ -231,7 +314,7 @@ std::string crsLabel(const std::string& crsWkt) {
     return "an unknown CRS";
 }
 
-Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
+Result<Mosaic> openMosaic(const std::vector<std::string>& files, const MosaicOptions& options) {
     using R = Result<Mosaic>;
     ensureGdalRegistered();
     if (files.empty()) return R::failure("no DEM files given");
@@ -246,6 +329,7 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
     m.declaredNodata = ref.nodata;
     if (!ref.unit.empty()) m.heightUnit = ref.unit;
 
+    std::vector<Extent> extents;  // of each part of a mosaic, in its CRS
     if (files.size() == 1) {
         m.dataset = std::move(ref.dataset);
     } else {
@@ -293,6 +377,7 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
                            s.file, memName("source"));
             if (!part) return R::failure(part.error());
             parts.push_back(m.memFiles.names.back());
+            extents.push_back(extentOf(static_cast<GDALDatasetH>(part.value().get())));
             // Closing writes the VRTs to /vsimem/ and releases the source.
             part.value().reset();
             warped.reset();
@@ -304,11 +389,11 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
         args.add("-b").add("1").add("-resolution").add("user");
         args.add("-tr").add(std::abs(ref.gt[1])).add(std::abs(ref.gt[5]));
         args.add("-vrtnodata").add("nan");  // where no source has a valid sample
-        GDALBuildVRTOptions* options = GDALBuildVRTOptionsNew(args.get(), nullptr);
+        GDALBuildVRTOptions* vrtOptions = GDALBuildVRTOptionsNew(args.get(), nullptr);
         int usageError = 0;
         m.dataset.reset(
-            GDALBuildVRT("", int(names.size()), nullptr, names.data(), options, &usageError));
-        GDALBuildVRTOptionsFree(options);
+            GDALBuildVRT("", int(names.size()), nullptr, names.data(), vrtOptions, &usageError));
+        GDALBuildVRTOptionsFree(vrtOptions);
         if (!m.dataset) return R::failure(m.name + ": cannot build the mosaic" + errors.detail());
     }
 
@@ -320,6 +405,9 @@ Result<Mosaic> openMosaic(const std::vector<std::string>& files) {
     int hasNodata = 0;
     const double nodata = GDALGetRasterNoDataValue(GDALGetRasterBand(ds, 1), &hasNodata);
     if (hasNodata) m.nodata = nodata;
+    if (!extents.empty())
+        if (auto ok = checkCoverage(m, files, extents, options.allowSparse); !ok)
+            return R::failure(ok.error());
     return R(std::move(m));
 }
 

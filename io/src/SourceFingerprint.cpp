@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -66,6 +67,100 @@ std::vector<std::string> sidecarCandidates(const fs::path& path) {
     return c;
 }
 
+/// GDAL's file systems whose files sit in an archive: the container's path follows
+/// the prefix, the member's path inside the archive follows the container's.
+constexpr const char* kArchivePrefixes[] = {"/vsizip/", "/vsigzip/", "/vsitar/", "/vsi7z/",
+                                            "/vsirar/"};
+
+/// Whether GDAL reaches `path` over the network (HTTP, S3, Google Cloud, Azure, ...).
+bool isNetworkPath(const std::string& path) {
+    for (const char* prefix : {"/vsicurl", "/vsis3", "/vsigs", "/vsiaz", "/vsiadls", "/vsioss",
+                               "/vsiswift", "/vsiwebhdfs", "/vsihdfs"})
+        if (path.rfind(prefix, 0) == 0) return true;
+    return false;
+}
+
+/// A path into an archive, as splitArchive finds its parts.
+struct ArchivePath {
+    std::string prefix;     ///< "/vsizip/"
+    std::string container;  ///< the archive: a local file, or itself a virtual path
+    std::string member;     ///< inside it; empty: the archive itself (a .gz's one file)
+    bool braced = false;    ///< written "/vsizip/{CONTAINER}/MEMBER"
+};
+
+/// Whether something that is not a directory is at `path` (local or virtual).
+bool isNonDirectory(const std::string& path) {
+    if (isGdalVirtualPath(path)) {
+        VSIStatBufL st{};
+        return VSIStatExL(path.c_str(), &st, VSI_STAT_EXISTS_FLAG | VSI_STAT_NATURE_FLAG) == 0 &&
+               !VSI_ISDIR(st.st_mode);
+    }
+    struct stat st {};
+    return ::stat(path.c_str(), &st) == 0 && !S_ISDIR(st.st_mode);
+}
+
+/// "/vsizip/DIR/a.zip/x/y.hgt" as prefix "/vsizip/", container "DIR/a.zip" and
+/// member "x/y.hgt" ("/vsizip/{DIR/a.zip}/x/y.hgt" alike); nullopt for a path into
+/// no archive. The container is the longest leading part that is not a directory,
+/// or all of it when none is; a local one is looked up under `base` when relative,
+/// and made canonical when it exists.
+std::optional<ArchivePath> splitArchive(const std::string& path, const fs::path& base) {
+    for (const char* prefix : kArchivePrefixes) {
+        if (path.rfind(prefix, 0) != 0) continue;
+        ArchivePath a;
+        a.prefix = prefix;
+        std::string rest = path.substr(a.prefix.size());
+        if (rest.rfind("{", 0) == 0 && rest.find('}') != std::string::npos) {
+            a.braced = true;
+            a.container = rest.substr(1, rest.find('}') - 1);
+            a.member = rest.substr(rest.find('}') + 1);
+        } else {
+            a.container = rest;
+            for (std::string p = rest; !p.empty();) {
+                const bool relative = !isGdalVirtualPath(p) && fs::path(p).is_relative();
+                if (isNonDirectory(relative && !base.empty() ? (base / p).string() : p)) {
+                    a.container = p;
+                    a.member = rest.substr(p.size());
+                    break;
+                }
+                const auto slash = p.find_last_of('/');
+                if (slash == std::string::npos || slash == 0) break;
+                p.resize(slash);
+            }
+        }
+        if (!a.member.empty() && a.member.front() == '/') a.member.erase(0, 1);
+        if (!isGdalVirtualPath(a.container)) {
+            if (fs::path(a.container).is_relative() && !base.empty())
+                a.container = (base / a.container).string();
+            std::error_code ec;
+            if (const auto canonical = fs::canonical(a.container, ec); !ec)
+                a.container = canonical.string();
+        }
+        return a;
+    }
+    return std::nullopt;
+}
+
+/// `path` with its archive's container as splitArchive found it (canonical).
+std::string gdalName(const std::string& path, const std::optional<ArchivePath>& archive) {
+    if (!archive) return path;
+    const std::string container =
+        archive->braced ? "{" + archive->container + "}" : archive->container;
+    return archive->prefix + container + (archive->member.empty() ? "" : "/" + archive->member);
+}
+
+/// What the server says of a network file's version: "ETag=...;Last-Modified=..."
+/// from its HTTP headers (either may be absent).
+std::string serverVersion(const std::string& path) {
+    char** headers = VSIGetFileMetadata(path.c_str(), "HEADERS", nullptr);
+    std::string version;
+    for (const char* key : {"ETag", "Last-Modified"})
+        if (const char* value = CSLFetchNameValue(headers, key))
+            version += std::string(version.empty() ? "" : ";") + key + "=" + value;
+    CSLDestroy(headers);
+    return version;
+}
+
 struct Walker {
     SourceFingerprint& fp;
     std::set<std::string> seen;
@@ -115,28 +210,53 @@ struct Walker {
         return success();
     }
 
-    /// The local file behind a VRT member name: the archive of /vsizip/ and the like,
-    /// the path of vrt://; empty for in-memory files. Network sources are refused.
-    Result<std::string> localFile(const std::string& member, const std::string& vrt) {
+    /// Adds a file of one of GDAL's virtual file systems, named as GDAL takes it: an
+    /// archive member by its container (a local file, checked before GDAL opens it,
+    /// or itself virtual) and its own size and time; a network file by its size,
+    /// time, ETag and Last-Modified; anything else (/vsimem/, ...) by size and time.
+    /// A relative container is taken relative to `base`. `parent` empty: a source,
+    /// which must exist; a missing member of `parent` only counts as missing.
+    /// Returns the name it is recorded under (its container made canonical).
+    Result<std::string> addVirtual(const std::string& path, const fs::path& base, int depth,
+                                   const std::string& parent) {
         using R = Result<std::string>;
-        if (member.rfind("/vsimem/", 0) == 0) return R(std::string());
-        for (const char* archive : {"/vsizip/", "/vsigzip/", "/vsitar/", "/vsi7z/"}) {
-            const std::string prefix = archive;
-            if (member.rfind(prefix, 0) != 0) continue;
-            // The longest leading part that is a file: the archive.
-            std::string rest = member.substr(prefix.size());
-            if (rest.rfind("{", 0) == 0) rest = rest.substr(1, rest.find('}') - 1);
-            for (fs::path p = rest; !p.empty() && p != p.root_path(); p = p.parent_path()) {
-                struct stat st {};
-                if (::stat(p.c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) return R(p.string());
-            }
-            return R(rest);
+        const std::optional<ArchivePath> archive = splitArchive(path, base);
+        if (archive && !isGdalVirtualPath(archive->container)) {
+            // GDAL would read a FIFO or device here and block: stat(2) first.
+            struct stat st {};
+            if (::stat(archive->container.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+                return R::failure(path + ": its archive " + archive->container +
+                                  (S_ISDIR(st.st_mode)
+                                       ? std::string(" is a directory")
+                                       : " is not a regular file (a pipe, socket or device)"));
         }
-        if (member.rfind("/vsi", 0) == 0)
-            return R::failure(vrt + ": member " + member +
-                              " is a network or virtual source; terracast reads local files");
-        if (member.rfind("vrt://", 0) == 0) return R(member.substr(6, member.find('?') - 6));
-        return R(member);
+        const std::string name = gdalName(path, archive);
+        VSIStatBufL st{};
+        if (VSIStatExL(name.c_str(), &st,
+                       VSI_STAT_EXISTS_FLAG | VSI_STAT_NATURE_FLAG | VSI_STAT_SIZE_FLAG) != 0) {
+            if (parent.empty())
+                return R::failure(
+                    path + ": no such file" +
+                    (isNetworkPath(path) ? " (or its server cannot be reached)" : ""));
+            if (seen.insert(name).second) fp.text += name + "\tmissing\n";
+            return R(name);
+        }
+        if (VSI_ISDIR(st.st_mode))
+            return R::failure(path + (parent.empty()
+                                          ? ": is a directory; pass the DEM files it holds"
+                                          : ": is a directory, named as a member of " + parent));
+        if (!seen.insert(name).second) return R(name);
+        if (archive && isGdalVirtualPath(archive->container)) {
+            if (auto ok = addVirtual(archive->container, base, depth, path); !ok)
+                return R::failure(ok.error());
+        } else if (archive) {
+            if (auto ok = addFile(archive->container, depth, path); !ok)
+                return R::failure(ok.error());
+        }
+        fp.text += name + "\t" + std::to_string((long long)st.st_size) + "\t" +
+                   std::to_string((long long)st.st_mtime) +
+                   (isNetworkPath(name) ? "\t" + serverVersion(name) : std::string()) + "\n";
+        return R(name);
     }
 
     /// A VRT's member files: every SourceFilename and SourceDataset, anywhere in it.
@@ -164,10 +284,13 @@ struct Walker {
         visit(visit, root);
         CPLDestroyXMLNode(root);
         for (const auto& [name, relative] : members) {
-            auto local = localFile(name, vrt.string());
-            if (!local) return Status::failure(local.error());
-            if (local->empty()) continue;
-            fs::path member = local.value();
+            if (isGdalVirtualPath(name)) {
+                if (auto ok = addVirtual(name, vrt.parent_path(), depth + 1, vrt.string()); !ok)
+                    return Status::failure(ok.error());
+                continue;
+            }
+            fs::path member =
+                name.rfind("vrt://", 0) == 0 ? name.substr(6, name.find('?') - 6) : name;
             if (relative || member.is_relative()) member = vrt.parent_path() / member;
             if (auto ok = addFile(member, depth + 1, vrt.string()); !ok) return ok;
         }
@@ -211,13 +334,10 @@ Result<SourceFingerprint> fingerprintSources(const std::vector<std::string>& fil
     SourceFingerprint fp;
     Walker walker{fp, {}, {}};
     for (const auto& file : files) {
-        if (file.rfind("/vsimem/", 0) == 0) {  // GDAL's in-memory files (tests, fuzzing)
-            VSIStatBufL vst{};
-            if (VSIStatL(file.c_str(), &vst) != 0 || !VSI_ISREG(vst.st_mode))
-                return R::failure(file + ": no such in-memory file");
-            fp.canonicalPaths.push_back(file);
-            fp.text += file + "\t" + std::to_string((long long)vst.st_size) + "\t" +
-                       std::to_string((long long)vst.st_mtime) + "\n";
+        if (isGdalVirtualPath(file)) {
+            auto name = walker.addVirtual(file, {}, 0, {});
+            if (!name) return R::failure(name.error());
+            fp.canonicalPaths.push_back(std::move(name).value());
             continue;
         }
         struct stat st {};

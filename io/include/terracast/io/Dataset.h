@@ -29,6 +29,9 @@ struct OpenOptions {
     bool showProgress = true;
     /// One-line notices (e.g. "tile X is in EPSG:32632, warped to EPSG:4326").
     std::function<void(const std::string&)> warn;
+    /// Build a mosaic of far-apart files (under 10 % of its extent covered) anyway
+    /// instead of failing (see openMosaic, kSparseMosaicErrorCoverage).
+    bool allowSparseMosaic = false;
 };
 
 /// What `terracast info` reports about the dataset some files form.
@@ -63,8 +66,10 @@ struct DatasetInfo {
 class Dataset {
   public:
     /// Opens the mosaic that `files` form (GDAL: GeoTIFF, .hgt, .hgt.zip, DTED,
-    /// ASCII grid, VRT, ...). First open converts it to a cache file; later opens map
-    /// the cache. Never throws; errors name the file and the problem.
+    /// ASCII grid, VRT, ...; local paths or GDAL virtual ones such as
+    /// /vsizip/A.zip/N00E011.hgt or /vsicurl/URL). First open converts it to a cache
+    /// file; later opens map the cache. Never throws; errors name the file and the
+    /// problem.
     static Result<Dataset> open(const std::vector<std::string>& files, const OpenOptions& options);
 
     Dataset(Dataset&&) noexcept;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <terracast/core/Result.h>
 #include <terracast/io/Limits.h>
@@ -12,10 +13,16 @@
 
 namespace terracast::io {
 
+/// Whether `path` names a file of one of GDAL's virtual file systems (`/vsizip/`,
+/// `/vsicurl/`, `/vsis3/`, `/vsimem/`, ...): only GDAL can read it; DEM and imagery
+/// sources may be such paths, the inputs below may not.
+bool isGdalVirtualPath(std::string_view path);
+
 /// Checks with stat(2) alone (following links) that `path` is an existing regular
 /// file. `what` names the input in the message ("a camera path file"):
 /// "<path>: no such file", "<path>: is a directory, not <what>",
-/// "<path>: is not a regular file (a pipe, socket or device)".
+/// "<path>: is not a regular file (a pipe, socket or device)", and for a GDAL
+/// virtual path "<path>: <what> must be a local file, not a GDAL virtual path".
 Status checkRegularInput(const std::filesystem::path& path, const std::string& what);
 
 /// Opens a regular file for reading: checkRegularInput, then open(2) with O_NONBLOCK

@@ -43,7 +43,7 @@ struct Mosaic {
     std::optional<double> declaredNodata;                   ///< as the first source declares it
     std::optional<double> nodata;  ///< band 1 nodata of `dataset` (read as NaN)
     std::string heightUnit = "m";
-    std::vector<std::string> notes;  ///< one-line warnings (warps)
+    std::vector<std::string> notes;  ///< one-line warnings (warps, far-apart files)
 
     Mosaic() = default;
     Mosaic(Mosaic&&) noexcept = default;
@@ -51,14 +51,31 @@ struct Mosaic {
     ~Mosaic();  ///< closes `dataset`, then unlinks `memFiles`
 };
 
-/// How GDAL should open `file`: `.zip` archives become `/vsizip/ARCHIVE/MEMBER` for
-/// the raster member (a `.hgt.zip` holds one `.hgt`), anything else is unchanged.
+/// How GDAL should open `file`: `.zip` archives (local, virtual such as
+/// `/vsicurl/.../N00E011.hgt.zip`, or `/vsizip/A.zip` itself) become
+/// `/vsizip/ARCHIVE/MEMBER` for the raster member (a `.hgt.zip` holds one `.hgt`),
+/// anything else is unchanged.
 std::string gdalPathFor(const std::string& file);
+
+/// Far-apart files: a mosaic whose files cover less than this fraction of its extent
+/// (the bounding box of them all) gets a note listing each file's extent.
+inline constexpr double kSparseMosaicWarnCoverage = 0.5;
+/// ... and under this fraction (over 90 % of its samples outside every file) it is
+/// an error suggesting one run per group of neighbouring files, unless allowed.
+inline constexpr double kSparseMosaicErrorCoverage = 0.1;
+
+/// How openMosaic treats far-apart files.
+struct MosaicOptions {
+    /// Build a mosaic under kSparseMosaicErrorCoverage anyway (with the note).
+    bool allowSparse = false;
+};
 
 /// Opens `files` as one raster. Errors name the file: missing, a directory, not a
 /// raster, no band, a CRS that does not mix with the first file's, a header that
-/// declares more samples than an uncompressed file holds, ...
-Result<Mosaic> openMosaic(const std::vector<std::string>& files);
+/// declares more samples than an uncompressed file holds, ... The coverage check
+/// runs on the files' extents before any sample is read, so a refused mosaic costs
+/// no memory and leaves no cache.
+Result<Mosaic> openMosaic(const std::vector<std::string>& files, const MosaicOptions& options = {});
 
 /// "EPSG:4326", else the CRS name, else "an unknown CRS".
 std::string crsLabel(const std::string& crsWkt);
