@@ -33,6 +33,9 @@ struct OpenOptions {
     /// (GDAL FillNodata, as gdal_fillnodata -md) when the samples are read; part of
     /// the cache's name and fingerprint, so filled and unfilled caches coexist.
     double fillVoidsCells = 0;
+    /// Build a mosaic of far-apart files (under 10 % of its extent covered) anyway
+    /// instead of failing (see openMosaic, kSparseMosaicErrorCoverage).
+    bool allowSparseMosaic = false;
 };
 
 /// What `terracast info` reports about the dataset some files form.
@@ -67,8 +70,10 @@ struct DatasetInfo {
 class Dataset {
   public:
     /// Opens the mosaic that `files` form (GDAL: GeoTIFF, .hgt, .hgt.zip, DTED,
-    /// ASCII grid, VRT, ...). First open converts it to a cache file; later opens map
-    /// the cache. Never throws; errors name the file and the problem.
+    /// ASCII grid, VRT, ...; local paths or GDAL virtual ones such as
+    /// /vsizip/A.zip/N00E011.hgt or /vsicurl/URL). First open converts it to a cache
+    /// file; later opens map the cache. Never throws; errors name the file and the
+    /// problem.
     static Result<Dataset> open(const std::vector<std::string>& files, const OpenOptions& options);
 
     Dataset(Dataset&&) noexcept;
