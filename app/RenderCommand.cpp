@@ -76,6 +76,25 @@ void printFrameStats(std::size_t k, const FrameStats& s, double shadeMs) {
 
 namespace fs = std::filesystem;
 
+/// One stderr line per frame of a --path: "frame 3/120 frame_0002.png, 0.41 s/frame,
+/// ETA 48 s" (the mean so far times the frames left).
+void reportPathProgress(std::size_t k, std::size_t frames,
+                        std::chrono::steady_clock::time_point start, const std::string& out) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double perFrame = elapsed / double(k + 1);
+    const double eta = perFrame * double(frames - k - 1);
+    char left[64];
+    if (eta < 60.0)
+        std::snprintf(left, sizeof left, "%.0f s", eta);
+    else if (eta < 3600.0)
+        std::snprintf(left, sizeof left, "%d min %02d s", int(eta) / 60, int(eta) % 60);
+    else
+        std::snprintf(left, sizeof left, "%d h %02d min", int(eta) / 3600, int(eta) / 60 % 60);
+    std::fprintf(stderr, "terracast: frame %zu/%zu %s, %.2f s/frame, ETA %s\n", k + 1, frames,
+                 out.c_str(), perFrame, k + 1 == frames ? "done" : left);
+}
+
 /// `path` can be created (checked before any work): see io::checkWritableTarget.
 void checkWritableBeside(const std::string& path, const std::string& what) {
     if (auto ok = io::checkWritableTarget(path); !ok)
@@ -212,6 +231,7 @@ void run(const RenderOptions& o, const std::optional<CameraSpec>& fileSpec) {
             printFrameStats(k, stats, shadeMs);
         }
         std::printf("%s\n", out.c_str());
+        if (!o.path.empty()) reportPathProgress(k, cameras.size(), wallStart, out);
     }));
     if (o.stats && cameras.size() > 1) {
         const double wall =

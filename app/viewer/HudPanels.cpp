@@ -17,6 +17,19 @@ namespace terracast::app::viewer {
 
 namespace {
 
+// Secondary text in the panels: light grey, readable on their dark background.
+const ImVec4 kLegText(0.82f, 0.84f, 0.88f, 1.0f);
+
+/// The dataset's first file and how many more form the mosaic.
+std::string datasetTitle(const std::vector<std::string>& sources) {
+    if (sources.empty()) return "";
+    std::string title = std::filesystem::path(sources.front()).filename().string();
+    if (sources.size() > 1)
+        title += " + " + std::to_string(sources.size() - 1) + " more (" +
+                 std::to_string(sources.size()) + " files)";
+    return title;
+}
+
 const char* compassPoint(double azimuthDeg) {
     static const char* names[] = {"N", "NE", "E", "SE", "S", "SW", "W", "NW"};
     if (!std::isfinite(azimuthDeg)) return "flat";
@@ -40,29 +53,34 @@ std::string cameraArgument(const GeodeticPose& p, double fovDeg) {
     return "--camera " + poseString(p) + " --fov " + fov;
 }
 
-void ViewerWindow::drawMarkers() {
-    const auto& points = _measurement.points();
-    if (points.empty()) return;
-    const Camera cam = camera();
-    const double sx = _fbWidth > 0 ? double(_winWidth) / _fbWidth : 1.0;
-    ImDrawList* draw = ImGui::GetBackgroundDrawList();
-    std::vector<std::optional<ImVec2>> screen;
-    for (const MeasuredPoint& p : points) {
+std::vector<std::optional<glm::dvec2>> ViewerWindow::markerImagePoints(const Camera& cam) const {
+    std::vector<std::optional<glm::dvec2>> at;
+    for (const MeasuredPoint& p : _measurement.points()) {
         const glm::dvec3 w = _world.worldFromGrid({p.grid.x, p.grid.y, p.elevation});
         const auto image = imagePointFromWorld(cam, w);
-        std::optional<ImVec2> at;
-        if (image && image->x >= 0 && image->y >= 0 && image->x < _fbWidth &&
-            image->y < _fbHeight) {
+        std::optional<glm::dvec2> shown;
+        if (image && image->x >= 0 && image->y >= 0 && image->x < cam.width &&
+            image->y < cam.height) {
             // Visible when the ray towards it hits nothing much nearer.
             const auto seen = pickImagePoint(_terrain, _world, cam, image->x, image->y);
             const double distance = glm::length(w - cam.position);
             const double seenDistance =
                 seen ? glm::length(exaggerated(*seen) - cam.position) : INFINITY;
-            if (seenDistance >= distance * (1.0 - 1e-3) - 0.5)
-                at = ImVec2(float(image->x * sx), float(image->y * sx));
+            if (seenDistance >= distance * (1.0 - 1e-3) - 0.5) shown = glm::dvec2(*image);
         }
-        screen.push_back(at);
+        at.push_back(shown);
     }
+    return at;
+}
+
+void ViewerWindow::drawMarkers() {
+    if (_measurement.points().empty()) return;
+    const double sx = _fbWidth > 0 ? double(_winWidth) / _fbWidth : 1.0;
+    ImDrawList* draw = ImGui::GetBackgroundDrawList();
+    std::vector<std::optional<ImVec2>> screen;
+    for (const auto& p : markerImagePoints(camera()))
+        screen.push_back(p ? std::optional<ImVec2>(ImVec2(float(p->x * sx), float(p->y * sx)))
+                           : std::nullopt);
     const ImU32 line = IM_COL32(255, 220, 40, 230);
     for (std::size_t k = 1; k < screen.size(); ++k)
         if (screen[k - 1] && screen[k]) draw->AddLine(*screen[k - 1], *screen[k], line, 2.0f);
@@ -82,8 +100,8 @@ void ViewerWindow::drawMainPanel() {
     ImGui::Begin("terracast", nullptr,
                  ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings);
     const io::DatasetInfo& info = _dataset.info();
-    ImGui::Text("%s  %dx%d  %s", std::filesystem::path(info.sources.front()).filename().c_str(),
-                info.width, info.height, info.hasCrs ? info.crsName.c_str() : "no CRS");
+    ImGui::Text("%s  %dx%d  %s", datasetTitle(info.sources).c_str(), info.width, info.height,
+                info.hasCrs ? info.crsName.c_str() : "no CRS");
     const double fps =
         _frameTimes.size() > 1
             ? double(_frameTimes.size() - 1) /
@@ -190,14 +208,33 @@ void ViewerWindow::drawReadout() {
     ImGui::End();
 }
 
+ImVec2 ViewerWindow::measurePanelCorner() const {
+    const double sx = _fbWidth > 0 ? double(_winWidth) / _fbWidth : 1.0;
+    const ImVec2 bottom(float(_winWidth) - 8, float(_winHeight) - 8), top(float(_winWidth) - 8, 8);
+    auto covered = [&](bool atTop) {
+        const float x0 = float(_winWidth) - 8 - _measurePanelSize.x;
+        const float y0 = atTop ? 8.0f : float(_winHeight) - 8 - _measurePanelSize.y;
+        int n = 0;
+        for (const auto& p : markerImagePoints(camera()))
+            if (p && float(p->x * sx) >= x0 - 8 && float(p->y * sx) >= y0 - 8 &&
+                float(p->y * sx) <= y0 + _measurePanelSize.y + 8)
+                ++n;
+        return n;
+    };
+    return covered(true) < covered(false) ? top : bottom;
+}
+
 void ViewerWindow::drawMeasurePanel() {
     const auto& points = _measurement.points();
     if (points.empty()) return;
-    ImGui::SetNextWindowPos(ImVec2(float(_winWidth) - 8, float(_winHeight) - 8), ImGuiCond_Always,
-                            ImVec2(1, 1));
+    // In the right-hand corner (bottom, else top) that covers fewer of the points,
+    // judged by the panel's size in the last frame.
+    const ImVec2 corner = measurePanelCorner();
+    ImGui::SetNextWindowPos(corner, ImGuiCond_Always, ImVec2(1, corner.y < 0.5f * float(_winHeight) ? 0.0f : 1.0f));
     ImGui::SetNextWindowBgAlpha(0.8f);
     ImGui::Begin("measure", nullptr,
                  ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings);
+    _measurePanelSize = ImGui::GetWindowSize();
     const std::string& unit = _dataset.info().heightUnit;
     for (std::size_t k = 0; k < points.size(); ++k) {
         const MeasuredPoint& p = points[k];
@@ -205,7 +242,7 @@ void ViewerWindow::drawMeasurePanel() {
                     unit.c_str());
         if (k > 0) {
             const MeasuredSegment& s = _measurement.segments()[k - 1];
-            ImGui::TextDisabled("   %s at %.1f deg, slant %s, dh %+.1f %s",
+            ImGui::TextColored(kLegText, "   %s at %.1f deg, slant %s, dh %+.1f %s",
                                 formatDistance(s.geodesicMeters).c_str(), s.azimuthDeg,
                                 formatDistance(s.slantMeters).c_str(), s.heightDifference,
                                 unit.c_str());
@@ -231,8 +268,12 @@ void ViewerWindow::drawMeasurePanel() {
             char overlay[96];
             std::snprintf(overlay, sizeof overlay, "%.0f..%.0f %s over %s", lo, hi, unit.c_str(),
                           formatDistance(_profile.back().distanceMeters).c_str());
+            // Axes: heights at the plot's top and bottom, distance along the path below.
+            ImGui::TextColored(kLegText, "height (%s), top %.0f", unit.c_str(), hi);
             ImGui::PlotLines("##profile", _profilePlot.data(), int(_profilePlot.size()), 0, overlay,
                              lo, hi + 1e-3f, ImVec2(300, 90));
+            ImGui::TextColored(kLegText, "bottom %.0f; distance 0 .. %s along the path", lo,
+                               formatDistance(_profile.back().distanceMeters).c_str());
         }
     }
     if (ImGui::Button("Undo")) {

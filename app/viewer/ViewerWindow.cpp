@@ -19,6 +19,7 @@
 #include <terracast/core/Visibility.h>
 #include <terracast/io/CameraFile.h>
 #include <terracast/io/ImageOutput.h>
+#include <terracast/io/LabelText.h>
 #include <terracast/io/MappedFile.h>
 #include <terracast/io/TextFile.h>
 #include <terracast/io/ViewExport.h>
@@ -202,7 +203,14 @@ void ViewerWindow::writeSnapshot(const std::string& path) {
     const Frame& f = *_shown;
     const Terrain terrain = _dataset.terrain(f.job.cast.exaggeration, _setup.view.earth.model());
     io::OutputSet outputs;  // the image, its .georef.tif and .camera.json: all or none
-    orUserError(io::stageViewImage(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.image,
+    // The snapshot shows what the window shows: the measured points and their legs.
+    RgbImage image = f.image;
+    if (!_measurement.points().empty()) {
+        const auto font = io::defaultLabelFont(14);
+        if (!font) throw UserError{font.error()};
+        orUserError(io::drawMeasureMarkers(image, markerImagePoints(f.camera), font.value()));
+    }
+    orUserError(io::stageViewImage(outputs, path, _dataset, terrain, f.job.pose, f.camera, image,
                                    toString(_worker.activeMode())));
     orUserError(
         io::stageViewGeoref(outputs, path, _dataset, terrain, f.job.pose, f.camera, f.hits));

@@ -14,6 +14,7 @@
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
+#include <imgui.h>
 
 #include <nlohmann/json.hpp>
 
@@ -164,6 +165,11 @@ class ViewerWindow {
     /// Measurement points and their legs at their projected positions; hidden
     /// where the terrain is in front of them.
     void drawMarkers();
+    /// The measured points' pixels in `cam`'s image, nullopt where hidden or off it.
+    std::vector<std::optional<glm::dvec2>> markerImagePoints(const Camera& cam) const;
+    /// Where the measure panel goes: the right-hand corner covering fewer points.
+    ImVec2 measurePanelCorner() const;
+    ImVec2 _measurePanelSize{360.0f, 260.0f};  ///< as last drawn
 
     void drawMainPanel();
 

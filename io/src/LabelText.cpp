@@ -1,6 +1,9 @@
 #include <terracast/io/LabelText.h>
 
 #include <algorithm>
+#include <cmath>
+
+#include <algorithm>
 #include <filesystem>
 
 #include <OpenImageIO/imagebuf.h>
@@ -65,6 +68,50 @@ Status drawLabels(RgbImage& image, const std::vector<LabelBox>& boxes,
         const int x = box.x0 + padding - size.xbegin, y = box.y0 + padding - size.ybegin;
         if (!OIIO::ImageBufAlgo::render_text(buf, x, y, text, font.sizePx, font.path, white))
             return Status::failure("labels: " + font.path + ": " + buf.geterror());
+    }
+    return success();
+}
+
+Status drawMeasureMarkers(RgbImage& image, const std::vector<std::optional<glm::dvec2>>& points,
+                          const LabelFont& font) {
+    if (points.empty()) return success();
+    auto put = [&](int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+        if (x < 0 || y < 0 || x >= image.width || y >= image.height) return;
+        std::uint8_t* c = &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
+        c[0] = r, c[1] = g, c[2] = b;
+    };
+    for (std::size_t k = 1; k < points.size(); ++k) {
+        if (!points[k - 1] || !points[k]) continue;
+        const glm::dvec2 a = *points[k - 1], b = *points[k];
+        const int steps = int(std::ceil(std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)))) + 1;
+        for (int s = 0; s <= steps; ++s) {
+            const glm::dvec2 p = a + (b - a) * (double(s) / steps);
+            for (int d = 0; d <= 1; ++d)
+                for (int e = 0; e <= 1; ++e)
+                    put(int(std::floor(p.x)) + d, int(std::floor(p.y)) + e, 255, 220, 40);
+        }
+    }
+    OIIO::ImageBuf buf(OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::UINT8),
+                       image.rgb.data());
+    const float white[3] = {1.0f, 1.0f, 1.0f};
+    for (std::size_t k = 0; k < points.size(); ++k) {
+        if (!points[k]) continue;
+        const int cx = int(std::floor(points[k]->x)), cy = int(std::floor(points[k]->y));
+        for (int dy = -6; dy <= 6; ++dy)
+            for (int dx = -6; dx <= 6; ++dx) {
+                const int r2 = dx * dx + dy * dy;
+                if (r2 <= 25)
+                    put(cx + dx, cy + dy, 230, 40, 40);
+                else if (r2 <= 42)
+                    put(cx + dx, cy + dy, 255, 255, 255);
+            }
+        const std::string text = std::to_string(k + 1);
+        const OIIO::ROI size = OIIO::ImageBufAlgo::text_size(text, font.sizePx, font.path);
+        if (!size.defined())
+            return Status::failure("markers: " + font.path + ": cannot render text '" + text + "'");
+        if (!OIIO::ImageBufAlgo::render_text(buf, cx + 8 - size.xbegin, cy - 8 - size.yend, text,
+                                             font.sizePx, font.path, white))
+            return Status::failure("markers: " + font.path + ": " + buf.geterror());
     }
     return success();
 }

@@ -342,7 +342,7 @@ TEST_CASE("hostile fs: a full disk fails every output format cleanly", "[cli][ho
     std::string script =
         "set -u; mount -t tmpfs -o size=48k none " + quote(full.string()) + " || exit 77\n";
     for (const char* ext : {"png", "jpg", "tif", "exr"})
-        script += "'" + bin + "' render " + quote(samplePath()) + " --size 640x480 --cache-dir " +
+        script += "'" + bin + "' render " + quote(samplePath()) + " --size 1280x960 --cache-dir " +
                   quote((full / "cache").string()) + " -o " + quote((full / "o.").string()) + ext +
                   " 2>&1; echo \"rc=$? left=$(ls -A " + quote(full.string()) +
                   " | tr '\\n' ' ')$(ls -A " + quote((full / "cache").string()) + ")\"\n";

@@ -193,6 +193,12 @@ TEST_CASE("render: a camera path renders every frame as the same cameras one by 
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
     REQUIRE(r.output.find("frame 2:") != std::string::npos);  // per-frame stats
+    // Progress: each frame counted out of all, with the time left.
+    REQUIRE(r.output.find("terracast: frame 1/3 ") != std::string::npos);
+    REQUIRE(r.output.find("terracast: frame 2/3 ") != std::string::npos);
+    REQUIRE(r.output.find("ETA") != std::string::npos);
+    REQUIRE(r.output.find("terracast: frame 3/3 ") != std::string::npos);
+    REQUIRE(r.output.find("ETA done") != std::string::npos);
     const std::string singles[] = {
         "--camera 45.80,6.90,4500,20,-25 --fov 50",
         "--look-at 45.90,7.00 --range 12000 --heading 200 --pitch -40",

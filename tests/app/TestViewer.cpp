@@ -404,3 +404,41 @@ TEST_CASE("viewer: the measure panel's line of sight is los's, and O tints what 
     // The overlay changes the picture.
     CHECK(readImage8(f("plain.png")).pixels != readImage8(f("observer.png")).pixels);
 }
+
+TEST_CASE("viewer: a snapshot shows the measured points and legs the window shows",
+          "[cli][viewer]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const auto f = [&](const char* name) { return dir.file(name); };
+    std::ostringstream script;
+    script << "size 640 360\n"
+           << "wait-refined\n"
+           << "export " << f("before.png") << "\n"
+           << "click 200 220\n"
+           << "click 450 160\n"
+           << "wait-refined\n"
+           << "export " << f("after.png") << "\n";
+    const auto r = runViewer(dir, samplePath(), script.str());
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    const Image8 before = readImage8(f("before.png")), after = readImage8(f("after.png"));
+    REQUIRE(before.width == after.width);
+    const double s = double(after.width) / 640.0;
+    auto isMarkerRed = [](const unsigned char* c) {
+        return c[0] == 230 && c[1] == 40 && c[2] == 40;
+    };
+    // Each clicked point is a red marker in the snapshot, not in the one before.
+    for (const auto& [x, y] : {std::pair{200, 220}, std::pair{450, 160}}) {
+        const int px = int(x * s), py = int(y * s);
+        CHECK(isMarkerRed(after.at(px, py)));
+        CHECK_FALSE(isMarkerRed(before.at(px, py)));
+    }
+    // The leg between them: yellow at its middle (within a pixel).
+    bool yellow = false;
+    for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+            const unsigned char* c = after.at(int(325 * s) + dx, int(190 * s) + dy);
+            yellow = yellow || (c[0] == 255 && c[1] == 220 && c[2] == 40);
+        }
+    CHECK(yellow);
+}

@@ -145,7 +145,7 @@ TEST_CASE("info: says how many voids there are and where", "[cli][voids]") {
           std::string::npos);
 }
 
-TEST_CASE("--fill-voids fills holes as GDAL FillNodata does, in a cache of its own",
+TEST_CASE("render --fill-voids fills holes as GDAL FillNodata does, in a cache of its own",
           "[cli][voids]") {
     TempDir dir;
     const auto dem = writeHoleDem(dir);

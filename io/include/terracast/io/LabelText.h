@@ -2,6 +2,7 @@
 // Label text in rendered views (issue 14's --labels, --peaks): measured and drawn
 // with OpenImageIO's text rendering (FreeType) in a Debian font.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,5 +30,12 @@ glm::ivec2 labelTextSize(const LabelFont& font, const std::string& text);
 /// from the box down to its anchor and a dot there. texts[box.index] is its text.
 Status drawLabels(RgbImage& image, const std::vector<LabelBox>& boxes,
                   const std::vector<std::string>& texts, const LabelFont& font, int padding = 3);
+
+/// Draws measured points as the viewer shows them: legs between consecutive
+/// points both shown (yellow, 2 px), each shown point a red disc with a white ring
+/// and its number (1-based) beside it. points[k] is point k's pixel, or nullopt
+/// where it is hidden or off the image.
+Status drawMeasureMarkers(RgbImage& image, const std::vector<std::optional<glm::dvec2>>& points,
+                          const LabelFont& font);
 
 }  // namespace terracast::io
