@@ -442,3 +442,32 @@ TEST_CASE("viewer: a snapshot shows the measured points and legs the window show
         }
     CHECK(yellow);
 }
+
+TEST_CASE("viewer: the measure panel moves off the points it would cover", "[cli][viewer]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const auto f = [&](const char* name) { return dir.file(name); };
+    // Two points in the bottom-right corner, where the panel used to open.
+    std::ostringstream script;
+    script << "size 1280 720\n"
+           << "wait-refined\n"
+           << "click 1000 500\n"
+           << "click 1100 480\n"
+           << "save-measurements " << f("m.json") << "\n"
+           << "wait-refined\n"
+           << "screenshot " << f("shot.png") << "\n";
+    const auto r = runViewer(dir, samplePath(), script.str());
+    INFO(r.output);
+    REQUIRE(r.exitCode == 0);
+    REQUIRE(readJson(f("m.json"))["points"].size() == 2);
+    const Image8 shot = readImage8(f("shot.png"));
+    const double s = double(shot.width) / 1280.0;
+    auto near = [](int a, int b) { return std::abs(a - b) <= 12; };
+    // Both markers are seen: nothing is drawn over them.
+    for (const auto& [x, y] : {std::pair{1000, 500}, std::pair{1100, 480}}) {
+        const unsigned char* c = shot.at(int(x * s), int(y * s));
+        INFO("pixel " << x << "," << y << ": " << int(c[0]) << " " << int(c[1]) << " "
+                      << int(c[2]));
+        CHECK((near(c[0], 230) && near(c[1], 40) && near(c[2], 40)));
+    }
+}
