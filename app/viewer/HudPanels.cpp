@@ -211,11 +211,12 @@ void ViewerWindow::drawReadout() {
 ImVec2 ViewerWindow::measurePanelCorner() const {
     const double sx = _fbWidth > 0 ? double(_winWidth) / _fbWidth : 1.0;
     const ImVec2 bottom(float(_winWidth) - 8, float(_winHeight) - 8), top(float(_winWidth) - 8, 8);
+    const auto points = markerImagePoints(camera());
     auto covered = [&](bool atTop) {
         const float x0 = float(_winWidth) - 8 - _measurePanelSize.x;
         const float y0 = atTop ? 8.0f : float(_winHeight) - 8 - _measurePanelSize.y;
         int n = 0;
-        for (const auto& p : markerImagePoints(camera()))
+        for (const auto& p : points)
             if (p && float(p->x * sx) >= x0 - 8 && float(p->y * sx) >= y0 - 8 &&
                 float(p->y * sx) <= y0 + _measurePanelSize.y + 8)
                 ++n;

@@ -78,18 +78,30 @@ glm::dvec3 World::upAt(glm::dvec3 world) const {
     return wgs84::normalAt(llh.x, llh.y);
 }
 
-std::optional<double> surfaceHeightAt(const HeightField& heights, const World& world, double lonDeg,
-                                      double latDeg) {
+namespace {
+
+/// The map-frame position (height 0) of a longitude and latitude, if it maps.
+std::optional<glm::dvec3> mapPointOf(const World& world, double lonDeg, double latDeg) {
     const glm::dvec3 w = world.geo().worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
     if (!std::isfinite(w.x) || !std::isfinite(w.y)) return std::nullopt;
-    const glm::dvec3 g = world.mapFrame().gridFromWorld(w);
+    return w;
+}
+
+}  // namespace
+
+std::optional<double> surfaceHeightAt(const HeightField& heights, const World& world, double lonDeg,
+                                      double latDeg) {
+    const auto w = mapPointOf(world, lonDeg, latDeg);
+    if (!w) return std::nullopt;
+    const glm::dvec3 g = world.mapFrame().gridFromWorld(*w);
     return surfaceHeight(heights, g.x, g.y);
 }
 
 std::optional<NearestSurface> nearestSurfaceAt(const HeightField& heights, const World& world,
                                                double lonDeg, double latDeg, int maxCells) {
-    const glm::dvec3 w = world.geo().worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0));
-    if (!std::isfinite(w.x) || !std::isfinite(w.y)) return std::nullopt;
+    const auto mapped = mapPointOf(world, lonDeg, latDeg);
+    if (!mapped) return std::nullopt;
+    const glm::dvec3 w = *mapped;
     const glm::dvec3 g = world.mapFrame().gridFromWorld(w);
     const int width = heights.width(), height = heights.height();
     if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= width - 1 && g.y <= height - 1)) return std::nullopt;
