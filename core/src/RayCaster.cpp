@@ -19,6 +19,7 @@
 #include <terracast/core/RayCaster.h>
 
 #include <algorithm>
+#include <optional>
 #include <bit>
 #include <cmath>
 
@@ -511,6 +512,40 @@ PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedul
     return out;
 }
 
+PathHit PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
+                                 const KnotSchedule& schedule, double dirLength) const {
+    const HeightField& hf = terrain->heights;
+    // Where a point of the grid lies: its cell and triangle (in the copy of a wrapping
+    // grid that holds it) and the surface's height there; none over a hole or off it.
+    struct Under {
+        double x, y, ground;
+        int i, j, triangle;
+    };
+    auto under = [&](glm::dvec3 p) -> std::optional<Under> {
+        if (period > 0.0) p.x -= std::floor(p.x / period) * period;
+        if (!(p.x >= 0.0 && p.y >= 0.0 && p.x < double(hf.cellsX()) && p.y < double(hf.cellsY())))
+            return std::nullopt;
+        const int i = int(p.x), j = int(p.y);
+        if (cornersOf(hf, i, j).hole()) return std::nullopt;
+        const double u = p.x - i, v = p.y - j;
+        const int triangle = u >= v ? 0 : 1;
+        return Under{p.x, p.y, trianglePlane(hf, i, j, triangle).heightAt(u, v), i, j, triangle};
+    };
+    PathHit out;
+    const glm::dvec3 start(seg.origin);
+    const auto here = under(start);
+    if (!here || !(start.z <= here->ground)) return out;
+    const double length = schedule.depth(k) - schedule.depth(k - 1);
+    const glm::dvec3 end = glm::dvec3(before.origin) + length * glm::dvec3(before.dir);
+    const auto there = under(end);
+    if (!there || !(end.z > there->ground)) return out;
+    out.hit = {float(schedule.depth(k) * dirLength), here->i, here->j, here->triangle, k};
+    out.ray = seg;
+    out.ray.origin.x = float(here->x);
+    out.rayT = 0.0f;
+    return out;
+}
+
 bool PathWalk::aboveFootprint(const GridRay& seg, float t0, float t1, double low,
                               double marginCells, double marginZ) const {
     const HeightField& hf = terrain->heights;
@@ -547,6 +582,8 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
     if (path.empty) return {};
     const int first = firstSegment >= 0 ? firstSegment : schedule.segmentOf(std::max(zStart, 0.0));
     int retry16 = 0, retry4 = 0;
+    GridRay previous;  // the last segment walked, number `walked`
+    int walked = -1;
     for (int k = first;; ++k) {
         const double z0 = schedule.depth(k);
         if (!(z0 < zEnd) && !(k == first && z0 <= zEnd)) break;
@@ -580,11 +617,22 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
         }
         GridRay seg;
         if (!segments.segment(k, seg)) continue;
+        // The knot before it, from any walk that starts up to it (the segment before
+        // walked, or passed over in a run: then it is above the surface).
+        if (k > 0 && zStart <= schedule.depth(k)) {
+            GridRay before;
+            if (walked == k - 1 ? (before = previous, true) : k == first && segments.segment(k - 1, before))
+                if (const PathHit knot = path.crossingAtKnot(before, seg, k, schedule, dirLength);
+                    knot.hit.valid())
+                    return knot;
+        }
         bool leaving = false;
         const PathHit hit = path.segment(seg, k, schedule, dirLength, zStart, zEnd, traversal,
                                          stats, k == first ? startLevel : -1, leaving);
         if (hit.hit.valid()) return hit;
         if (leaving) break;
+        previous = seg;
+        walked = k;
     }
     return {};
 }

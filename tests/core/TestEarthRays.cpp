@@ -166,3 +166,65 @@ TEST_CASE("castPath: grid and pyramid walks equal brute force over each segment'
         REQUIRE(hits > 150);
     }
 }
+
+namespace {
+/// Two straight segments meeting at a knot over grid point `q`, the first ending
+/// `gap` metres above the surface there and the second starting `gap` below it: the
+/// float rounding of two real segments at a crossing within their rounding of a knot.
+class CrackedSegments : public RaySegments {
+  public:
+    CrackedSegments(const KnotSchedule& schedule, glm::dvec2 q, double ground, double gap)
+        : _schedule(schedule), _q(q), _ground(ground), _gap(gap) {}
+    bool segment(int k, GridRay& ray) const override {
+        if (k > 1) return false;
+        // Steep, so each segment alone stays on its side of the surface near q.
+        const double length = _schedule.depth(k + 1) - _schedule.depth(k);
+        const glm::dvec3 dir = glm::dvec3(0.2, 0.1, -2000.0) / length;
+        const glm::dvec3 knot(_q, _ground + (k == 0 ? _gap : -_gap));
+        const glm::dvec3 origin = k == 0 ? knot - length * dir : knot;
+        ray = {glm::vec3(origin), glm::vec3(dir)};
+        return true;
+    }
+
+  private:
+    const KnotSchedule& _schedule;
+    glm::dvec2 _q;
+    double _ground, _gap;
+};
+}  // namespace
+
+TEST_CASE("castPath: a crossing between two segments at their knot is a hit there, not a tunnel",
+          "[round]") {
+    const auto owned = test::makeRoundTerrain(40, 30, 4, 0.0, 7.0, 46.0, 0.01);
+    const Terrain terrain = owned->terrain(1.0, 0.13);
+    const double dirLength = 1000.0;
+    const KnotSchedule schedule = KnotSchedule::make(*terrain.globe, dirLength);
+    const glm::dvec2 q(20.3, 15.6);
+    const double ground = *surfaceHeight(terrain.heights, q.x, q.y);
+    const CrackedSegments cracked(schedule, q, ground, 5e-4);
+    for (const Traversal traversal : {Traversal::Grid, Traversal::Pyramid}) {
+        TraversalStats stats;
+        // Neither segment crosses the surface by itself...
+        for (int k = 0; k < 2; ++k) {
+            GridRay seg;
+            REQUIRE(cracked.segment(k, seg));
+            const float length = float(schedule.depth(k + 1) - schedule.depth(k));
+            REQUIRE_FALSE(castRay(terrain, seg, traversal, 0.0f, stats, -1, length).valid());
+        }
+        // ... but the path does, at the knot.
+        const PathHit hit = castPath(terrain, cracked, schedule, dirLength, 0.0, schedule.depth(2),
+                                     traversal, stats);
+        REQUIRE(hit.hit.valid());
+        REQUIRE(hit.hit.segment == 1);
+        REQUIRE(hit.hit.t == float(schedule.depth(1) * dirLength));
+        REQUIRE(hit.hit.i == 20);
+        REQUIRE(hit.hit.j == 15);
+        // The same from a start up to the knot; none from past it.
+        REQUIRE(castPath(terrain, cracked, schedule, dirLength, schedule.depth(1),
+                         schedule.depth(2), traversal, stats)
+                    .hit.t == hit.hit.t);
+        REQUIRE_FALSE(castPath(terrain, cracked, schedule, dirLength, 1.01 * schedule.depth(1),
+                               schedule.depth(2), traversal, stats)
+                          .hit.valid());
+    }
+}

@@ -126,6 +126,15 @@ struct PathWalk {
     /// footprint (or misses the grid).
     bool aboveFootprint(const GridRay& seg, float t0, float t1, double low, double marginCells,
                         double marginZ) const;
+    /// Knot k as a hit when the ray crosses the surface there, between segments:
+    /// they are rounded to float apart, so a crossing within that rounding of a knot
+    /// can fall between two of them (`before`, segment k − 1, ends a hair above the
+    /// surface, `seg`, segment k, starts a hair below) and neither walk sees it
+    /// (the ray would tunnel through). Else an invalid hit. (A ray that is under the
+    /// surface at both sides of the knot came there through a hole or the grid's
+    /// side, not by a crossing.)
+    PathHit crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
+                           const KnotSchedule& schedule, double dirLength) const;
     /// Segment k of a ray (`seg`, see RaySegments) over depths [zStart, zEnd];
     /// `startLevel` -1: a pyramid level fit for the segment's length. `leaving`: the
     /// ray ends above the highest sample and rising (no later segment can hit).
