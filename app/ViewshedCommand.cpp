@@ -58,7 +58,7 @@ void run(const ViewshedOptions& o) {
     const std::size_t n = std::size_t(info.width) * std::size_t(info.height);
     // visible: seen by any observer; count: by how many; min-height: the least
     // height over the ground at which some observer sees it.
-    std::vector<float> result(n, std::numeric_limits<float>::quiet_NaN());
+    std::vector<float> result;  // the first observer's raster, then merged into
     io::Progress progress("terracast: viewshed " + o.output, true);
     ViewshedStats total;
     for (std::size_t k = 0; k < observers.size(); ++k) {
@@ -70,7 +70,7 @@ void run(const ViewshedOptions& o) {
         request.mode = mode;
         ViewshedStats stats;
         const double share = 1.0 / double(observers.size());
-        const std::vector<float> one =
+        std::vector<float> one =
             viewshed(terrain, world, request, &stats,
                      [&](double f) { progress.update((double(k) + f) * share); });
         total.targets += stats.targets;
@@ -78,6 +78,10 @@ void run(const ViewshedOptions& o) {
         total.exactFallbacks += stats.exactFallbacks;
         total.seconds += stats.seconds;
         total.traversal += stats.traversal;
+        if (k == 0) {  // as merged into all-NaN: itself
+            result = std::move(one);
+            continue;
+        }
         for (std::size_t p = 0; p < n; ++p) {
             const float v = one[p];
             if (std::isnan(v)) continue;

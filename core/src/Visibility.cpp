@@ -78,21 +78,39 @@ double endFractionOf(double lengthMeters) {
 }
 }  // namespace
 
-HoleTiles::HoleTiles(const HeightField& hf) {
+HoleTiles::HoleTiles(const HeightField& hf)
+    : HoleTiles(hf, 0, 0, hf.width() - 1, hf.height() - 1) {}
+
+HoleTiles::HoleTiles(const HeightField& hf, int i0, int j0, int i1, int j1) {
     const int cellsX = std::max(hf.width() - 1, 1), cellsY = std::max(hf.height() - 1, 1);
+    i0 = std::clamp(i0, 0, hf.width() - 1), i1 = std::clamp(i1, i0, hf.width() - 1);
+    j0 = std::clamp(j0, 0, hf.height() - 1), j1 = std::clamp(j1, j0, hf.height() - 1);
     _tilesX = ((cellsX - 1) >> kTileLog2) + 1;
     _tilesY = ((cellsY - 1) >> kTileLog2) + 1;
     std::vector<std::uint8_t> tile(std::size_t(_tilesX) * std::size_t(_tilesY), 0);
+    auto mark = [&](int ci, int cj) {
+        tile[std::size_t(cj >> kTileLog2) * std::size_t(_tilesX) + std::size_t(ci >> kTileLog2)] = 1;
+    };
     // A sample in a hole makes the (up to four) cells around it holes.
-    for (int j = 0; j < hf.height(); ++j)
-        for (int i = 0; i < hf.width(); ++i) {
+    for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
             if (!std::isnan(hf.at(i, j))) continue;
             ++_count;
             for (int cj = std::max(j - 1, 0); cj <= std::min(j, cellsY - 1); ++cj)
-                for (int ci = std::max(i - 1, 0); ci <= std::min(i, cellsX - 1); ++ci)
-                    tile[std::size_t(cj >> kTileLog2) * std::size_t(_tilesX) +
-                         std::size_t(ci >> kTileLog2)] = 1;
+                for (int ci = std::max(i - 1, 0); ci <= std::min(i, cellsX - 1); ++ci) mark(ci, cj);
         }
+    // The cells beyond the box: every tile holding one.
+    const bool whole = i0 == 0 && j0 == 0 && i1 == hf.width() - 1 && j1 == hf.height() - 1;
+    if (!whole) {
+        ++_count;
+        for (int ty = 0; ty < _tilesY; ++ty)
+            for (int tx = 0; tx < _tilesX; ++tx) {
+                const int ci0 = tx << kTileLog2, cj0 = ty << kTileLog2;
+                const int ci1 = std::min(ci0 + (1 << kTileLog2), cellsX) - 1,
+                          cj1 = std::min(cj0 + (1 << kTileLog2), cellsY) - 1;
+                if (ci0 < i0 || cj0 < j0 || ci1 >= i1 || cj1 >= j1) mark(ci0, cj0);
+            }
+    }
     _sums.assign(std::size_t(_tilesX + 1) * std::size_t(_tilesY + 1), 0);
     const std::size_t stride = std::size_t(_tilesX) + 1;
     for (int y = 0; y < _tilesY; ++y)
@@ -316,10 +334,36 @@ class CurvedEarthFilter {
   public:
     enum class Verdict { Visible, Hidden, Undecided };
 
+    /// Samples [i0, i1] × [j0, j1] of the terrain's grid.
+    struct Window {
+        int i0, j0, i1, j1;
+    };
+    /// The samples within `maxDistanceMeters` of the observer's foot lie within that
+    /// distance over the grid's least sample spacing (1 % and 2 cells to spare), and
+    /// so does every sight line between them (the box is convex, a line's trace bends
+    /// by less than a cell).
+    static Window windowOf(const Terrain& terrain, glm::dvec2 observer, double maxDistanceMeters) {
+        const int w = terrain.heights.width(), h = terrain.heights.height();
+        const double spacing = terrain.globe->minSampleSpacingMeters();
+        if (!(maxDistanceMeters > 0.0) || !(spacing > 0.0)) return {0, 0, w - 1, h - 1};
+        const double cells = std::min(1.01 * maxDistanceMeters / spacing + 2.0, 1e9);
+        auto span = [&](double centre, int samples, int& lo, int& hi) {
+            lo = std::clamp(int(std::floor(centre - cells)), 0, samples - 2);
+            hi = std::clamp(int(std::ceil(centre + cells)), lo + 1, samples - 1);
+        };
+        Window window{};
+        span(observer.x, w, window.i0, window.i1);
+        span(observer.y, h, window.j0, window.j1);
+        return window;
+    }
+
+
     /// The grid it builds covers the samples within `maxDistanceMeters` (0: all).
-    CurvedEarthFilter(const Terrain& terrain, const World& world, const SightOrigin& origin,
-                      glm::dvec2 observerGrid, double observerHeight, double maxDistanceMeters)
+    CurvedEarthFilter(const Terrain& terrain, const HoleTiles& holes, const World& world,
+                      const SightOrigin& origin, glm::dvec2 observerGrid, double observerHeight,
+                      double maxDistanceMeters)
         : _window(windowOf(terrain, observerGrid, maxDistanceMeters)),
+          _holes(holes),
           _globe(*terrain.globe),
           _world(world),
           _true(terrain.heights),
@@ -347,9 +391,11 @@ class CurvedEarthFilter {
 
     /// The verdict for the target at grid sample `grid`, height `z` (its ground plus
     /// the target height), world position `to`. `hiddenLikely`: walk the raised line
-    /// first (the previous target was hidden).
+    /// first (the previous target was hidden). `witness` (grid i, j; NaN: none; may
+    /// be null): where a raised line last met the surface, tried first as a point
+    /// of this one under the surface, and updated when a walk finds another.
     Verdict test(glm::dvec2 grid, double z, glm::dvec3 to, bool hiddenLikely,
-                 TraversalStats& stats) const {
+                 TraversalStats& stats, glm::dvec2* witness = nullptr) const {
         const CurvedRay arc = sightArc(_origin, to);
         const double length = arc.dirLength;
         if (!(length > 1.0) || !covers(int(grid.x), int(grid.y))) return Verdict::Undecided;
@@ -379,8 +425,25 @@ class CurvedEarthFilter {
         auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, tEnd, stats).valid(); };
         auto highBlocked = [&] {
             const Hit hit = crossing(grid, zB, e, sag, tEnd, stats);
-            return hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
+            const bool blocked = hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
+            if (blocked && witness) *witness = _gridA + double(hit.t) * ab;
+            return blocked;
         };
+        // A neighbour's obstruction: where the raised line passes it, is it under the
+        // surface (by a millimetre more than the walk's float rounding)? Then the
+        // raised line crosses the surface before it, the first time in a cell without
+        // a hole when no hole lies along the way: the walk's verdict, without the walk.
+        auto witnessBlocks = [&] {
+            if (!witness || !std::isfinite(witness->x)) return false;
+            const double tw = glm::dot(*witness - _gridA, ab) / glm::dot(ab, ab);
+            if (!(tw > 0.0 && tw < tEnd)) return false;
+            const glm::dvec2 at = _gridA + tw * ab;
+            const auto ground = surfaceHeight(_flat.heights, at.x - _window.i0, at.y - _window.j0);
+            const double line = _zA + sag + e * std::min({4.0 * tw, 1.0, 4.0 * (1.0 - tw)}) +
+                                tw * (zB - _zA);
+            return ground && line < *ground - 1e-3 && !holesAlong(at);
+        };
+        if (witnessBlocks()) return Verdict::Hidden;
         if (hiddenLikely) {
             if (highBlocked()) return Verdict::Hidden;
             if (lowClear()) return Verdict::Visible;
@@ -392,33 +455,22 @@ class CurvedEarthFilter {
     }
 
   private:
-    /// Samples [i0, i1] × [j0, j1] of the terrain's grid.
-    struct Window {
-        int i0, j0, i1, j1;
-    };
-    /// The samples within `maxDistanceMeters` of the observer's foot lie within that
-    /// distance over the grid's least sample spacing (1 % and 2 cells to spare), and
-    /// so does every sight line between them (the box is convex, a line's trace bends
-    /// by less than a cell).
-    static Window windowOf(const Terrain& terrain, glm::dvec2 observer, double maxDistanceMeters) {
-        const int w = terrain.heights.width(), h = terrain.heights.height();
-        const double spacing = terrain.globe->minSampleSpacingMeters();
-        if (!(maxDistanceMeters > 0.0) || !(spacing > 0.0)) return {0, 0, w - 1, h - 1};
-        const double cells = std::min(1.01 * maxDistanceMeters / spacing + 2.0, 1e9);
-        auto span = [&](double centre, int samples, int& lo, int& hi) {
-            lo = std::clamp(int(std::floor(centre - cells)), 0, samples - 2);
-            hi = std::clamp(int(std::ceil(centre + cells)), lo + 1, samples - 1);
-        };
-        Window window{};
-        span(observer.x, w, window.i0, window.i1);
-        span(observer.y, h, window.j0, window.j1);
-        return window;
-    }
-
     /// c d², d the distance of grid point g's foot from the observer's.
     double dropAt(glm::dvec2 g) const {
         const glm::dvec3 p = _world.worldFromGrid(glm::dvec3(g, 0.0)) - _foot;
         return _drop * glm::dot(p, p);
+    }
+
+    /// Whether a cell with a hole corner lies near the straight grid segment from the
+    /// observer to `b` (pieces of about a hole tile, a cell of margin).
+    bool holesAlong(glm::dvec2 b) const {
+        if (!_holes.near(_gridA, b, 1.0)) return false;  // none in the whole box
+        const glm::dvec2 d = b - _gridA;
+        const int n = std::clamp(int((std::abs(d.x) + std::abs(d.y)) / 16.0) + 1, 1, 1 << 20);
+        for (int k = 0; k < n; ++k)
+            if (_holes.near(_gridA + (double(k) / n) * d, _gridA + (double(k + 1) / n) * d, 1.0))
+                return true;
+        return false;
     }
 
     bool holeCell(int i, int j) const {
@@ -518,9 +570,23 @@ class CurvedEarthFilter {
         const Piece pieces[] = {{z0, dz + 4.0 * side, 0.0, 0.25},
                                 {z0 + side, dz, 0.25, 0.75},
                                 {z0 + 4.0 * side, dz - 4.0 * side, 0.75, tEnd}};
-        for (const Piece& p : pieces) {
+        for (std::size_t n = 0; n < 3; ++n) {
+            const Piece& p = pieces[n];
             const GridRay ray{glm::vec3(float(a.x), float(a.y), float(p.originZ)),
                               glm::vec3(float(ab.x), float(ab.y), float(p.dirZ))};
+            // The joint with the piece before: a crossing there can fall between the
+            // two pieces' float roundings (PathWalk::crossingAtKnot).
+            if (n > 0) {
+                const glm::dvec3 q = glm::dvec3(ray.origin) + p.t0 * glm::dvec3(ray.dir);
+                const double before = double(float(pieces[n - 1].originZ)) +
+                                      p.t0 * double(float(pieces[n - 1].dirZ));
+                const auto ground = surfaceHeight(_flat.heights, q.x, q.y);
+                if (ground && q.z <= *ground && before > *ground) {
+                    const int i = std::min(int(q.x), _flat.heights.cellsX() - 1),
+                              j = std::min(int(q.y), _flat.heights.cellsY() - 1);
+                    return {float(p.t0), i, j, 0, -1};
+                }
+            }
             const Hit hit =
                 castRay(_flat, ray, Traversal::Pyramid, float(p.t0), stats, -1, float(p.t1));
             if (hit.valid()) return hit;
@@ -529,6 +595,7 @@ class CurvedEarthFilter {
     }
 
     Window _window;
+    const HoleTiles& _holes;
     const Globe& _globe;
     const World& _world;
     HeightField _true;
@@ -606,11 +673,18 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     // Distances are horizontal: between the points on the height reference.
     const glm::dvec3 observerBase = world.worldFromGrid(glm::dvec3(request.observerGrid, 0.0));
     const double maxDistance = request.maxDistanceMeters;
-    const HoleTiles holes(hf);
+    // Every sight line lies in the round Earth's window (CurvedEarthFilter::windowOf).
+    std::optional<HoleTiles> holes;
+    if (terrain.round()) {
+        const auto box = CurvedEarthFilter::windowOf(terrain, request.observerGrid, maxDistance);
+        holes.emplace(hf, box.i0, box.j0, box.i1, box.j1);
+    } else {
+        holes.emplace(hf);
+    }
     const SightOrigin origin = SightOrigin::at(terrain, world, *observer);
     std::optional<CurvedEarthFilter> filter;
     if (terrain.round())
-        filter.emplace(terrain, world, origin, request.observerGrid,
+        filter.emplace(terrain, *holes, world, origin, request.observerGrid,
                        *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
                            request.observerHeightMeters,
                        maxDistance);
@@ -622,6 +696,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         TraversalStats s;
         std::uint64_t tested = 0, seen = 0, fallbacks = 0;
         bool lastHidden = false;
+        glm::dvec2 witness(kNaN);  // the row's last obstruction (CurvedEarthFilter::test)
         for (int i = 0; i < w; ++i) {
             if (filter && !filter->covers(i, j)) continue;  // beyond the distance limit
             const float ground = hf.at(i, j);
@@ -635,7 +710,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             if (request.mode == ViewshedMode::MinHeight) {
                 bool exact = true;
                 const double need = minimumTargetHeight(
-                    terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
+                    terrain, *holes, world, origin, filter ? &*filter : nullptr, grid,
                     double(ground) + request.targetHeightMeters, exact, s);
                 fallbacks += exact;
                 out[p] = float(need);
@@ -645,10 +720,10 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             const double z = double(ground) + request.targetHeightMeters;
             const glm::dvec3 target = world.worldFromGrid(glm::dvec3(grid, z));
             auto verdict = CurvedEarthFilter::Verdict::Undecided;
-            if (filter) verdict = filter->test(grid, z, target, lastHidden, s);
+            if (filter) verdict = filter->test(grid, z, target, lastHidden, s, &witness);
             bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
             if (verdict == CurvedEarthFilter::Verdict::Undecided) {
-                clear = SightLine(terrain, holes, world, origin, target).clear(s);
+                clear = SightLine(terrain, *holes, world, origin, target).clear(s);
                 ++fallbacks;
             }
             lastHidden = !clear;

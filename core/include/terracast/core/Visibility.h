@@ -35,6 +35,9 @@ class HoleTiles {
   public:
     static constexpr int kTileLog2 = 4;
     explicit HoleTiles(const HeightField& heights);
+    /// Only samples [i0, i1] × [j0, j1] read: the cells outside count as holes (a
+    /// line near them takes the careful way), for lines that stay inside the box.
+    HoleTiles(const HeightField& heights, int i0, int j0, int i1, int j1);
     bool empty() const { return _count == 0; }
     /// True when a cell with a hole corner lies in the box spanned by grid points a
     /// and b, widened by `margin` cells.
