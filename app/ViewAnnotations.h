@@ -1,7 +1,7 @@
 #pragma once
 // What render draws over a shaded view (issue 14): --viewshed-from tints what an
-// observer sees, --labels / --peaks name the points the camera sees, --labels-out
-// lists them as GeoJSON.
+// observer sees, --labels / --peaks name the points the camera sees (ViewLabels.h,
+// shared with the viewer), --labels-out lists them as GeoJSON.
 
 #include <optional>
 #include <string>
@@ -17,23 +17,19 @@
 #include <terracast/core/Visibility.h>
 #include <terracast/core/World.h>
 #include <terracast/io/Dataset.h>
-#include <terracast/io/LabelText.h>
 #include <terracast/io/OutputSet.h>
+
+#include "ViewLabels.h"
 
 namespace terracast::app {
 
 struct AnnotationOptions {
     std::string viewshedFrom;  ///< LAT,LON[,HEIGHT above the ground]
-    std::string labels;        ///< an OGR point layer
-    std::string labelField = "name";
-    double peaksProminence = 0;  ///< --peaks: summits of the DEM with this prominence
-    std::string labelsOut;       ///< GeoJSON of the labelled points
-    int labelSizePx = 14;
+    LabelOptions labels;       ///< --labels, --label-field, --peaks, --label-size
+    std::string labelsOut;     ///< GeoJSON of the labelled points
 
     void add(CLI::App& cmd);
-    bool any() const {
-        return !viewshedFrom.empty() || !labels.empty() || peaksProminence > 0;
-    }
+    bool any() const { return !viewshedFrom.empty() || labels.any(); }
 };
 
 /// The annotations of one render, prepared once for all its frames.
@@ -49,21 +45,14 @@ class ViewAnnotations {
                io::OutputSet* outputs);
 
   private:
-    struct Place {
-        glm::dvec3 world{0.0};  ///< on the surface, in the view's world
-        double lonDeg = 0, latDeg = 0, elevation = 0;
-        std::string text;
-    };
     AnnotationOptions _options;
     const io::Dataset& _dataset;
     const Terrain& _viewTerrain;
     const World& _viewWorld;
-    Terrain _real;                 ///< exaggeration 1: sight lines are real geometry
+    Terrain _real;  ///< exaggeration 1: sight lines are real geometry
     std::optional<World> _realWorld;
     std::optional<glm::dvec3> _observer;  ///< --viewshed-from, in the real world
-    std::vector<Place> _places;
-    std::optional<HoleTiles> _holes;
-    std::optional<io::LabelFont> _font;
+    std::optional<ViewLabels> _labels;    ///< --labels / --peaks
 };
 
 }  // namespace terracast::app

@@ -9,43 +9,10 @@
 #include "CliSupport.h"
 #include "ImageSupport.h"
 #include "RasterSupport.h"
+#include "RidgeSupport.h"
 #include "io/IoTestSupport.h"
 
 using namespace terracast::test;
-
-namespace {
-
-/// A 30 m UTM 32N DEM: a plain at 500 m, a ridge 1000 m high across rows 60..63,
-/// a summit of 1400 m in front of it (row 100) and one of 1050 m behind it (row 20):
-/// from cameraArgs' camera the line to that one passes 26 m below the ridge's top.
-std::string ridgeDem(const TempDir& dir) {
-    const int w = 128, h = 128;
-    std::vector<float> v(std::size_t(w * h), 500.0f);
-    auto bump = [&](int ci, int cj, double top, double radius) {
-        for (int j = 0; j < h; ++j)
-            for (int i = 0; i < w; ++i) {
-                const double r2 = (i - ci) * (i - ci) + (j - cj) * (j - cj);
-                float& s = v[std::size_t(j * w + i)];
-                s = std::max(s, float(500.0 + (top - 500.0) * std::exp(-r2 / (radius * radius))));
-            }
-    };
-    for (int j = 60; j <= 63; ++j)
-        for (int i = 0; i < w; ++i) v[std::size_t(j * w + i)] = 1000.0f;
-    bump(40, 100, 1400.0, 6.0);
-    bump(90, 20, 1050.0, 6.0);
-    const double gt[6] = {500000.0, 30.0, 0.0, 5000000.0, 0.0, -30.0};
-    const std::string path = dir.file("ridge.tif");
-    writeGeoTiff(path, w, h, v, 32632, gt);
-    return path;
-}
-
-/// A camera south of the DEM, 700 m up, looking north.
-std::string cameraArgs(const Raster& dem) {
-    const glm::dvec2 south = latLonOf(dem, 64, 200);
-    return "--camera " + latLon(south, 700.0) + ",0,-4,0 --fov 50 --size 480x300";
-}
-
-}  // namespace
 
 TEST_CASE("render --peaks labels the summit in view and not the one behind the ridge",
           "[labels]") {
@@ -54,7 +21,7 @@ TEST_CASE("render --peaks labels the summit in view and not the one behind the r
     const Raster r = readRaster(dem);
     const std::string out = dir.file("view.png"), list = dir.file("labels.geojson");
     const auto res = runTerracast("render " + quote(dem) + " --cache-dir " +
-                                  quote(dir.file("cache")) + " " + cameraArgs(r) +
+                                  quote(dir.file("cache")) + " " + ridgeCameraArgs(r) +
                                   " --peaks 200 --labels-out " + quote(list) + " -o " + quote(out));
     INFO(res.output);
     REQUIRE(res.exitCode == 0);
@@ -81,21 +48,13 @@ TEST_CASE("render --peaks labels the summit in view and not the one behind the r
                         [](double e) { return std::abs(e - 1050.0) < 1.0; }) == 0);
 }
 
-TEST_CASE("render --labels names the points of a file, and refuses a missing field",
-          "[labels]") {
+TEST_CASE("render --labels names the points of a file, and refuses a missing field", "[labels]") {
     TempDir dir;
     const std::string dem = ridgeDem(dir);
     const Raster r = readRaster(dem);
-    const glm::dvec2 front = latLonOf(r, 40, 100), behind = latLonOf(r, 90, 20);
-    const std::string csv = dir.file("peaks.csv");
-    {
-        std::ofstream f(csv);
-        f.precision(12);
-        f << "name,lon,lat\nFront Peak," << front.y << "," << front.x << "\nHidden Peak,"
-          << behind.y << "," << behind.x << "\n";
-    }
-    const std::string common = "render " + quote(dem) + " --cache-dir " +
-                               quote(dir.file("cache")) + " " + cameraArgs(r) + " ";
+    const std::string csv = ridgePeaksCsv(dir, r, "peaks.csv");
+    const std::string common = "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                               " " + ridgeCameraArgs(r) + " ";
     const std::string list = dir.file("labels.geojson"), out = dir.file("view.png");
     const auto res = runTerracast(common + "--labels " + quote(csv) + " --labels-out " +
                                   quote(list) + " -o " + quote(out));
@@ -112,8 +71,8 @@ TEST_CASE("render --labels names the points of a file, and refuses a missing fie
     CHECK(readImage8(out).pixels != readImage8(plain).pixels);
 
     const std::string bad = dir.file("bad.png");
-    const auto missing = runTerracast(common + "--labels " + quote(csv) +
-                                      " --label-field title -o " + quote(bad));
+    const auto missing =
+        runTerracast(common + "--labels " + quote(csv) + " --label-field title -o " + quote(bad));
     CHECK(missing.exitCode == 1);
     CHECK(missing.output.find("title") != std::string::npos);
     CHECK_FALSE(std::filesystem::exists(bad));
@@ -124,8 +83,8 @@ TEST_CASE("render --viewshed-from tints the view, and an observer off the DEM is
     TempDir dir;
     const std::string dem = ridgeDem(dir);
     const Raster r = readRaster(dem);
-    const std::string common = "render " + quote(dem) + " --cache-dir " +
-                               quote(dir.file("cache")) + " " + cameraArgs(r) + " ";
+    const std::string common = "render " + quote(dem) + " --cache-dir " + quote(dir.file("cache")) +
+                               " " + ridgeCameraArgs(r) + " ";
     const std::string tinted = dir.file("tinted.png"), plain = dir.file("plain.png");
     const auto res = runTerracast(common + "--viewshed-from " + latLon(latLonOf(r, 64, 110), 2.0) +
                                   " -o " + quote(tinted));
