@@ -26,6 +26,7 @@ void addViewCommand(CLI::App& app) {
     o->setup.imagery.add(*cmd);
     o->setup.shading.add(*cmd);
     o->setup.haze.add(*cmd);
+    o->setup.labels.add(*cmd);
     cmd->add_option("--traversal", o->traversal,
                     "start mode: grid | pyramid | raster | raster+pyramid (changeable live)")
         ->capture_default_str();

@@ -115,6 +115,10 @@ void ViewerWindow::drawMainPanel() {
                     s.castMs, _shown->shadeMs);
         ImGui::Text("cells/ray %.2f  sky %.0f %%  boxes %zu", s.cellsPerRay(),
                     100.0 * s.skyFraction(), s.boxes);
+        if (_setup.labels.any())
+            ImGui::Text("labels %s: %zu seen, %zu labelled (L)",
+                        _shown->job.shade.labels ? "on" : "off", _shown->labelsSeen,
+                        _shown->labelsDrawn);
     } else {
         ImGui::Text("casting the first frame...");
     }
@@ -156,6 +160,7 @@ void ViewerWindow::drawSettings() {
     ImGui::Checkbox("shadows", &_shade.shadows);
     if (!_imagery.layers().empty()) ImGui::Checkbox("imagery", &_shade.imagery);
     if (!_setup.shading.colorRamp.empty()) ImGui::Checkbox("colour ramp file", &_shade.colorRamp);
+    if (_setup.labels.any()) ImGui::Checkbox("labels (L)", &_shade.labels);
     float fov = float(_controls.fovYDeg());
     if (ImGui::SliderFloat("fov", &fov, 10.0f, 100.0f, "%.0f")) _controls.setFov(fov);
     static const TraversalMode modes[] = {TraversalMode::Grid, TraversalMode::Pyramid,
@@ -231,7 +236,8 @@ void ViewerWindow::drawMeasurePanel() {
     // In the right-hand corner (bottom, else top) that covers fewer of the points,
     // judged by the panel's size in the last frame.
     const ImVec2 corner = measurePanelCorner();
-    ImGui::SetNextWindowPos(corner, ImGuiCond_Always, ImVec2(1, corner.y < 0.5f * float(_winHeight) ? 0.0f : 1.0f));
+    ImGui::SetNextWindowPos(corner, ImGuiCond_Always,
+                            ImVec2(1, corner.y < 0.5f * float(_winHeight) ? 0.0f : 1.0f));
     ImGui::SetNextWindowBgAlpha(0.8f);
     ImGui::Begin("measure", nullptr,
                  ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings);
@@ -244,9 +250,9 @@ void ViewerWindow::drawMeasurePanel() {
         if (k > 0) {
             const MeasuredSegment& s = _measurement.segments()[k - 1];
             ImGui::TextColored(kLegText, "   %s at %.1f deg, slant %s, dh %+.1f %s",
-                                formatDistance(s.geodesicMeters).c_str(), s.azimuthDeg,
-                                formatDistance(s.slantMeters).c_str(), s.heightDifference,
-                                unit.c_str());
+                               formatDistance(s.geodesicMeters).c_str(), s.azimuthDeg,
+                               formatDistance(s.slantMeters).c_str(), s.heightDifference,
+                               unit.c_str());
         }
     }
     if (points.size() > 1) {
@@ -324,6 +330,7 @@ void ViewerWindow::drawHelp() {
         {"Delete / Escape", "clear the points"},
         {"Ctrl+C", "copy the measurements"},
         {"O", "observer at the last point: tint what it sees (O again: off)"},
+        {"L", "labels of --labels / --peaks on / off"},
         {"C", "copy the camera as a --camera argument"},
         {"Ctrl+S / Ctrl+L", "save / load the camera file named in the panel"},
         {"F12 or P", "snapshot: PNG + .georef.tif + .camera.json"},

@@ -147,7 +147,10 @@ void ViewerWindow::onKey(int key, int mods) {
             if (ctrl) saveCamera(_cameraPath);
             break;
         case GLFW_KEY_L:
-            if (ctrl) loadCamera(_cameraPath);
+            if (ctrl)
+                loadCamera(_cameraPath);
+            else
+                toggleLabels();
             break;
         case GLFW_KEY_O:
             toggleObserver();

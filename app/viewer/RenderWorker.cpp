@@ -61,8 +61,14 @@ void RenderWorker::loop() {
                 const auto shadeStart = SteadyClock::now();
                 frame.image = shadeFrame(terrain, camera, hits, shading(frame.job, world, camera));
                 if (frame.job.shade.observerGrid)
-                    tintObserver(frame.image, *frame.job.shade.observerGrid, terrain, camera,
-                                 hits);
+                    tintObserver(frame.image, *frame.job.shade.observerGrid, terrain, camera, hits);
+                // Labels here, not on the UI thread: a sight line to every place.
+                if (_labels && frame.job.shade.labels) {
+                    const ViewLabels::Drawn drawn =
+                        _labels->draw(frame.image, terrain, world, camera, frame.job.scale);
+                    frame.labelsSeen = drawn.seen.size();
+                    frame.labelsDrawn = drawn.boxes.size();
+                }
                 frame.shadeMs = 1000.0 * secondsSince(shadeStart);
                 frame.camera = camera;
                 frame.hits = hits;

@@ -4,6 +4,7 @@
 // CPU cast of this one, Balciunas et al. 2006).
 
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <mutex>
 #include <optional>
@@ -44,6 +45,7 @@ struct ShadeSettings {
     /// The viewshed overlay's observer (key O): where it stands over the grid, its
     /// eye 1.7 m above the ground; none: no overlay.
     std::optional<glm::dvec2> observerGrid;
+    bool labels = true;  ///< draw --labels / --peaks (key L)
     bool operator==(const ShadeSettings&) const = default;
 };
 
@@ -54,6 +56,7 @@ struct Job {
     double fovDeg = 45;
     int width = 0, height = 0;
     bool full = false;  ///< full resolution (the refined frame)
+    double scale = 1;   ///< its pixels per window framebuffer pixel (below 1 while moving)
     CastSettings cast;
     ShadeSettings shade;
 };
@@ -65,16 +68,20 @@ struct Frame {
     HitBuffer hits;
     RgbImage image;
     FrameStats stats;
-    double shadeMs = 0;
+    double shadeMs = 0;                           ///< shading, overlay and labels
+    std::size_t labelsSeen = 0, labelsDrawn = 0;  ///< places the camera sees, labelled
 };
 
 /// The render worker: casts and shades the newest job through a FrameLoop (which
 /// overlaps the GPU pass of the next job with the CPU cast of this one).
 class RenderWorker {
   public:
+    /// @attention everything given outlives it; `labels` may be null (none).
     RenderWorker(const io::Dataset& dataset, const io::DrapedImagery& imagery,
-                 const ViewerSetup& setup)
-        : _dataset(dataset), _imagery(imagery), _setup(setup), _thread([this] { run(); }) {}
+                 const ViewerSetup& setup, const ViewLabels* labels)
+        : _dataset(dataset), _imagery(imagery), _setup(setup), _labels(labels), _thread([this] {
+              run();
+          }) {}
     ~RenderWorker() {
         {
             std::lock_guard lock(_mutex);
@@ -132,6 +139,7 @@ class RenderWorker {
     const io::Dataset& _dataset;
     const io::DrapedImagery& _imagery;
     const ViewerSetup& _setup;
+    const ViewLabels* _labels;  ///< drawn on every frame of a job with shade.labels
     mutable std::mutex _mutex;
     std::condition_variable _wake;
     std::optional<Job> _pending;

@@ -26,6 +26,10 @@ void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSp
     ViewerSetup s = setup;
     s.view.fovDeg = spec.fovDeg;
     const io::DrapedImagery imagery = setup.imagery.load(dataset);
+    // Read and checked before the window opens, as render does: a bad file is one
+    // line and exit 1.
+    std::optional<ViewLabels> labels;
+    if (setup.labels.any()) labels.emplace(setup.labels, terrain, dataset.world(terrain));
 
     gpu::GlContextOptions glOptions;
     glOptions.debug = false;
@@ -44,7 +48,8 @@ void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSp
     {
         // Created first, so its callbacks are installed before the backend's,
         // which chain to them.
-        viewer::ViewerWindow viewer(s, dataset, imagery, home, context, std::move(script));
+        viewer::ViewerWindow viewer(s, dataset, imagery, labels ? &*labels : nullptr, home, context,
+                                    std::move(script));
         ImGui_ImplGlfw_InitForOpenGL(context.window(), true);
         ImGui_ImplOpenGL3_Init("#version 330 core");
         struct Shutdown {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "../Options.h"
+#include "../ViewLabels.h"
 
 namespace terracast::app {
 
@@ -17,6 +18,7 @@ struct ViewerSetup {
     ImageryFlags imagery;
     ShadingFlags shading;
     HazeOption haze;
+    LabelOptions labels;  ///< --labels / --peaks: names over every frame (key L)
     TraversalMode mode = TraversalMode::RasterPyramid;
     gpu::BoxChoice boxes;
     std::string script;  ///< --script FILE: replay input, then exit
@@ -24,7 +26,8 @@ struct ViewerSetup {
 };
 
 /// Opens the window and runs until it is closed (or the script ends). Throws
-/// UserError for bad input, no display, a failing script step.
+/// UserError for bad input (before the window opens), no display, a failing script
+/// step.
 void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSpec);
 
 }  // namespace terracast::app

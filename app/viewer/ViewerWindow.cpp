@@ -31,8 +31,9 @@ void writeText(const std::string& path, const std::string& text, const std::stri
 }
 
 ViewerWindow::ViewerWindow(const ViewerSetup& setup, const io::Dataset& dataset,
-                           const io::DrapedImagery& imagery, const GeodeticPose& home,
-                           gpu::GlContext& window, std::vector<ScriptStep> script)
+                           const io::DrapedImagery& imagery, const ViewLabels* labels,
+                           const GeodeticPose& home, gpu::GlContext& window,
+                           std::vector<ScriptStep> script)
     : _setup(setup),
       _dataset(dataset),
       _imagery(imagery),
@@ -42,7 +43,7 @@ ViewerWindow::ViewerWindow(const ViewerSetup& setup, const io::Dataset& dataset,
       _controls(_terrain, _world, home, setup.view.fovDeg),
       _script(std::move(script)),
       _scripted(!_setup.script.empty()),
-      _worker(dataset, imagery, setup) {
+      _worker(dataset, imagery, setup, labels) {
     _cast.exaggeration = setup.view.exaggeration;
     _cast.mode = setup.mode;
     _cast.boxes = setup.boxes;
@@ -123,6 +124,15 @@ void ViewerWindow::toggleObserver() {
     }
     _shade.observerGrid = points.back().grid;
     status("viewshed overlay: what an eye 1.7 m above the last point sees");
+}
+
+void ViewerWindow::toggleLabels() {
+    if (!_setup.labels.any()) {
+        status("labels: none to show (view --labels FILE or --peaks PROMINENCE)");
+        return;
+    }
+    _shade.labels = !_shade.labels;
+    status(_shade.labels ? "labels on" : "labels off");
 }
 
 Json ViewerWindow::measurementJson() const {
@@ -277,6 +287,7 @@ void ViewerWindow::requestFrame() {
     }
     job.width = job.full ? _fbWidth : std::max(16, int(_fbWidth * scale));
     job.height = job.full ? _fbHeight : std::max(9, int(_fbHeight * scale));
+    job.scale = double(job.width) / _fbWidth;
     const bool same = _requested && samePose(_requested->pose, job.pose) &&
                       _requested->fovDeg == job.fovDeg && _requested->cast == job.cast &&
                       _requested->shade == job.shade && _requested->width == job.width &&

@@ -70,9 +70,10 @@ struct Action {
 /// The viewer's state and behaviour; runViewer owns one for the window's lifetime.
 class ViewerWindow {
   public:
+    /// @attention everything given by reference outlives it; `labels` may be null.
     ViewerWindow(const ViewerSetup& setup, const io::Dataset& dataset,
-                 const io::DrapedImagery& imagery, const GeodeticPose& home, gpu::GlContext& window,
-                 std::vector<ScriptStep> script);
+                 const io::DrapedImagery& imagery, const ViewLabels* labels,
+                 const GeodeticPose& home, gpu::GlContext& window, std::vector<ScriptStep> script);
 
     /// Runs until the window closes or the script ends.
     void run();
@@ -124,6 +125,8 @@ class ViewerWindow {
     void measurementChanged();
     /// Key O: the viewshed overlay from the last measured point, or off.
     void toggleObserver();
+    /// Key L: the --labels / --peaks names on or off.
+    void toggleLabels();
 
     Json measurementJson() const;
 
@@ -253,8 +256,8 @@ class ViewerWindow {
     /// last (on the ground): what the measure panel and its JSON report.
     struct LineOfSight {
         bool visible = false;
-        double clearanceMeters = 0;     ///< least height over the ground (negative: blocked)
-        double obstructionMeters = 0;   ///< along the line to the first obstruction
+        double clearanceMeters = 0;    ///< least height over the ground (negative: blocked)
+        double obstructionMeters = 0;  ///< along the line to the first obstruction
     };
     std::optional<LineOfSight> _lineOfSight;
 
