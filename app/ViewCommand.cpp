@@ -1,4 +1,6 @@
 // terracast view: the interactive viewer.
+#include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "Commands.h"
@@ -27,6 +29,10 @@ void addViewCommand(CLI::App& app) {
     o->setup.shading.add(*cmd);
     o->setup.haze.add(*cmd);
     o->setup.labels.add(*cmd);
+    cmd->add_option("--observer-height", o->setup.observerHeightMeters,
+                    "the eye above the ground of the observer (key O) and of the measure "
+                    "panel's line of sight, metres")
+        ->capture_default_str();
     cmd->add_option("--traversal", o->traversal,
                     "start mode: grid | pyramid | raster | raster+pyramid (changeable live)")
         ->capture_default_str();
@@ -44,6 +50,12 @@ void addViewCommand(CLI::App& app) {
         options.setup.vsync = !options.noVsync;
         options.setup.shading.validate();
         options.setup.haze.validate();
+        if (const double h = options.setup.observerHeightMeters; !(std::isfinite(h) && h >= 0)) {
+            char text[96];
+            std::snprintf(text, sizeof text,
+                          "--observer-height must be a height in metres, 0 or more (got %g)", h);
+            throw UserError{text};
+        }
         runViewer(options.setup, fileSpec);
     });
 }

@@ -259,7 +259,8 @@ void ViewerWindow::drawMeasurePanel() {
         ImGui::Text("total %s (geodesic, WGS84)",
                     formatDistance(_measurement.totalGeodesicMeters()).c_str());
         if (_lineOfSight) {
-            // From the second-last point (eye 1.7 m) to the last, over the exact surface.
+            // From the second-last point (eye --observer-height up) to the last, over the
+            // exact surface.
             if (_lineOfSight->visible)
                 ImGui::Text("line of sight %zu -> %zu: clear, %.1f m above the ground at worst",
                             points.size() - 1, points.size(), _lineOfSight->clearanceMeters);

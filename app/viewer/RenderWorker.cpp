@@ -91,7 +91,7 @@ void RenderWorker::tintObserver(RgbImage& image, glm::dvec2 observerGrid, const 
     Terrain real = terrain;
     real.frame.exaggeration = 1.0;
     const World realWorld = _dataset.world(real);
-    const auto eye = pointAboveGround(real, realWorld, observerGrid, kObserverEyeMeters);
+    const auto eye = pointAboveGround(real, realWorld, observerGrid, _setup.observerHeightMeters);
     if (eye) tintViewshed(image, terrain, camera, hits, real, realWorld, *eye);
 }
 

@@ -21,9 +21,6 @@
 
 namespace terracast::app::viewer {
 
-/// The viewer's observers and sight lines: an eye this high above the ground.
-inline constexpr double kObserverEyeMeters = 1.7;
-
 /// What the cast depends on: a change rebuilds the worker's FrameLoop.
 struct CastSettings {
     double exaggeration = 1;
@@ -43,7 +40,7 @@ struct ShadeSettings {
     bool imagery = true;
     bool colorRamp = true;  ///< the --color-ramp file when one was given, else the tint
     /// The viewshed overlay's observer (key O): where it stands over the grid, its
-    /// eye 1.7 m above the ground; none: no overlay.
+    /// eye --observer-height above the ground; none: no overlay.
     std::optional<glm::dvec2> observerGrid;
     bool labels = true;  ///< draw --labels / --peaks (key L)
     bool operator==(const ShadeSettings&) const = default;
@@ -132,7 +129,8 @@ class RenderWorker {
     /// The job's shading: the camera-independent part (which reads the ramp file)
     /// once per shade settings, oriented at each camera.
     ShadingOptions shading(const Job& job, const World& world, const Camera& camera);
-    /// The viewshed overlay of an observer standing at `observerGrid`.
+    /// The viewshed overlay of an observer standing at `observerGrid`, its eye
+    /// --observer-height above the ground.
     void tintObserver(RgbImage& image, glm::dvec2 observerGrid, const Terrain& terrain,
                       const Camera& camera, const HitBuffer& hits);
 

@@ -11,6 +11,12 @@
 
 namespace terracast::app {
 
+namespace viewer {
+/// The viewer's observers and sight lines: an eye this high above the ground (the
+/// default of --observer-height).
+inline constexpr double kObserverEyeMeters = 1.7;
+}  // namespace viewer
+
 /// Everything the viewer starts from (the command line of `terracast view`).
 struct ViewerSetup {
     DatasetOptions dataset;
@@ -19,6 +25,9 @@ struct ViewerSetup {
     ShadingFlags shading;
     HazeOption haze;
     LabelOptions labels;  ///< --labels / --peaks: names over every frame (key L)
+    /// --observer-height: the eye above the ground (m) of the viewshed overlay (key O)
+    /// and of the measure panel's line of sight.
+    double observerHeightMeters = viewer::kObserverEyeMeters;
     TraversalMode mode = TraversalMode::RasterPyramid;
     gpu::BoxChoice boxes;
     std::string script;  ///< --script FILE: replay input, then exit

@@ -95,7 +95,7 @@ void ViewerWindow::measurementChanged() {
         real.frame.exaggeration = 1.0;
         const World world = _dataset.world(real);
         const auto a = pointAboveGround(real, world, points[points.size() - 2].grid,
-                                        kObserverEyeMeters);
+                                        _setup.observerHeightMeters);
         const auto b = pointAboveGround(real, world, points.back().grid, 0.0);
         if (a && b && glm::length(*b - *a) > 1e-3) {
             const HoleTiles holes(real.heights);
@@ -123,7 +123,10 @@ void ViewerWindow::toggleObserver() {
         return;
     }
     _shade.observerGrid = points.back().grid;
-    status("viewshed overlay: what an eye 1.7 m above the last point sees");
+    char text[128];
+    std::snprintf(text, sizeof text, "viewshed overlay: what an eye %g m above the last point sees",
+                  _setup.observerHeightMeters);
+    status(text);
 }
 
 void ViewerWindow::toggleLabels() {

@@ -252,7 +252,7 @@ class ViewerWindow {
     std::vector<std::pair<int, int>> _clicks;  ///< the pixel of each point's click
     std::vector<ProfileSample> _profile;
     std::vector<float> _profilePlot;
-    /// The line of sight from the second-last measured point (an eye 1.7 m up) to the
+    /// The line of sight from the second-last measured point (an eye --observer-height up) to the
     /// last (on the ground): what the measure panel and its JSON report.
     struct LineOfSight {
         bool visible = false;
