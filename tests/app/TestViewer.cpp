@@ -1,6 +1,7 @@
 // terracast view, driven by --script under Xvfb: the controls move the camera as
 // they should, clicks measure what `terracast pick` and GeographicLib say, the
-// camera stays above the terrain, screenshots show something.
+// camera stays above the terrain, screenshots show something, labels and the
+// observer's eye are render's.
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -20,6 +21,8 @@
 
 #include "CliSupport.h"
 #include "ImageSupport.h"
+#include "RasterSupport.h"
+#include "RidgeSupport.h"
 #include "io/IoTestSupport.h"
 
 using namespace terracast;
@@ -470,4 +473,148 @@ TEST_CASE("viewer: the measure panel moves off the points it would cover", "[cli
                       << int(c[2]));
         CHECK((near(c[0], 230) && near(c[1], 40) && near(c[2], 40)));
     }
+}
+
+namespace {
+
+/// The pixels where two images of one size differ.
+std::vector<std::pair<int, int>> differingPixels(const Image8& a, const Image8& b) {
+    REQUIRE(a.width == b.width);
+    REQUIRE(a.height == b.height);
+    std::vector<std::pair<int, int>> at;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x)
+            if (!std::equal(a.at(x, y), a.at(x, y) + 3, b.at(x, y))) at.push_back({x, y});
+    return at;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "viewer: --labels names the point in front of the ridge as render does and not the one "
+    "behind it (L hides them)",
+    "[cli][viewer][labels]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const auto f = [&](const char* name) { return dir.file(name); };
+    const std::string dem = ridgeDem(dir);
+    const Raster r = readRaster(dem);
+    const std::string csv = ridgePeaksCsv(dir, r, "peaks.csv");
+    const std::string camera = ridgeCameraArgs(r);
+    // Render's view of the same camera: where the seen point is, and which pixels its
+    // label changes.
+    const std::string render =
+        "render " + quote(dem) + " --cache-dir " + quote(f("cache")) + " " + camera + " -o ";
+    const auto labelled = runTerracast(render + quote(f("render.png")) + " --labels " + quote(csv) +
+                                       " --labels-out " + quote(f("list.geojson")));
+    INFO(labelled.output);
+    REQUIRE(labelled.exitCode == 0);
+    REQUIRE(runTerracast(render + quote(f("render-plain.png"))).exitCode == 0);
+    const Json list = readJson(f("list.geojson"));
+    REQUIRE(list["features"].size() == 1);
+    REQUIRE(list["features"][0]["properties"]["name"] == "Front Peak");
+    const double fx = list["features"][0]["properties"]["pixel"][0].get<double>();
+    const double fy = list["features"][0]["properties"]["pixel"][1].get<double>();
+
+    std::ostringstream script;
+    script << "size 480 300\nwait-refined\n"
+           << "export " << f("on.png") << "\n"
+           << "key l\nwait-refined\n"
+           << "export " << f("off.png") << "\n"
+           << "key l\nwait-refined\n"
+           << "export " << f("again.png") << "\n";
+    const auto v = runViewer(dir, dem, script.str(), camera + " --labels " + quote(csv));
+    INFO(v.output);
+    REQUIRE(v.exitCode == 0);
+    CHECK(v.output.find("view: labels off") != std::string::npos);
+    const Image8 on = readImage8(f("on.png")), off = readImage8(f("off.png"));
+    REQUIRE(on.width == 480);
+    const auto changed = differingPixels(on, off);
+    INFO("front peak at pixel " << fx << "," << fy << "; " << changed.size() << " pixels labelled");
+    REQUIRE(changed.size() > 100);
+    // One label: its box and leader above the front peak, its dot on it. The hidden
+    // peak, ~120 px to the right behind the ridge, has none.
+    std::size_t elsewhere = 0;
+    bool dot = false;
+    for (const auto& [x, y] : changed) {
+        elsewhere += !(std::abs(x - fx) < 70 && y < fy + 6);
+        dot = dot || std::hypot(x + 0.5 - fx, y + 0.5 - fy) < 3.0;
+    }
+    CHECK(elsewhere == 0);
+    CHECK(dot);
+    // The same pixels render's label changes, and L again brings the labels back.
+    CHECK(changed ==
+          differingPixels(readImage8(f("render.png")), readImage8(f("render-plain.png"))));
+    CHECK(readImage8(f("again.png")).pixels == on.pixels);
+}
+
+TEST_CASE(
+    "viewer: bad --labels and --observer-height are render's one-line errors before the "
+    "window opens",
+    "[cli][viewer][labels]") {
+    TempDir dir;
+    const std::string dem = ridgeDem(dir);
+    const Raster r = readRaster(dem);
+    const std::string csv = ridgePeaksCsv(dir, r, "peaks.csv");
+    const std::string empty = dir.file("empty.csv");
+    std::ofstream(empty) << "name,lon,lat\n";
+    const std::string cache = " --cache-dir " + quote(dir.file("cache")) + " ";
+    // No display: an error about it would mean the input was checked too late.
+    for (const std::string& bad : {"--labels " + quote(csv) + " --label-field title",
+                                   "--labels " + quote(empty), std::string("--peaks -5")}) {
+        const auto v =
+            runTerracast("view " + quote(dem) + cache + bad, "DISPLAY= WAYLAND_DISPLAY=");
+        const auto rendered =
+            runTerracast("render " + quote(dem) + cache + bad + " -o " + quote(dir.file("x.png")));
+        INFO(bad << "\nview: " << v.output << "render: " << rendered.output);
+        CHECK(v.exitCode == 1);
+        CHECK(rendered.exitCode == 1);
+        CHECK(std::count(v.output.begin(), v.output.end(), '\n') == 1);
+        CHECK(v.output.find("xvfb-run") == std::string::npos);
+        CHECK(rendered.output.find(v.output) != std::string::npos);
+    }
+    for (const char* height : {"-1", "inf", "nan"}) {
+        const auto v = runTerracast("view " + quote(dem) + cache + "--observer-height=" + height,
+                                    "DISPLAY= WAYLAND_DISPLAY=");
+        INFO(height << ": " << v.output);
+        CHECK(v.exitCode == 1);
+        CHECK(v.output.find("--observer-height must be a height in metres, 0 or more") !=
+              std::string::npos);
+    }
+}
+
+TEST_CASE("viewer: --observer-height raises the overlay's eye: a higher one sees more",
+          "[cli][viewer][viewshed]") {
+    if (!haveXvfb()) return;
+    TempDir dir;
+    const std::string dem = samplePath();
+    // The overlay's share of seen (amber) pixels, from its snapshot and the one without.
+    auto seenPixels = [&](const std::string& extra, const std::string& eyeText) {
+        const std::string plain = dir.file("plain.png"), tinted = dir.file("tinted.png");
+        std::ostringstream script;
+        script << "size 640 360\nwait-refined\nclick 200 220\nwait-refined\n"
+               << "export " << plain << "\nkey o\nwait-refined\nexport " << tinted << "\n";
+        const auto v = runViewer(dir, dem, script.str(), extra);
+        INFO(v.output);
+        REQUIRE(v.exitCode == 0);
+        CHECK(v.output.find("view: viewshed overlay: what an eye " + eyeText +
+                            " m above the last point sees") != std::string::npos);
+        const Image8 a = readImage8(plain), b = readImage8(tinted);
+        REQUIRE(a.width == b.width);
+        std::size_t seen = 0;
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x) {
+                const unsigned char *p = a.at(x, y), *t = b.at(x, y);
+                // tintViewshed: seen pixels go 45 % towards amber (255, 176, 0).
+                seen += std::abs(t[0] - int(0.55 * p[0] + 0.45 * 255.0)) <= 1 &&
+                        std::abs(t[1] - int(0.55 * p[1] + 0.45 * 176.0)) <= 1 &&
+                        std::abs(t[2] - int(0.55 * p[2])) <= 1;
+            }
+        return seen;
+    };
+    const std::size_t low = seenPixels("", "1.7");
+    const std::size_t high = seenPixels("--observer-height 300", "300");
+    INFO("seen pixels: eye 1.7 m " << low << ", eye 300 m " << high);
+    CHECK(low > 100);
+    CHECK(double(high) > 1.2 * double(low));
 }
