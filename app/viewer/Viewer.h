@@ -7,8 +7,15 @@
 #include <string>
 
 #include "../Options.h"
+#include "../ViewLabels.h"
 
 namespace terracast::app {
+
+namespace viewer {
+/// The viewer's observers and sight lines: an eye this high above the ground (the
+/// default of --observer-height).
+inline constexpr double kObserverEyeMeters = 1.7;
+}  // namespace viewer
 
 /// Everything the viewer starts from (the command line of `terracast view`).
 struct ViewerSetup {
@@ -17,6 +24,10 @@ struct ViewerSetup {
     ImageryFlags imagery;
     ShadingFlags shading;
     HazeOption haze;
+    LabelOptions labels;  ///< --labels / --peaks: names over every frame (key L)
+    /// --observer-height: the eye above the ground (m) of the viewshed overlay (key O)
+    /// and of the measure panel's line of sight.
+    double observerHeightMeters = viewer::kObserverEyeMeters;
     TraversalMode mode = TraversalMode::RasterPyramid;
     gpu::BoxChoice boxes;
     std::string script;  ///< --script FILE: replay input, then exit
@@ -24,7 +35,8 @@ struct ViewerSetup {
 };
 
 /// Opens the window and runs until it is closed (or the script ends). Throws
-/// UserError for bad input, no display, a failing script step.
+/// UserError for bad input (before the window opens), no display, a failing script
+/// step.
 void runViewer(const ViewerSetup& setup, const std::optional<CameraSpec>& fileSpec);
 
 }  // namespace terracast::app
