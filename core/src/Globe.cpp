@@ -190,9 +190,10 @@ glm::dvec3 Globe::ecefAt(glm::dvec2 grid, double heightMeters) const {
 }
 
 glm::dvec3 Globe::gridFromEcef(glm::dvec3 ecef, double nearI) const {
-    const glm::dvec3 llh = wgs84::lonLatHeightFromEcef(ecef);
+    const wgs84::NormalHeight nh = wgs84::normalHeightFromEcef(ecef);
     if (_axes) {
-        double i = (llh.x - _axes->lon0Deg) / _axes->dLonDeg;
+        const glm::dvec2 ll = wgs84::lonLatFromNormal(nh.normal);
+        double i = (ll.x - _axes->lon0Deg) / _axes->dLonDeg;
         const double perTurn = 360.0 / std::abs(_axes->dLonDeg);
         if (_columnsPerTurn > 0) {
             i += perTurn * std::round((nearI - i) / perTurn);
@@ -201,10 +202,10 @@ glm::dvec3 Globe::gridFromEcef(glm::dvec3 ecef, double nearI) const {
             const double centre = 0.5 * double(_width - 1);
             i += perTurn * std::round((centre - i) / perTurn);
         }
-        return {i, (llh.y - _axes->lat0Deg) / _axes->dLatDeg, llh.z};
+        return {i, (ll.y - _axes->lat0Deg) / _axes->dLatDeg, nh.heightMeters};
     }
-    const glm::dvec3 g = _gridOf.at(stereographic(wgs84::normalAt(llh.x, llh.y)));
-    return {g.x, g.y, llh.z};
+    const glm::dvec3 g = _gridOf.at(stereographic(nh.normal));
+    return {g.x, g.y, nh.heightMeters};
 }
 
 }  // namespace terracast

@@ -19,6 +19,25 @@ glm::dvec3 lonLatHeightFromEcef(glm::dvec3 x) {
     return {lon, lat, h};
 }
 
+NormalHeight normalHeightFromEcef(glm::dvec3 x) {
+    constexpr double a2 = kSemiMajorMeters * kSemiMajorMeters;
+    constexpr double b2 = kSemiMinorMeters * kSemiMinorMeters;
+    auto gradientNormal = [&](glm::dvec3 p) {
+        return glm::normalize(glm::dvec3(p.x / a2, p.y / a2, p.z / b2));
+    };
+    glm::dvec3 n = gradientNormal(x);
+    double h = glm::dot(x - ellipsoidPointFromNormal(n), n);
+    if (std::abs(h) < 2e4) {  // NaN (x at the centre) too goes the long way
+        for (int k = 0; k < 3; ++k) {
+            n = gradientNormal(x - h * n);
+            h = glm::dot(x - ellipsoidPointFromNormal(n), n);
+        }
+        return {n, h};
+    }
+    const glm::dvec3 llh = lonLatHeightFromEcef(x);
+    return {normalAt(llh.x, llh.y), llh.z};
+}
+
 Enu enuAt(double lonDeg, double latDeg) {
     const double lam = glm::radians(lonDeg), phi = glm::radians(latDeg);
     const double sl = std::sin(lam), cl = std::cos(lam), sp = std::sin(phi), cp = std::cos(phi);

@@ -228,3 +228,30 @@ TEST_CASE("castPath: a crossing between two segments at their knot is a hit ther
                           .hit.valid());
     }
 }
+
+TEST_CASE("wgs84: normalHeightFromEcef is GeographicLib's inverse, near the ground and far above",
+          "[round]") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    double worstAngle = 0, worstHeight = 0;
+    for (int k = 0; k < 20000; ++k) {
+        const double lon = -180.0 + 360.0 * u(rng);
+        // A tenth of the points at a pole or the equator exactly.
+        const double lat = k % 10 == 0 ? (k % 20 == 0 ? 90.0 : 0.0) * (k % 40 == 0 ? -1 : 1)
+                                       : -90.0 + 180.0 * u(rng);
+        const double h = k % 3 == 0 ? 2e4 + 2e7 * u(rng) : -12000.0 + 31999.0 * u(rng);
+        glm::dvec3 x;
+        GeographicLib::Geocentric::WGS84().Forward(lat, lon, h, x.x, x.y, x.z);
+        const wgs84::NormalHeight nh = wgs84::normalHeightFromEcef(x);
+        const glm::dvec3 want = wgs84::normalAt(lon, lat);
+        const double angle = glm::length(glm::cross(nh.normal, want));
+        worstAngle = std::max(worstAngle, angle);
+        worstHeight = std::max(worstHeight, std::abs(nh.heightMeters - h));
+        INFO("lon " << lon << " lat " << lat << " h " << h);
+        REQUIRE(std::abs(glm::length(nh.normal) - 1.0) < 1e-14);
+        REQUIRE(angle < 1e-12);  // 6 µm on the ground
+        REQUIRE(std::abs(nh.heightMeters - h) < 1e-6 * (1.0 + std::abs(h) / 1e6));
+    }
+    INFO("worst angle " << worstAngle << " rad, worst height " << worstHeight << " m");
+    CHECK(worstAngle < 1e-12);
+}

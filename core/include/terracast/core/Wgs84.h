@@ -24,6 +24,19 @@ glm::dvec3 ecefFromLonLatHeight(glm::dvec3 lonLatHeight);
 /// (lonDeg in (-180, 180], latDeg, heightMeters) of an ECEF point.
 glm::dvec3 lonLatHeightFromEcef(glm::dvec3 ecef);
 
+/// An ECEF point as its ellipsoid normal (unit, ECEF) and height above the ellipsoid.
+struct NormalHeight {
+    glm::dvec3 normal{0.0};
+    double heightMeters = 0;
+};
+/// The same inverse as lonLatHeightFromEcef, as a normal, for the hot loops (sight
+/// lines, ray knots): within 20 km of the ellipsoid by three fixed-point steps on the
+/// foot point (n ← the ellipsoid's normal at x − h n, each shrinking the error by
+/// |h| / ρ ≤ 0.0032, ρ the least radius of curvature, from the gradient normal at x,
+/// within e² |h| / a ≤ 1e-5 rad: under 1e-12 rad after three; tested against
+/// GeographicLib), elsewhere GeographicLib's closed form.
+NormalHeight normalHeightFromEcef(glm::dvec3 ecef);
+
 /// The local frame at a place: unit east, north and up (the ellipsoid normal) in
 /// ECEF. At a pole "north" is the direction of longitude + 180° and "east" that of
 /// longitude + 90°, the limits of the frame approaching the pole along `lonDeg`.
