@@ -14,6 +14,11 @@ option(TERRACAST_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(TERRACAST_WITH_GPU "Build the OpenGL start-point pass (EGL/GLFW)" ON)
 option(TERRACAST_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
+# Executables find terracast's image module (libterracast_oiio.so, see io/CMakeLists.txt)
+# through their RUNPATH, relative to themselves: build/app, build/tests, build/fuzz, ...
+# all have it in build/lib.
+set(CMAKE_BUILD_RPATH "$ORIGIN/../lib")
+
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(TerracastWarnings)
 

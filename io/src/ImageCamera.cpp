@@ -1,8 +1,8 @@
 #include <terracast/io/ImageCamera.h>
 
-#include <OpenImageIO/imageio.h>
-
 #include <terracast/io/InputFile.h>
+
+#include "ImageBackend.h"
 
 namespace terracast::io {
 
@@ -10,14 +10,13 @@ Result<std::string> readImageCamera(const std::filesystem::path& path) {
     using R = Result<std::string>;
     // OpenImageIO opens by name: make sure first that it is a regular file.
     if (auto ok = checkRegularInput(path, "an image"); !ok) return R::failure(ok.error());
-    auto in = OIIO::ImageInput::open(path.string());
-    if (!in) {
-        (void)OIIO::geterror();  // clear OIIO's pending error message
-        return R::failure(path.string() + ": not an image OpenImageIO can read");
-    }
-    const OIIO::ImageSpec& spec = in->spec();
-    std::string text = spec.get_string_attribute("terracast:camera");
-    if (text.empty()) text = spec.get_string_attribute("ImageDescription");
+    const auto backend = detail::imageBackend();
+    if (!backend) return R::failure(path.string() + ": " + backend.error());
+    std::string openError;  // consumed: OpenImageIO's pending message is cleared
+    auto in = backend.value()->open(path.string(), openError);
+    if (!in) return R::failure(path.string() + ": not an image OpenImageIO can read");
+    std::string text = in->textAttribute("terracast:camera");
+    if (text.empty()) text = in->textAttribute("ImageDescription");
     in->close();
     const auto start = text.find_first_not_of(" \t\r\n");
     if (start == std::string::npos || text[start] != '{')

@@ -2,16 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-
-#include <algorithm>
 #include <filesystem>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
+#include "ImageBackend.h"
 
 namespace terracast::io {
-
-namespace OIIO = OIIO_NAMESPACE;
 
 Result<LabelFont> defaultLabelFont(int sizePx) {
     static const char* const kCandidates[] = {
@@ -29,16 +24,18 @@ Result<LabelFont> defaultLabelFont(int sizePx) {
 
 glm::ivec2 labelTextSize(const LabelFont& font, const std::string& text) {
     if (text.empty()) return {0, 0};
-    const OIIO::ROI r = OIIO::ImageBufAlgo::text_size(text, font.sizePx, font.path);
-    if (!r.defined()) return {0, 0};
-    return {r.xend - r.xbegin, r.yend - r.ybegin};
+    const auto backend = detail::imageBackend();
+    if (!backend) return {0, 0};  // drawLabels says why
+    const auto box = backend.value()->textBox(text, font.sizePx, font.path);
+    if (!box) return {0, 0};
+    return {box->xEnd - box->xBegin, box->yEnd - box->yBegin};
 }
 
 Status drawLabels(RgbImage& image, const std::vector<LabelBox>& boxes,
                   const std::vector<std::string>& texts, const LabelFont& font, int padding) {
     if (boxes.empty()) return success();
-    OIIO::ImageBuf buf(OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::UINT8),
-                       image.rgb.data());
+    const auto backend = detail::imageBackend();
+    if (!backend) return Status::failure("labels: " + backend.error());
     auto blend = [&](int x, int y, float r, float g, float b, float a) {
         if (x < 0 || y < 0 || x >= image.width || y >= image.height) return;
         std::uint8_t* c = &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
@@ -61,13 +58,14 @@ Status drawLabels(RgbImage& image, const std::vector<LabelBox>& boxes,
                 if (dx * dx + dy * dy <= 4)
                     blend(ax + dx, ay + dy, 255, 255, 255, dx * dx + dy * dy <= 1 ? 1.0f : 0.6f);
         const std::string& text = texts.at(box.index);
-        const OIIO::ROI size = OIIO::ImageBufAlgo::text_size(text, font.sizePx, font.path);
-        if (!size.defined())
+        const auto size = backend.value()->textBox(text, font.sizePx, font.path);
+        if (!size)
             return Status::failure("labels: " + font.path + ": cannot render text '" + text + "'");
-        // text_size is relative to the baseline's left end: place its top-left inside.
-        const int x = box.x0 + padding - size.xbegin, y = box.y0 + padding - size.ybegin;
-        if (!OIIO::ImageBufAlgo::render_text(buf, x, y, text, font.sizePx, font.path, white))
-            return Status::failure("labels: " + font.path + ": " + buf.geterror());
+        // The box is relative to the baseline's left end: place its top-left inside.
+        const int x = box.x0 + padding - size->xBegin, y = box.y0 + padding - size->yBegin;
+        const auto drawn = backend.value()->renderText(image.rgb.data(), image.width, image.height,
+                                                       x, y, text, font.sizePx, font.path, white);
+        if (!drawn.ok) return Status::failure("labels: " + font.path + ": " + drawn.error);
     }
     return success();
 }
@@ -91,8 +89,8 @@ Status drawMeasureMarkers(RgbImage& image, const std::vector<std::optional<glm::
                     put(int(std::floor(p.x)) + d, int(std::floor(p.y)) + e, 255, 220, 40);
         }
     }
-    OIIO::ImageBuf buf(OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::UINT8),
-                       image.rgb.data());
+    const auto backend = detail::imageBackend();
+    if (!backend) return Status::failure("markers: " + backend.error());
     const float white[3] = {1.0f, 1.0f, 1.0f};
     for (std::size_t k = 0; k < points.size(); ++k) {
         if (!points[k]) continue;
@@ -106,12 +104,13 @@ Status drawMeasureMarkers(RgbImage& image, const std::vector<std::optional<glm::
                     put(cx + dx, cy + dy, 255, 255, 255);
             }
         const std::string text = std::to_string(k + 1);
-        const OIIO::ROI size = OIIO::ImageBufAlgo::text_size(text, font.sizePx, font.path);
-        if (!size.defined())
+        const auto size = backend.value()->textBox(text, font.sizePx, font.path);
+        if (!size)
             return Status::failure("markers: " + font.path + ": cannot render text '" + text + "'");
-        if (!OIIO::ImageBufAlgo::render_text(buf, cx + 8 - size.xbegin, cy - 8 - size.yend, text,
-                                             font.sizePx, font.path, white))
-            return Status::failure("markers: " + font.path + ": " + buf.geterror());
+        const auto drawn = backend.value()->renderText(image.rgb.data(), image.width, image.height,
+                                                       cx + 8 - size->xBegin, cy - 8 - size->yEnd,
+                                                       text, font.sizePx, font.path, white);
+        if (!drawn.ok) return Status::failure("markers: " + font.path + ": " + drawn.error);
     }
     return success();
 }

@@ -23,7 +23,8 @@ struct LabelFont {
 /// package to install.
 Result<LabelFont> defaultLabelFont(int sizePx);
 
-/// The text's box in the font: width and height in pixels (0, 0 for empty text).
+/// The text's box in the font: width and height in pixels (0, 0 for empty text, or
+/// when OpenImageIO's module cannot load: drawLabels then says why).
 glm::ivec2 labelTextSize(const LabelFont& font, const std::string& text);
 
 /// Draws each placed label: a translucent dark box, its text in white, a leader line
