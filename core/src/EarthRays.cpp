@@ -87,7 +87,7 @@ KnotSchedule KnotSchedule::make(const Globe& globe, double maxDirLength) {
     return s;
 }
 
-double KnotSchedule::sagBound(double z, double maxDirLength) const {
+double KnotSchedule::sagBound(double z, double maxDirLength) {
     // The closed form's segments are up to b longer than L(t): (1 + b / a)² ≤ 1.1.
     return 1.1 * (kSagFloorMeters + kSagPerMeter * std::max(z, 0.0) * std::max(maxDirLength, 1.0));
 }

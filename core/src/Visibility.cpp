@@ -415,7 +415,7 @@ class CurvedEarthFilter {
         const double zB =
             double(_flat.heights.at(i - _window.i0, j - _window.j0)) + (z - double(_true.at(i, j)));
         const double ez = mid.z - (_zA + tm * (zB - _zA) + dropAt(q));
-        const double sag = KnotSchedule::make(_globe, length).sagBound(1.0, length);
+        const double sag = KnotSchedule::sagBound(1.0, length);
         const double e =
             1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
             sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +

@@ -94,7 +94,8 @@ struct KnotSchedule {
     /// most `maxDirLength` long.
     static KnotSchedule make(const Globe& globe, double maxDirLength);
     /// Upper bound of the polyline's sag below or beside the curve at depth z, metres.
-    double sagBound(double z, double maxDirLength) const;
+    /// (The same for every schedule: the schedules are made to keep it.)
+    static double sagBound(double z, double maxDirLength);
 };
 
 /// A conservative box around a part of the terrain in the world frame: every point
