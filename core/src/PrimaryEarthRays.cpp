@@ -182,16 +182,19 @@ PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, 
         ++stats.rays;
         if (_path.empty) return {};
         GridRay seg;
+        bool walked = false;
         if (segments.segment(first, seg)) {
-            bool leaving = false;
+            bool leaving = false, above = false;
             const PathHit near = _path.segment(seg, first, schedule, dirLength, zStart, zFirst,
-                                               traversal, stats, startLevel, leaving);
+                                               traversal, stats, startLevel, leaving, &above);
             if (near.hit.valid() || leaving) return near;
+            walked = !above;
         }
         if (!_bounds.clip(segments.ray(), schedule, zIn, zOut) || !(zOut > zFirst)) return {};
         --stats.rays;  // the same ray, continued
+        // The knot after the segment walked is checked with it (castPath's `before`).
         return castPath(_terrain, segments, schedule, dirLength, zFirst, zOut, traversal, stats, -1,
-                        first + 1);
+                        first + 1, walked ? &seg : nullptr);
     }
     if (!_bounds.clip(segments.ray(), schedule, zIn, zOut)) {
         ++stats.rays;

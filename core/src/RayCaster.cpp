@@ -448,7 +448,7 @@ PathWalk PathWalk::of(const Terrain& terrain) {
 
 PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
                           double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
-                          int startLevel, bool& leaving) const {
+                          int startLevel, bool& leaving, bool* above) const {
     ++stats.segments;
     PathHit out;
     const double z0 = schedule.depth(k), z1 = schedule.depth(k + 1);
@@ -486,7 +486,10 @@ PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedul
         // of its ends, its cells inside the footprint's box.)
         if (startLevel < 0) {
             const float zA = seg.origin.z + t0 * seg.dir.z, zB = seg.origin.z + t1 * seg.dir.z;
-            if (aboveFootprint(seg, t0, t1, double(std::min(zA, zB)), 0.0, 0.0)) return out;
+            if (aboveFootprint(seg, t0, t1, double(std::min(zA, zB)), 0.0, 0.0)) {
+                if (above) *above = true;
+                return out;
+            }
         }
         const Hit hit = walk(*terrain, seg, traversal, t0, t1, stats, level);
         if (hit.valid()) found(seg, hit);
@@ -575,15 +578,16 @@ bool PathWalk::aboveFootprint(const GridRay& seg, float t0, float t1, double low
 
 PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
                  double dirLength, double zStart, double zEnd, Traversal traversal,
-                 TraversalStats& stats, int startLevel, int firstSegment) {
+                 TraversalStats& stats, int startLevel, int firstSegment, const GridRay* before) {
     ++stats.rays;
     if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return {};
     const PathWalk path = PathWalk::of(terrain);
     if (path.empty) return {};
     const int first = firstSegment >= 0 ? firstSegment : schedule.segmentOf(std::max(zStart, 0.0));
     int retry16 = 0, retry4 = 0;
-    GridRay previous;  // the last segment walked, number `walked`
+    GridRay previous;  // the last segment walked, number `walked`, not above its footprint
     int walked = -1;
+    if (before) previous = *before, walked = first - 1;
     for (int k = first;; ++k) {
         const double z0 = schedule.depth(k);
         if (!(z0 < zEnd) && !(k == first && z0 <= zEnd)) break;
@@ -618,21 +622,24 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
         GridRay seg;
         if (!segments.segment(k, seg)) continue;
         // The knot before it, from any walk that starts up to it (the segment before
-        // walked, or passed over in a run: then it is above the surface).
+        // walked; passed over in a run or above its footprint, it ends above the surface).
         if (k > 0 && zStart <= schedule.depth(k)) {
-            GridRay before;
-            if (walked == k - 1 ? (before = previous, true) : k == first && segments.segment(k - 1, before))
-                if (const PathHit knot = path.crossingAtKnot(before, seg, k, schedule, dirLength);
+            GridRay last;
+            const bool known = walked == k - 1 ? (last = previous, true)
+                                               : k == first && !before && walked < 0 &&
+                                                     segments.segment(k - 1, last);
+            if (known)
+                if (const PathHit knot = path.crossingAtKnot(last, seg, k, schedule, dirLength);
                     knot.hit.valid())
                     return knot;
         }
-        bool leaving = false;
+        bool leaving = false, above = false;
         const PathHit hit = path.segment(seg, k, schedule, dirLength, zStart, zEnd, traversal,
-                                         stats, k == first ? startLevel : -1, leaving);
+                                         stats, k == first ? startLevel : -1, leaving, &above);
         if (hit.hit.valid()) return hit;
         if (leaving) break;
         previous = seg;
-        walked = k;
+        walked = above ? -1 : k;
     }
     return {};
 }

@@ -138,9 +138,11 @@ struct PathWalk {
     /// Segment k of a ray (`seg`, see RaySegments) over depths [zStart, zEnd];
     /// `startLevel` -1: a pyramid level fit for the segment's length. `leaving`: the
     /// ray ends above the highest sample and rising (no later segment can hit).
+    /// `above` (optional): set when the segment passed above every box of its
+    /// footprint (so its far knot is above the surface: no crossingAtKnot there).
     PathHit segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
                     double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
-                    int startLevel, bool& leaving) const;
+                    int startLevel, bool& leaving, bool* above = nullptr) const;
 };
 
 /// First hit of a round-Earth ray at a depth in [zStart, zEnd], walking its
@@ -149,10 +151,13 @@ struct PathWalk {
 /// the Earth (Globe::columnsPerTurn) a segment is walked in every copy of the grid
 /// it crosses. Same hit for every traversal and every zStart up to the hit.
 /// `firstSegment`: schedule.segmentOf(zStart) when the caller knows it (-1: computed).
-/// @attention terrain.globe is set.
+/// `before`: segment firstSegment − 1 when the caller walked it up to zStart (the
+/// knot between is checked with it; null: taken from `segments` when zStart is that
+/// knot). @attention terrain.globe is set.
 PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
                  double dirLength, double zStart, double zEnd, Traversal traversal,
-                 TraversalStats& stats, int startLevel = -1, int firstSegment = -1);
+                 TraversalStats& stats, int startLevel = -1, int firstSegment = -1,
+                 const GridRay* before = nullptr);
 
 /// Reference: the nearest hit over every triangle of the grid (O(cells); tests only).
 Hit castBruteForce(const HeightField& heights, const GridRay& ray);
