@@ -19,9 +19,9 @@
 #include <terracast/core/RayCaster.h>
 
 #include <algorithm>
-#include <optional>
 #include <bit>
 #include <cmath>
+#include <optional>
 
 #include <terracast/core/Check.h>
 #include <terracast/core/EarthRays.h>
@@ -624,12 +624,11 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
         // The knot before it, from any walk that starts up to it (the segment before
         // walked; passed over in a run or above its footprint, it ends above the surface).
         if (k > 0 && zStart <= schedule.depth(k)) {
-            GridRay last;
-            const bool known = walked == k - 1 ? (last = previous, true)
-                                               : k == first && !before && walked < 0 &&
-                                                     segments.segment(k - 1, last);
-            if (known)
-                if (const PathHit knot = path.crossingAtKnot(last, seg, k, schedule, dirLength);
+            const GridRay* last = walked == k - 1 ? &previous : nullptr;
+            GridRay fetched;  // a walk that starts at knot k itself, without `before`
+            if (!last && k == first && !before && segments.segment(k - 1, fetched)) last = &fetched;
+            if (last)
+                if (const PathHit knot = path.crossingAtKnot(*last, seg, k, schedule, dirLength);
                     knot.hit.valid())
                     return knot;
         }

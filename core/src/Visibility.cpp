@@ -137,6 +137,15 @@ bool HoleTiles::near(glm::dvec2 a, glm::dvec2 b, double margin) const {
     return at(x1 + 1, y1 + 1) - at(x0, y1 + 1) - at(x1 + 1, y0) + at(x0, y0) > 0;
 }
 
+bool HoleTiles::nearSegment(glm::dvec2 a, glm::dvec2 b, double margin) const {
+    if (!near(a, b, margin)) return false;  // none in the whole box
+    const glm::dvec2 d = b - a;
+    const int n = std::clamp(int((std::abs(d.x) + std::abs(d.y)) / 16.0) + 1, 1, 1 << 20);
+    for (int k = 0; k < n; ++k)
+        if (near(a + (double(k) / n) * d, a + (double(k + 1) / n) * d, margin)) return true;
+    return false;
+}
+
 SightOrigin SightOrigin::at(const Terrain& terrain, const World& world, glm::dvec3 point) {
     SightOrigin o;
     o.point = point;
@@ -169,18 +178,10 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
 
 bool SightLine::nearHoles() const {
     if (_holes.empty()) return false;
-    // The line in pieces of about a tile, each tested by its box.
-    auto pieces = [&](const GridRay& seg, double t1, double margin) {
-        const glm::dvec3 o(seg.origin), d(seg.dir);
-        const double cells = std::abs(d.x * t1) + std::abs(d.y * t1);
-        const int n = std::clamp(int(cells / 16.0) + 1, 1, 1 << 20);
-        for (int k = 0; k < n; ++k) {
-            const glm::dvec3 a = o + (t1 * k / n) * d, b = o + (t1 * (k + 1) / n) * d;
-            if (_holes.near(glm::dvec2(a), glm::dvec2(b), margin)) return true;
-        }
-        return false;
-    };
-    if (!_terrain.round()) return pieces(_flat, 1.0, 1.0);
+    if (!_terrain.round()) {
+        const glm::dvec2 a(glm::dvec3(_flat.origin)), d(glm::dvec3(_flat.dir));
+        return _holes.nearSegment(a, a + d, 1.0);
+    }
     // On the round Earth the line's trace over the grid bends away from the straight
     // segment between its ends by at most about L² (1 + tan φ) / 8R (the projection's
     // curvature, φ the grid's highest latitude): widen the boxes by twice that.
@@ -189,9 +190,9 @@ bool SightLine::nearHoles() const {
     const double phi = glm::radians(std::min(_terrain.globe->maxAbsLatDeg(), 89.0));
     const double bendCells = cells * _lengthMeters * (1.0 + std::tan(phi)) /
                              (8.0 * wgs84::kMeanRadiusMeters);
-    GridRay straight{glm::vec3(float(_gridA.x), float(_gridA.y), 0.0f),
-                     glm::vec3(float(d.x), float(d.y), 0.0f)};
-    return pieces(straight, 1.0, 1.0 + 2.0 * bendCells);
+    const glm::dvec2 a(double(float(_gridA.x)), double(float(_gridA.y)));
+    const glm::dvec2 da(double(float(d.x)), double(float(d.y)));
+    return _holes.nearSegment(a, a + da, 1.0 + 2.0 * bendCells);
 }
 
 std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats) const {
@@ -357,7 +358,6 @@ class CurvedEarthFilter {
         return window;
     }
 
-
     /// The grid it builds covers the samples within `maxDistanceMeters` (0: all).
     CurvedEarthFilter(const Terrain& terrain, const HoleTiles& holes, const World& world,
                       const SightOrigin& origin, glm::dvec2 observerGrid, double observerHeight,
@@ -441,7 +441,7 @@ class CurvedEarthFilter {
             const auto ground = surfaceHeight(_flat.heights, at.x - _window.i0, at.y - _window.j0);
             const double line = _zA + sag + e * std::min({4.0 * tw, 1.0, 4.0 * (1.0 - tw)}) +
                                 tw * (zB - _zA);
-            return ground && line < *ground - 1e-3 && !holesAlong(at);
+            return ground && line < *ground - 1e-3 && !_holes.nearSegment(_gridA, at, 1.0);
         };
         if (witnessBlocks()) return Verdict::Hidden;
         if (hiddenLikely) {
@@ -459,18 +459,6 @@ class CurvedEarthFilter {
     double dropAt(glm::dvec2 g) const {
         const glm::dvec3 p = _world.worldFromGrid(glm::dvec3(g, 0.0)) - _foot;
         return _drop * glm::dot(p, p);
-    }
-
-    /// Whether a cell with a hole corner lies near the straight grid segment from the
-    /// observer to `b` (pieces of about a hole tile, a cell of margin).
-    bool holesAlong(glm::dvec2 b) const {
-        if (!_holes.near(_gridA, b, 1.0)) return false;  // none in the whole box
-        const glm::dvec2 d = b - _gridA;
-        const int n = std::clamp(int((std::abs(d.x) + std::abs(d.y)) / 16.0) + 1, 1, 1 << 20);
-        for (int k = 0; k < n; ++k)
-            if (_holes.near(_gridA + (double(k) / n) * d, _gridA + (double(k + 1) / n) * d, 1.0))
-                return true;
-        return false;
     }
 
     bool holeCell(int i, int j) const {
@@ -674,17 +662,15 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     const glm::dvec3 observerBase = world.worldFromGrid(glm::dvec3(request.observerGrid, 0.0));
     const double maxDistance = request.maxDistanceMeters;
     // Every sight line lies in the round Earth's window (CurvedEarthFilter::windowOf).
-    std::optional<HoleTiles> holes;
-    if (terrain.round()) {
+    const HoleTiles holes = [&] {
+        if (!terrain.round()) return HoleTiles(hf);
         const auto box = CurvedEarthFilter::windowOf(terrain, request.observerGrid, maxDistance);
-        holes.emplace(hf, box.i0, box.j0, box.i1, box.j1);
-    } else {
-        holes.emplace(hf);
-    }
+        return HoleTiles(hf, box.i0, box.j0, box.i1, box.j1);
+    }();
     const SightOrigin origin = SightOrigin::at(terrain, world, *observer);
     std::optional<CurvedEarthFilter> filter;
     if (terrain.round())
-        filter.emplace(terrain, *holes, world, origin, request.observerGrid,
+        filter.emplace(terrain, holes, world, origin, request.observerGrid,
                        *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
                            request.observerHeightMeters,
                        maxDistance);
@@ -710,7 +696,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             if (request.mode == ViewshedMode::MinHeight) {
                 bool exact = true;
                 const double need = minimumTargetHeight(
-                    terrain, *holes, world, origin, filter ? &*filter : nullptr, grid,
+                    terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
                     double(ground) + request.targetHeightMeters, exact, s);
                 fallbacks += exact;
                 out[p] = float(need);
@@ -723,7 +709,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             if (filter) verdict = filter->test(grid, z, target, lastHidden, s, &witness);
             bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
             if (verdict == CurvedEarthFilter::Verdict::Undecided) {
-                clear = SightLine(terrain, *holes, world, origin, target).clear(s);
+                clear = SightLine(terrain, holes, world, origin, target).clear(s);
                 ++fallbacks;
             }
             lastHidden = !clear;

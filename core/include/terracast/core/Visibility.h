@@ -42,6 +42,9 @@ class HoleTiles {
     /// True when a cell with a hole corner lies in the box spanned by grid points a
     /// and b, widened by `margin` cells.
     bool near(glm::dvec2 a, glm::dvec2 b, double margin) const;
+    /// True when such a cell lies near the straight segment from a to b: the segment
+    /// in pieces of about a tile, each tested by its box widened by `margin` cells.
+    bool nearSegment(glm::dvec2 a, glm::dvec2 b, double margin) const;
 
   private:
     int _tilesX = 0, _tilesY = 0;
