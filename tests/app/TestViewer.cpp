@@ -43,14 +43,17 @@ bool haveXvfb() {
 
 /// Runs `terracast view DEM --script SCRIPT` (script text given) on a private Xvfb
 /// server. Xvfb picks a free display itself (-displayfd), so parallel ctest
-/// processes never race for one.
+/// processes never race for one. The display file is removed before each start:
+/// a second call in the same directory would otherwise read the number of the
+/// previous, killed server before the new one has truncated the file.
 CommandResult runViewer(const TempDir& dir, const std::string& dem, const std::string& script,
                         const std::string& extra = "", const std::string& wrapper = "") {
     const std::string path = dir.file("view.script");
     std::ofstream(path) << script;
     const std::string display = dir.file("display");
     const std::string cmd =
-        "Xvfb -displayfd 3 -screen 0 1600x1200x24 -nolisten tcp 3>" + quote(display) +
+        "rm -f " + quote(display) +
+        "; Xvfb -displayfd 3 -screen 0 1600x1200x24 -nolisten tcp 3>" + quote(display) +
         " >/dev/null 2>&1 & x=$!; "
         "for i in $(seq 100); do [ -s " +
         quote(display) +
