@@ -301,8 +301,9 @@ namespace {
 /// both ends. D is a property of the geometry alone (not of the terrain) and
 /// smooth: to the order that matters (L/R ≤ 2 % at 100 km) it is a parabola, so
 /// its size at one point near the middle bounds it everywhere. That point: the
-/// exact arc's midpoint M (CurvedRay::at(½), one geodetic inverse per target; the
-/// exact walk needs one per knot), taken at the segment's point q(t_m) nearest to
+/// exact arc's midpoint M (CurvedRay::at(½), one geodetic inverse per line; the
+/// exact walk needs one per knot; viewshed() takes E per block of targets from its
+/// corners' lines, blockBound), taken at the segment's point q(t_m) nearest to
 /// M's trace (so a mere reparametrisation along the line costs nothing). Its
 /// height difference e_z and horizontal offset δ (cells) become a clearance bound
 /// through the surface's steepest rise per cell along i and j (S_i, S_j: between
@@ -383,10 +384,93 @@ class CurvedEarthFilter {
         _cellMeters = {metersTo({1.0, 0.0}), metersTo({0.0, 1.0})};
     }
 
+    /// The samples the filter's grid covers.
+    const Window& window() const { return _window; }
+
     /// Whether sample (i, j) lies in the grid the filter built: every sample within
     /// the distance limit does.
     bool covers(int i, int j) const {
         return i >= _window.i0 && i <= _window.i1 && j >= _window.j0 && j <= _window.j1;
+    }
+
+    /// What decides a target's line: the envelope E of the class comment, the
+    /// polyline's sag, and where the walks stop. The exact walk stops at
+    /// endFractionOf(L); the lowered line is walked to tEndLow (no earlier) and the
+    /// raised one to tEndHigh (no later), so a verdict holds for the exact stop.
+    struct Bound {
+        double e = 0, sag = 0, tEndLow = 1, tEndHigh = 1;
+        double length = 0;  ///< of the line (boundAt), metres
+    };
+
+    /// The bound of one target's line, from its own arc (one geodetic inverse at its
+    /// midpoint); nullopt where the parabola does not apply (see test()).
+    std::optional<Bound> boundAt(glm::dvec2 grid, double z, glm::dvec3 to) const {
+        const CurvedRay arc = sightArc(_origin, to);
+        const double length = arc.dirLength;
+        if (!(length > 1.0) || !covers(int(grid.x), int(grid.y))) return std::nullopt;
+        const glm::dvec2 ab = grid - _gridA;
+        const glm::dvec3 mid = _globe.gridFromEcef(arc.at(0.5), _origin.nearI);
+        const glm::dvec2 abMeters = ab * _cellMeters;
+        const double tm = glm::dot((glm::dvec2(mid) - _gridA) * _cellMeters, abMeters) /
+                          glm::dot(abMeters, abMeters);
+        if (!(tm > 0.25 && tm < 0.75)) return std::nullopt;  // NaN too
+        const glm::dvec2 q = _gridA + tm * ab;
+        const glm::dvec2 off = glm::abs(glm::dvec2(mid) - q);
+        // Far off the segment (the other way round a wrapping grid): no parabola.
+        if (!(off.x + off.y < 1.0 + 0.01 * (std::abs(ab.x) + std::abs(ab.y)))) return std::nullopt;
+        const double ez = mid.z - (_zA + tm * (zBOf(grid, z) - _zA) + dropAt(q));
+        Bound b;
+        b.sag = KnotSchedule::sagBound(1.0, length);
+        b.e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
+              b.sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
+              _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
+        b.tEndLow = b.tEndHigh = endFractionOf(length);
+        b.length = length;
+        if (!std::isfinite(b.e)) return std::nullopt;
+        return b;
+    }
+
+    /// One bound for every target over samples [i0, i1] × [j0, j1] at heights (ground
+    /// plus target height) in [zLo, zHi], from the exact bounds of its four corners
+    /// at both heights: E the largest of the eight, plus their spread and a
+    /// centimetre (E is a smooth function of the target, nearly affine over a block a
+    /// few hundred metres wide: the spread covers what a corner's value misses in the
+    /// interior). The lengths of the interior lines lie within the corners' lengths
+    /// widened by the way from a corner to the block's centre (half its diagonal, 5 %
+    /// to spare, and half the height range). nullopt where a corner's line has no
+    /// bound (near the observer, across a wrapping grid) or where the corners'
+    /// bounds differ by more than a quarter and 2 cm (there each target's own is
+    /// worth its inverse).
+    std::optional<Bound> blockBound(int i0, int j0, int i1, int j1, double zLo, double zHi) const {
+        double eLo = std::numeric_limits<double>::infinity(), eHi = -eLo, lLo = eLo, lHi = -eLo;
+        for (const int j : {j0, j1})
+            for (const int i : {i0, i1})
+                for (const double z : {zLo, zHi}) {
+                    const glm::dvec2 g(i, j);
+                    const auto b = boundAt(g, z, _world.worldFromGrid(glm::dvec3(g, z)));
+                    if (!b) return std::nullopt;
+                    eLo = std::min(eLo, b->e), eHi = std::max(eHi, b->e);
+                    lLo = std::min(lLo, b->length), lHi = std::max(lHi, b->length);
+                }
+        // Widely spread corners (large cells, lines of similar length): each target's
+        // own bound is tighter, and the undecided lines would cost more than it.
+        if (!(eHi - eLo < 0.25 * eLo + 0.02)) return std::nullopt;
+        const double reach = 1.05 * 0.5 * blockDiagonalMeters(i0, j0, i1, j1) +
+                             0.5 * (zHi - zLo) + 1.0;
+        lLo -= reach, lHi += reach;
+        if (!(lLo > 1.0) || !std::isfinite(lHi)) return std::nullopt;
+        Bound b;
+        b.sag = KnotSchedule::sagBound(1.0, lHi);
+        b.e = eHi + (eHi - eLo) + 0.01;
+        b.tEndLow = endFractionOf(lHi);
+        b.tEndHigh = endFractionOf(lLo);
+        return b;
+    }
+
+    /// The longer diagonal of samples [i0, i1] × [j0, j1] on the ellipsoid, metres.
+    double blockDiagonalMeters(int i0, int j0, int i1, int j1) const {
+        auto at = [&](int i, int j) { return _world.worldFromGrid(glm::dvec3(i, j, 0.0)); };
+        return std::max(glm::length(at(i1, j1) - at(i0, j0)), glm::length(at(i0, j1) - at(i1, j0)));
     }
 
     /// The verdict for the target at grid sample `grid`, height `z` (its ground plus
@@ -396,35 +480,24 @@ class CurvedEarthFilter {
     /// of this one under the surface, and updated when a walk finds another.
     Verdict test(glm::dvec2 grid, double z, glm::dvec3 to, bool hiddenLikely,
                  TraversalStats& stats, glm::dvec2* witness = nullptr) const {
-        const CurvedRay arc = sightArc(_origin, to);
-        const double length = arc.dirLength;
-        if (!(length > 1.0) || !covers(int(grid.x), int(grid.y))) return Verdict::Undecided;
+        const auto bound = boundAt(grid, z, to);
+        if (!bound) return Verdict::Undecided;
+        return decide(grid, z, *bound, hiddenLikely, stats, witness);
+    }
+
+    /// test() with the line's bound given (boundAt, or blockBound of a block that
+    /// holds the target).
+    Verdict decide(glm::dvec2 grid, double z, const Bound& bound, bool hiddenLikely,
+                   TraversalStats& stats, glm::dvec2* witness = nullptr) const {
+        if (!covers(int(grid.x), int(grid.y))) return Verdict::Undecided;
         const glm::dvec2 ab = grid - _gridA;
-        const glm::dvec3 mid = _globe.gridFromEcef(arc.at(0.5), _origin.nearI);
-        const glm::dvec2 abMeters = ab * _cellMeters;
-        const double tm = glm::dot((glm::dvec2(mid) - _gridA) * _cellMeters, abMeters) /
-                          glm::dot(abMeters, abMeters);
-        if (!(tm > 0.25 && tm < 0.75)) return Verdict::Undecided;  // NaN too
-        const glm::dvec2 q = _gridA + tm * ab;
-        const glm::dvec2 off = glm::abs(glm::dvec2(mid) - q);
-        // Far off the segment (the other way round a wrapping grid): no parabola.
-        if (!(off.x + off.y < 1.0 + 0.01 * (std::abs(ab.x) + std::abs(ab.y))))
-            return Verdict::Undecided;
-        // B's h' is its sample of the corrected grid (the line ends on its surface).
-        const int i = int(grid.x), j = int(grid.y);
-        const double zB =
-            double(_flat.heights.at(i - _window.i0, j - _window.j0)) + (z - double(_true.at(i, j)));
-        const double ez = mid.z - (_zA + tm * (zB - _zA) + dropAt(q));
-        const double sag = KnotSchedule::sagBound(1.0, length);
-        const double e =
-            1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
-            sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
-            _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
-        if (!std::isfinite(e) || !std::isfinite(zB)) return Verdict::Undecided;
-        const double tEnd = endFractionOf(length);
-        auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, tEnd, stats).valid(); };
+        const double zB = zBOf(grid, z), e = bound.e, sag = bound.sag;
+        if (!std::isfinite(zB)) return Verdict::Undecided;
+        auto lowClear = [&] {
+            return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats).valid();
+        };
         auto highBlocked = [&] {
-            const Hit hit = crossing(grid, zB, e, sag, tEnd, stats);
+            const Hit hit = crossing(grid, zB, e, sag, bound.tEndHigh, stats);
             const bool blocked = hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
             if (blocked && witness) *witness = _gridA + double(hit.t) * ab;
             return blocked;
@@ -436,7 +509,7 @@ class CurvedEarthFilter {
         auto witnessBlocks = [&] {
             if (!witness || !std::isfinite(witness->x)) return false;
             const double tw = glm::dot(*witness - _gridA, ab) / glm::dot(ab, ab);
-            if (!(tw > 0.0 && tw < tEnd)) return false;
+            if (!(tw > 0.0 && tw < bound.tEndHigh)) return false;
             const glm::dvec2 at = _gridA + tw * ab;
             const auto ground = surfaceHeight(_flat.heights, at.x - _window.i0, at.y - _window.j0);
             const double line = _zA + sag + e * std::min({4.0 * tw, 1.0, 4.0 * (1.0 - tw)}) +
@@ -455,6 +528,13 @@ class CurvedEarthFilter {
     }
 
   private:
+    /// B's h': its sample of the corrected grid plus the target's height (the line
+    /// ends on that surface).
+    double zBOf(glm::dvec2 grid, double z) const {
+        const int i = int(grid.x), j = int(grid.y);
+        return double(_flat.heights.at(i - _window.i0, j - _window.j0)) + (z - double(_true.at(i, j)));
+    }
+
     /// c d², d the distance of grid point g's foot from the observer's.
     double dropAt(glm::dvec2 g) const {
         const glm::dvec3 p = _world.worldFromGrid(glm::dvec3(g, 0.0)) - _foot;
@@ -674,65 +754,150 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                        *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
                            request.observerHeightMeters,
                        maxDistance);
-    std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0};
+    std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0}, blockBounded{0};
     std::atomic<int> rowsDone{0};
     std::mutex statsMutex, progressMutex;
     TraversalStats total;
-    tbb::parallel_for(0, h, [&](int j) {
+    // The visible mode of the round Earth takes its lines' bounds and the distance
+    // limit per block of kBlock² samples (CurvedEarthFilter::blockBound), or per
+    // quarter where the block's corners disagree: most of its targets then cost no
+    // geometry of their own.
+    constexpr int kBlock = 16, kHalf = kBlock / 2;
+    const bool byBlocks = filter && request.mode == ViewshedMode::Visible;
+    enum class Reach { Some, All, None };  // of a block's samples within the limit
+    struct Block {
+        /// The block's bound, else its quarters' (row-major: [j ≥ half][i ≥ half]).
+        std::optional<CurvedEarthFilter::Bound> bound, quarters[4];
+        Reach reach = Reach::Some;
+        const CurvedEarthFilter::Bound* at(int i, int j, int i0, int j0) const {
+            if (bound) return &*bound;
+            const auto& q = quarters[2 * int(j - j0 >= kHalf) + int(i - i0 >= kHalf)];
+            return q ? &*q : nullptr;
+        }
+    };
+    // Blocks [n·kBlock, n·kBlock + kBlock) × [j0, j1] of the filter's window.
+    auto blocksOf = [&](int j0, int j1) {
+        const CurvedEarthFilter::Window win = filter->window();
+        std::vector<Block> blocks(std::size_t((w + kBlock - 1) / kBlock));
+        // The bound over samples [i0, i1] × [j0, j1] clipped to the window.
+        auto boundOver = [&](int i0, int bj0, int i1, int bj1)
+            -> std::optional<CurvedEarthFilter::Bound> {
+            i0 = std::max(i0, win.i0), i1 = std::min({i1, win.i1, w - 1});
+            bj0 = std::max(bj0, win.j0), bj1 = std::min(bj1, win.j1);
+            if (i0 >= i1 || bj0 >= bj1) return std::nullopt;  // per target
+            double zLo = std::numeric_limits<double>::infinity(), zHi = -zLo;
+            for (int j = bj0; j <= bj1; ++j)
+                for (int i = i0; i <= i1; ++i) {
+                    const double z = double(hf.at(i, j));
+                    if (!std::isnan(z)) zLo = std::min(zLo, z), zHi = std::max(zHi, z);
+                }
+            if (!(zLo <= zHi)) return std::nullopt;
+            return filter->blockBound(i0, bj0, i1, bj1, zLo + request.targetHeightMeters,
+                                      zHi + request.targetHeightMeters);
+        };
+        for (std::size_t n = 0; n < blocks.size(); ++n) {
+            Block& b = blocks[n];
+            const int i0 = int(n) * kBlock, i1 = std::min(i0 + kBlock, w) - 1;
+            if (maxDistance > 0.0) {
+                const int ci0 = std::max(i0, win.i0), ci1 = std::min(i1, win.i1);
+                const int cj0 = std::max(j0, win.j0), cj1 = std::min(j1, win.j1);
+                if (ci0 > ci1 || cj0 > cj1) continue;
+                const double halfDiagonal =
+                    1.05 * 0.5 * filter->blockDiagonalMeters(ci0, cj0, ci1, cj1);
+                double dLo = std::numeric_limits<double>::infinity(), dHi = 0.0;
+                for (const int j : {cj0, cj1})
+                    for (const int i : {ci0, ci1}) {
+                        const double d = glm::length(
+                            world.worldFromGrid(glm::dvec3(i, j, 0.0)) - observerBase);
+                        dLo = std::min(dLo, d), dHi = std::max(dHi, d);
+                    }
+                if (dHi + halfDiagonal < maxDistance) b.reach = Reach::All;
+                if (dLo - halfDiagonal > maxDistance) b.reach = Reach::None;
+            } else {
+                b.reach = Reach::All;
+            }
+            if (b.reach == Reach::None) continue;
+            b.bound = boundOver(i0, j0, i1, j1);
+            if (b.bound) continue;
+            for (int q = 0; q < 4; ++q) {
+                const int qi = i0 + (q % 2) * kHalf, qj = j0 + (q / 2) * kHalf;
+                b.quarters[q] = boundOver(qi, qj, std::min(qi + kHalf - 1, i1),
+                                          std::min(qj + kHalf - 1, j1));
+            }
+        }
+        return blocks;
+    };
+    tbb::parallel_for(0, (h + kBlock - 1) / kBlock, [&](int blockRow) {
+        const int j0 = blockRow * kBlock, j1 = std::min(j0 + kBlock, h) - 1;
+        const std::vector<Block> blocks = byBlocks ? blocksOf(j0, j1) : std::vector<Block>();
         TraversalStats s;
-        std::uint64_t tested = 0, seen = 0, fallbacks = 0;
-        bool lastHidden = false;
-        glm::dvec2 witness(kNaN);  // the row's last obstruction (CurvedEarthFilter::test)
-        for (int i = 0; i < w; ++i) {
-            if (filter && !filter->covers(i, j)) continue;  // beyond the distance limit
-            const float ground = hf.at(i, j);
-            if (std::isnan(ground)) continue;
-            const glm::dvec2 grid(i, j);
-            if (maxDistance > 0.0 &&
-                glm::length(world.worldFromGrid(glm::dvec3(grid, 0.0)) - observerBase) > maxDistance)
-                continue;
-            ++tested;
-            const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
-            if (request.mode == ViewshedMode::MinHeight) {
-                bool exact = true;
-                const double need = minimumTargetHeight(
-                    terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
-                    double(ground) + request.targetHeightMeters, exact, s);
-                fallbacks += exact;
-                out[p] = float(need);
-                seen += need == 0.0;
-                continue;
+        std::uint64_t tested = 0, seen = 0, fallbacks = 0, byBlock = 0;
+        for (int j = j0; j <= j1; ++j) {
+            bool lastHidden = false;
+            glm::dvec2 witness(kNaN);  // the row's last obstruction (CurvedEarthFilter::test)
+            for (int i = 0; i < w; ++i) {
+                if (filter && !filter->covers(i, j)) continue;  // beyond the distance limit
+                const float ground = hf.at(i, j);
+                if (std::isnan(ground)) continue;
+                const Block* block = byBlocks ? &blocks[std::size_t(i / kBlock)] : nullptr;
+                if (block && block->reach == Reach::None) continue;
+                const CurvedEarthFilter::Bound* bound =
+                    block ? block->at(i, j, i - i % kBlock, j0) : nullptr;
+                const glm::dvec2 grid(i, j);
+                if (maxDistance > 0.0 && !(block && block->reach == Reach::All) &&
+                    glm::length(world.worldFromGrid(glm::dvec3(grid, 0.0)) - observerBase) >
+                        maxDistance)
+                    continue;
+                ++tested;
+                const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
+                if (request.mode == ViewshedMode::MinHeight) {
+                    bool exact = true;
+                    const double need = minimumTargetHeight(
+                        terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
+                        double(ground) + request.targetHeightMeters, exact, s);
+                    fallbacks += exact;
+                    out[p] = float(need);
+                    seen += need == 0.0;
+                    continue;
+                }
+                const double z = double(ground) + request.targetHeightMeters;
+                std::optional<glm::dvec3> target;
+                auto verdict = CurvedEarthFilter::Verdict::Undecided;
+                if (bound) {
+                    verdict = filter->decide(grid, z, *bound, lastHidden, s, &witness);
+                    ++byBlock;
+                } else if (filter) {
+                    target = world.worldFromGrid(glm::dvec3(grid, z));
+                    verdict = filter->test(grid, z, *target, lastHidden, s, &witness);
+                }
+                bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
+                if (verdict == CurvedEarthFilter::Verdict::Undecided) {
+                    if (!target) target = world.worldFromGrid(glm::dvec3(grid, z));
+                    clear = SightLine(terrain, holes, world, origin, *target).clear(s);
+                    ++fallbacks;
+                }
+                lastHidden = !clear;
+                out[p] = clear ? 1.0f : 0.0f;
+                seen += clear;
             }
-            const double z = double(ground) + request.targetHeightMeters;
-            const glm::dvec3 target = world.worldFromGrid(glm::dvec3(grid, z));
-            auto verdict = CurvedEarthFilter::Verdict::Undecided;
-            if (filter) verdict = filter->test(grid, z, target, lastHidden, s, &witness);
-            bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
-            if (verdict == CurvedEarthFilter::Verdict::Undecided) {
-                clear = SightLine(terrain, holes, world, origin, target).clear(s);
-                ++fallbacks;
+            const int done = ++rowsDone;
+            if (progress && (done % 16 == 0 || done == h)) {
+                std::lock_guard lock(progressMutex);
+                progress(double(done) / double(h));
             }
-            lastHidden = !clear;
-            out[p] = clear ? 1.0f : 0.0f;
-            seen += clear;
         }
         targets += tested;
         visible += seen;
         exactFallbacks += fallbacks;
-        {
-            std::lock_guard lock(statsMutex);
-            total += s;
-        }
-        const int done = ++rowsDone;
-        if (progress && (done % 16 == 0 || done == h)) {
-            std::lock_guard lock(progressMutex);
-            progress(double(done) / double(h));
-        }
+        blockBounded += byBlock;
+        std::lock_guard lock(statsMutex);
+        total += s;
     });
     if (stats) {
         stats->targets = targets;
         stats->visible = visible;
         stats->exactFallbacks = exactFallbacks;
+        stats->blockBounded = blockBounded;
         stats->traversal = total;
         stats->seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -234,6 +234,19 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
     const SightOrigin eye = SightOrigin::at(terrain, world, above(terrain, world, observer, 150.0));
     int disagree = 0, grazing = 0, hidden = 0;
     TraversalStats traversal;
+    // The ground's steepest rise per metre between neighbouring samples.
+    double rise = 0.0;
+    const glm::dvec3 centre = world.worldFromGrid(glm::dvec3(48, 40, 0));
+    const double metresI = glm::length(world.worldFromGrid(glm::dvec3(49, 40, 0)) - centre),
+                 metresJ = glm::length(world.worldFromGrid(glm::dvec3(48, 41, 0)) - centre);
+    for (int j = 0; j + 1 < 80; ++j)
+        for (int i = 0; i + 1 < 96; ++i) {
+            const double h = terrain.heights.at(i, j);
+            const double di = std::abs(terrain.heights.at(i + 1, j) - h) / metresI,
+                         dj = std::abs(terrain.heights.at(i, j + 1) - h) / metresJ;
+            if (std::isfinite(di)) rise = std::max(rise, di);
+            if (std::isfinite(dj)) rise = std::max(rise, dj);
+        }
     for (int j = 0; j < 80; ++j)
         for (int i = 0; i < 96; ++i) {
             const float v = fast[std::size_t(j) * 96 + std::size_t(i)];
@@ -247,9 +260,13 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
             hidden += !clear;
             if (v == (clear ? 1.0f : 0.0f)) continue;
             ++disagree;
-            // A tie: a blocked line nowhere more than 1 cm under the surface; a clear
-            // one within 1 cm of it before its last 5 cm (where every line to a
-            // target on the ground is).
+            // A tie: a blocked line nowhere deeper under the surface than the knot
+            // polyline may stray from the true line at its end (its sag, 2.2 cm and
+            // more on long lines, below or beside the line: beside it, times the
+            // ground's rise per metre; so the walk's polyline may dip under steep
+            // ground in the last centimetres where the line does not); a clear one
+            // within 1 cm of it before its last 5 cm (where every line to a target on
+            // the ground is).
             double deepest = std::numeric_limits<double>::infinity(), least = deepest;
             for (const SightProfilePoint& p : line.profile()) {
                 if (!(p.fraction > 0.0) || std::isnan(p.terrainHeight)) continue;
@@ -259,22 +276,32 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
                 if (p.distanceMeters < line.lengthMeters() - 0.05)
                     least = std::min(least, clearance);
             }
-            grazing += clear ? least < 0.01 : deepest > -0.01;
-            std::fprintf(stderr,
-                         "target %d,%d: exact %s, least clearance %.4f m (%.4f m before the "
-                         "last 5 cm)\n",
-                         i, j, clear ? "clear" : "blocked", deepest, least);
+            const bool tie =
+                clear ? least < 0.01
+                      : deepest > -KnotSchedule::sagBound(1.0, line.lengthMeters()) * (1.0 + rise);
+            grazing += tie;
+            if (!tie)
+                std::fprintf(stderr,
+                             "target %d,%d: exact %s over %.1f m, least clearance %.4f m "
+                             "(%.4f m before the last 5 cm)\n",
+                             i, j, clear ? "clear" : "blocked", line.lengthMeters(), deepest,
+                             least);
         }
     std::fprintf(stderr,
                  "cell %g, holes %g, k %g, observer %g,%g: %llu targets, %d hidden, "
-                 "%llu on the exact line, %d disagree\n",
+                 "%llu on the exact line, %llu by block bounds, %d disagree\n",
                  cellDeg, holeFraction, k, observer.x, observer.y,
                  static_cast<unsigned long long>(stats.targets), hidden,
-                 static_cast<unsigned long long>(stats.exactFallbacks), disagree);
+                 static_cast<unsigned long long>(stats.exactFallbacks),
+                 static_cast<unsigned long long>(stats.blockBounded), disagree);
     CHECK(disagree == grazing);
     CHECK(hidden > 500);
     CHECK(hidden < int(stats.targets) - 500);
     CHECK(stats.exactFallbacks < stats.targets / 20);  // the filter decides
+    // On cells of tens of metres most bounds are their block's (on 1.1 km cells the
+    // blocks are too wide, and those bounds per target).
+    if (cellDeg < 0.001) CHECK(stats.blockBounded > stats.targets / 2);
+    if (cellDeg >= 0.01) CHECK(stats.blockBounded < stats.targets / 2);
 }
 
 }  // namespace
@@ -282,12 +309,12 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
 TEST_CASE("on the round Earth a viewshed decides every target as its exact sight line does",
           "[visibility]") {
     // The viewshed's flat-grid filter against the exact walk, target by target, on
-    // 1.1 km and 110 m cells (lines of up to 120 km and 12 km), with and without
-    // holes and refraction. A disagreement is allowed only where the exact line
+    // 1.1 km, 110 m and 33 m cells (lines of up to 120 km, 12 km and 4 km), with and
+    // without holes and refraction; the bounds per target and per block. A disagreement is allowed only where the exact line
     // grazes, within 1 cm (those seen: blocked in its last centimetres by less than
     // a millimetre, the knot polyline ending off B by its sag, which the filter,
     // bracketing the true arc, does not copy).
-    for (const double cellDeg : {0.01, 0.001})
+    for (const double cellDeg : {0.01, 0.001, 0.0003})
         for (const double holeFraction : {0.0, 0.03})
             for (const double k : {0.0, 0.13}) {
                 checkViewshedAgainstSightLines(cellDeg, holeFraction, k, {40.5, 30.25});

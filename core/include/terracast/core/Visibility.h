@@ -154,6 +154,9 @@ struct ViewshedStats {
     /// line (all of them on the flat Earth; on the round Earth those the
     /// curvature-corrected filter left undecided, see viewshed()).
     std::uint64_t exactFallbacks = 0;
+    /// Round Earth, visible mode: targets whose filter bound was their block's
+    /// (no geodetic inverse of their own; see viewshed()).
+    std::uint64_t blockBounded = 0;
     double seconds = 0;
     TraversalStats traversal;
 };
@@ -163,7 +166,9 @@ struct ViewshedStats {
 /// parallel. `progress(done fraction)` is called now and then (may be empty).
 /// Every value is its SightLines' (on the round Earth most are decided by a
 /// conservative flat-grid filter that brackets the exact line; the rest walk it:
-/// ViewshedStats::exactFallbacks).
+/// ViewshedStats::exactFallbacks). The filter's bound on how far the exact line
+/// strays from its flat stand-in is taken per block of 16 × 16 samples where the
+/// block's corners agree on it (ViewshedStats::blockBounded), else per target.
 /// @attention the observer's grid position is on the surface (surfaceHeight has
 /// a value there); the terrain's exaggeration is 1.
 std::vector<float> viewshed(const Terrain& terrain, const World& world,
