@@ -41,6 +41,11 @@ std::shared_ptr<const Globe> Globe::create(const GridGeography& geography, int w
     if (g->_axes) {
         const double span = std::abs(g->_axes->dLonDeg) * double(width - 1);
         if (std::abs(span - 360.0) <= 1e-9 * 360.0) g->_columnsPerTurn = double(width - 1);
+        g->_columnTrig.resize(std::size_t(width));
+        for (int i = 0; i < width; ++i) {
+            const double lam = glm::radians(g->lonLatAt(glm::dvec2(i, 0.0)).x);
+            g->_columnTrig[std::size_t(i)] = {std::cos(lam), std::sin(lam)};
+        }
     } else {
         g->buildLattices(geography);
     }
@@ -187,6 +192,52 @@ glm::dvec3 Globe::normalAt(glm::dvec2 grid) const {
 glm::dvec3 Globe::ecefAt(glm::dvec2 grid, double heightMeters) const {
     const glm::dvec3 n = normalAt(grid);
     return wgs84::ellipsoidPointFromNormal(n) + heightMeters * n;
+}
+
+void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
+    if (_axes) {
+        const double phi = glm::radians(lonLatAt(glm::dvec2(0.0, j)).y);
+        const double sp = std::sin(phi), cp = std::cos(phi);
+        // ellipsoidPointFromNormal with the row's one normal z.
+        const double primeVertical =
+            wgs84::kSemiMajorMeters / std::sqrt(1.0 - wgs84::kEccentricitySquared * sp * sp);
+        const double z = primeVertical * (1.0 - wgs84::kEccentricitySquared) * sp;
+        for (int k = 0; k < count; ++k) {
+            const int i = i0 + k;
+            // Columns beyond the grid (none in the viewshed's use) the slow way.
+            if (i < 0 || i >= _width) {
+                out[k] = ecefAt(glm::dvec2(i, j), 0.0);
+                continue;
+            }
+            const glm::dvec2 lon = _columnTrig[std::size_t(i)];
+            out[k] = {primeVertical * cp * lon.x, primeVertical * cp * lon.y, z};
+        }
+        return;
+    }
+    // The normals' bilinear interpolation is linear along a row within a lattice
+    // cell: a + f · b, f the fraction across the cell.
+    const Lattice& l = _normals;
+    const double v = (double(j) - l.origin.y) / l.step.y;
+    const int b = std::clamp(int(std::floor(v)), 0, l.ny - 2);
+    const double fy = v - double(b);
+    for (int k = 0; k < count;) {
+        const double u = (double(i0 + k) - l.origin.x) / l.step.x;
+        const int a = std::clamp(int(std::floor(u)), 0, l.nx - 2);
+        const std::size_t n = std::size_t(b) * std::size_t(l.nx) + std::size_t(a);
+        const glm::dvec3 v00 = l.values[n], v10 = l.values[n + 1];
+        const glm::dvec3 v01 = l.values[n + std::size_t(l.nx)],
+                         v11 = l.values[n + std::size_t(l.nx) + 1];
+        const glm::dvec3 base = v00 * (1.0 - fy) + v01 * fy;
+        const glm::dvec3 slope = (v10 * (1.0 - fy) + v11 * fy) - base;
+        // The samples in this cell (the last cell extends beyond the lattice).
+        const double cellEnd = a + 2 < l.nx ? l.origin.x + double(a + 1) * l.step.x
+                                            : std::numeric_limits<double>::infinity();
+        do {
+            const double fx = (double(i0 + k) - l.origin.x) / l.step.x - double(a);
+            out[k] = wgs84::ellipsoidPointFromNormal(glm::normalize(base + fx * slope));
+            ++k;
+        } while (k < count && double(i0 + k) < cellEnd);
+    }
 }
 
 glm::dvec3 Globe::gridFromEcef(glm::dvec3 ecef, double nearI) const {

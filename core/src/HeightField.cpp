@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <terracast/core/Check.h>
+#include <terracast/core/LargeBuffer.h>
 
 namespace terracast {
 
@@ -37,8 +38,8 @@ std::optional<double> surfaceHeight(const HeightField& hf, double gx, double gy)
 HeightGrid::HeightGrid(int width, int height)
     : _width(width),
       _height(height),
-      _samples(HeightField::tiledSampleCount(width, height),
-               std::numeric_limits<float>::quiet_NaN()) {
+      _samples(largeBuffer(HeightField::tiledSampleCount(width, height),
+                           std::numeric_limits<float>::quiet_NaN())) {
     TERRACAST_CHECK_GE(width, 0);
     TERRACAST_CHECK_GE(height, 0);
 }

@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include <terracast/core/Check.h>
+#include <terracast/core/LargeBuffer.h>
 
 namespace terracast {
 
@@ -51,7 +52,7 @@ MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1) {
 }
 
 std::vector<MinMax> buildPyramidNodes(const HeightField& heights, const PyramidLayout& layout) {
-    std::vector<MinMax> nodes(layout.nodeCount, kEmpty);
+    std::vector<MinMax> nodes = largeBuffer(layout.nodeCount, kEmpty);
     const int tile = 1 << layout.tileLog2;
     const auto& level0 = layout.levels.front();
 

@@ -11,6 +11,7 @@
 
 #include <terracast/core/Check.h>
 #include <terracast/core/Globe.h>
+#include <terracast/core/LargeBuffer.h>
 #include <terracast/core/PrimaryEarthRays.h>
 #include <terracast/core/Wgs84.h>
 
@@ -546,17 +547,17 @@ class CurvedEarthFilter {
                std::isnan(_true.at(i, j + 1)) || std::isnan(_true.at(i + 1, j + 1));
     }
 
-    /// S_i, S_j of row-major samples: the largest rise between neighbours along i and j
-    /// (pairs with a NaN left out: std::max keeps its first argument).
-    static glm::dvec2 steepest(const std::vector<float>& h, int w, int rows) {
+    /// S_i, S_j of w × rows samples get(i, j): the largest rise between neighbours
+    /// along i and j (pairs with a NaN left out: std::max keeps its first argument).
+    template <class Get>
+    static glm::dvec2 steepest(const Get& get, int w, int rows) {
         std::vector<glm::dvec2> perRow(std::size_t(rows), glm::dvec2(0.0));
         tbb::parallel_for(0, rows, [&](int j) {
             glm::dvec2 m(0.0);
-            const float* row = h.data() + std::size_t(j) * std::size_t(w);
             for (int i = 0; i < w; ++i) {
-                if (i + 1 < w) m.x = std::max(m.x, std::abs(double(row[i + 1]) - double(row[i])));
-                if (j + 1 < rows)
-                    m.y = std::max(m.y, std::abs(double(row[i + w]) - double(row[i])));
+                const double here = double(get(i, j));
+                if (i + 1 < w) m.x = std::max(m.x, std::abs(double(get(i + 1, j)) - here));
+                if (j + 1 < rows) m.y = std::max(m.y, std::abs(double(get(i, j + 1)) - here));
             }
             perRow[std::size_t(j)] = m;
         });
@@ -568,7 +569,9 @@ class CurvedEarthFilter {
     /// The holes' fill (see the class comment), in place: row-major samples, NaN in
     /// the holes.
     static void fillHoles(std::vector<float>& h, int w, int rows) {
-        const glm::dvec2 s = steepest(h, w, rows);  // over the true neighbours
+        const glm::dvec2 s = steepest(  // over the true neighbours
+            [&](int i, int j) { return h[std::size_t(j) * std::size_t(w) + std::size_t(i)]; }, w,
+            rows);
         std::vector<std::uint8_t> hole(h.size());
         for (std::size_t p = 0; p < h.size(); ++p) {
             hole[p] = std::isnan(h[p]);
@@ -599,26 +602,37 @@ class CurvedEarthFilter {
         }
     }
 
-    /// The filled grid's h' over the window (and its S in _slope).
+    /// The filled grid's h' over the window (and its S in _slope). The samples are
+    /// copied only when the window has holes to fill.
     HeightGrid correctedHeights(const HeightField& hf) {
         const int i0 = _window.i0, j0 = _window.j0;
         const int w = _window.i1 - i0 + 1, rows = _window.j1 - j0 + 1;
-        std::vector<float> h(std::size_t(w) * std::size_t(rows));
-        bool holes = false;
-        for (int j = 0; j < rows; ++j)
-            for (int i = 0; i < w; ++i) {
-                const float v = hf.at(i0 + i, j0 + j);
-                holes = holes || std::isnan(v);
-                h[std::size_t(j) * std::size_t(w) + std::size_t(i)] = v;
-            }
-        if (holes) fillHoles(h, w, rows);
-        _slope = steepest(h, w, rows);
+        std::atomic<bool> holes{false};
+        tbb::parallel_for(0, rows, [&](int j) {
+            for (int i = 0; i < w && !holes.load(std::memory_order_relaxed); ++i)
+                if (std::isnan(hf.at(i0 + i, j0 + j))) holes = true;
+        });
+        std::vector<float> filled;
+        if (holes) {
+            filled.resize(std::size_t(w) * std::size_t(rows));
+            for (int j = 0; j < rows; ++j)
+                for (int i = 0; i < w; ++i)
+                    filled[std::size_t(j) * std::size_t(w) + std::size_t(i)] = hf.at(i0 + i, j0 + j);
+            fillHoles(filled, w, rows);
+        }
+        auto sample = [&](int i, int j) {
+            return filled.empty() ? hf.at(i0 + i, j0 + j)
+                                  : filled[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+        };
+        _slope = steepest(sample, w, rows);
         HeightGrid out(w, rows);
         tbb::parallel_for(0, rows, [&](int j) {
-            for (int i = 0; i < w; ++i)
-                out.set(i, j,
-                        float(double(h[std::size_t(j) * std::size_t(w) + std::size_t(i)]) -
-                              dropAt(glm::dvec2(i0 + i, j0 + j))));
+            std::vector<glm::dvec3> row(static_cast<std::size_t>(w));
+            _globe.ecefRow(j0 + j, i0, w, row.data());
+            for (int i = 0; i < w; ++i) {
+                const glm::dvec3 d = row[std::size_t(i)] - _foot;
+                out.set(i, j, float(double(sample(i, j)) - _drop * glm::dot(d, d)));
+            }
         });
         return out;
     }
@@ -734,7 +748,8 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     const auto start = std::chrono::steady_clock::now();
     const HeightField& hf = terrain.heights;
     const int w = hf.width(), h = hf.height();
-    std::vector<float> out(std::size_t(w) * std::size_t(h), std::numeric_limits<float>::quiet_NaN());
+    std::vector<float> out =
+        largeBuffer(std::size_t(w) * std::size_t(h), std::numeric_limits<float>::quiet_NaN());
     const auto observer =
         pointAboveGround(terrain, world, request.observerGrid, request.observerHeightMeters);
     TERRACAST_CHECK(observer.has_value());

@@ -69,6 +69,39 @@ TEST_CASE("Globe: a lon/lat grid's ECEF equals GeographicLib's, and the inverse 
 
 namespace {
 
+/// A grid that is not a plain lon/lat grid (the Globe then builds its lattices):
+/// rows and columns skewed and bent across a few degrees.
+class BentGeography final : public GridGeography {
+  public:
+    glm::dvec2 lonLatFromGrid(glm::dvec2 g) const override {
+        return {10.0 + 0.01 * g.x + 0.002 * g.y, 47.0 - 0.008 * g.y + 1e-5 * g.x * g.x};
+    }
+    glm::dvec2 gridFromLonLat(glm::dvec2) const override { return glm::dvec2(NAN); }
+};
+
+}  // namespace
+
+TEST_CASE("Globe: ecefRow is ecefAt, row by row, on lon/lat grids and lattice grids", "[round]") {
+    const LonLatGridGeography lonLat({-30.0, 0.25, 60.0, -0.25}, 300);
+    const BentGeography bent;
+    for (const GridGeography* geography : {static_cast<const GridGeography*>(&lonLat),
+                                           static_cast<const GridGeography*>(&bent)}) {
+        const auto globe = Globe::create(*geography, 300, 240);
+        INFO((geography == &lonLat ? "lon/lat grid" : "lattice grid"));
+        std::vector<glm::dvec3> row(300);
+        for (const int j : {0, 1, 77, 120, 239}) {
+            for (const auto& [i0, count] : {std::pair{0, 300}, std::pair{13, 101}}) {
+                globe->ecefRow(j, i0, count, row.data());
+                for (int k = 0; k < count; ++k)
+                    REQUIRE(glm::length(row[std::size_t(k)] -
+                                        globe->ecefAt(glm::dvec2(i0 + k, j), 0.0)) < 1e-6);
+            }
+        }
+    }
+}
+
+namespace {
+
 /// The first hit along a round-Earth ray by brute force: for each segment in
 /// order, every cell's triangles against the segment's grid ray over its depth
 /// range (and every copy of a wrapping grid).

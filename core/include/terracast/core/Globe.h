@@ -45,6 +45,11 @@ class Globe {
     glm::dvec3 normalAt(glm::dvec2 grid) const;
     /// ECEF metres of grid position (i, j) at `heightMeters` above the ellipsoid.
     glm::dvec3 ecefAt(glm::dvec2 grid, double heightMeters) const;
+    /// ecefAt((i0 + k, j), 0) for k in [0, count) into out[k], equal to it up to
+    /// rounding but cheaper per point: one latitude's trigonometry per row and a
+    /// table of the columns' on a lon/lat grid, one interpolation setup per lattice
+    /// cell on the others.
+    void ecefRow(int j, int i0, int count, glm::dvec3* out) const;
     /// (i, j, heightMeters) of an ECEF point. On a grid that wraps around the Earth
     /// (columnsPerTurn() > 0) i is taken within half a turn of `nearI`; elsewhere it
     /// may lie outside the grid (the walk clips it). NaN components where the map
@@ -83,6 +88,7 @@ class Globe {
 
     int _width = 0, _height = 0;
     std::optional<LonLatAxes> _axes;
+    std::vector<glm::dvec2> _columnTrig;  ///< lon/lat grid: (cos, sin) of each column's longitude
     double _columnsPerTurn = 0;
     double _mapErrorMeters = 0;
     double _maxAbsLatDeg = 0;
