@@ -365,19 +365,18 @@ TEST_CASE("inputs: the coverage check on generated tiles, and --allow-sparse-mos
 
 TEST_CASE("inputs: a /vsizip/ member renders, caches, goes stale and names what is missing",
           "[cli][inputs][realdata]") {
-    const std::string zipped = dataFile("hgt/gabon/N00E011.hgt.zip");
-    if (zipped.empty()) return;
     TempDir dir;
-    const fs::path zip = dir.path() / "tiles.zip";
-    fs::copy_file(zipped, zip);
-    const std::string member = "/vsizip/" + zip.string() + "/N00E011.hgt";
+    const auto tile = copyZippedTile(dir);
+    if (!tile) return;
+    const fs::path& zip = tile->zip;
+    const std::string& member = tile->member;
     const std::string cache = " --cache-dir " + quote(dir.file("cache"));
 
     const Json built = infoJson(runBounded("info --json" + cache + " " + quote(member)));
     CHECK(built["width"] == 1201);
     CHECK(built["cache_hit"] == false);
     REQUIRE(built["cache"].is_string());
-    const Json plain = infoJson(runBounded("info --json --no-cache " + quote(zipped)));
+    const Json plain = infoJson(runBounded("info --json --no-cache " + quote(zip.string())));
     CHECK(built["min_height"] == plain["min_height"]);
     CHECK(built["max_height"] == plain["max_height"]);
     // A relative path from the archive's directory is the same source, the same cache.

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,8 @@
 #include <catch2/catch.hpp>
 
 #include <terracast/io/GdalError.h>
+
+#include <TestData.h>
 
 namespace terracast::test {
 
@@ -40,6 +43,23 @@ class TempDir {
   private:
     std::filesystem::path _path;
 };
+
+/// The Gabon SRTM tile's zip (../shared/data) copied into a test directory, and
+/// the /vsizip/ path of its one member.
+struct ZippedTile {
+    std::filesystem::path zip;
+    std::string member;
+};
+/// nullopt when the shared data is absent (dataFile has said SKIPPED).
+inline std::optional<ZippedTile> copyZippedTile(const TempDir& dir) {
+    const std::string zipped = dataFile("hgt/gabon/N00E011.hgt.zip");
+    if (zipped.empty()) return std::nullopt;
+    ZippedTile t;
+    t.zip = dir.path() / "tiles.zip";
+    std::filesystem::copy_file(zipped, t.zip);
+    t.member = "/vsizip/" + t.zip.string() + "/N00E011.hgt";
+    return t;
+}
 
 /// Writes a Float32 GeoTIFF of `width` x `height` row-major `values`. `epsg` 0: no
 /// CRS; `geoTransform` null: none.

@@ -135,12 +135,11 @@ TEST_CASE("InputPaths: inputs terracast reads itself refuse GDAL virtual paths b
 
 TEST_CASE("InputPaths: a /vsizip/ member is a source, fingerprinted by its archive",
           "[io][inputs][realdata]") {
-    const std::string zipped = dataFile("hgt/gabon/N00E011.hgt.zip");
-    if (zipped.empty()) return;
     TempDir dir;
-    const fs::path zip = dir.path() / "tiles.zip";
-    fs::copy_file(zipped, zip);
-    const std::string member = "/vsizip/" + zip.string() + "/N00E011.hgt";
+    const auto tile = copyZippedTile(dir);
+    if (!tile) return;
+    const fs::path& zip = tile->zip;
+    const std::string& member = tile->member;
 
     SECTION("it exists; its archive's stat line makes a rewrite stale") {
         auto fp = io::fingerprintSources({member});
@@ -165,7 +164,7 @@ TEST_CASE("InputPaths: a /vsizip/ member is a source, fingerprinted by its archi
         auto viaMember = io::Dataset::open({member}, options);
         INFO((viaMember ? std::string() : viaMember.error()));
         REQUIRE(viaMember);
-        auto viaZip = io::Dataset::open({zipped}, options);
+        auto viaZip = io::Dataset::open({zip.string()}, options);
         REQUIRE(viaZip);
         CHECK(viaMember->info().width == 1201);
         CHECK(viaMember->info().geoTransform == viaZip->info().geoTransform);
