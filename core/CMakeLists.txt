@@ -24,6 +24,7 @@ add_library(terracast_core STATIC
   src/PrimaryEarthRays.cpp
   src/World.cpp
   src/Visibility.cpp
+  src/Viewshed.cpp
   src/LargeBuffer.cpp
   src/Peaks.cpp
   src/Labels.cpp
