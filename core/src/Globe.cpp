@@ -196,12 +196,10 @@ glm::dvec3 Globe::ecefAt(glm::dvec2 grid, double heightMeters) const {
 
 void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
     if (_axes) {
+        // The row's point on the meridian of longitude 0, turned to each column's.
         const double phi = glm::radians(lonLatAt(glm::dvec2(0.0, j)).y);
-        const double sp = std::sin(phi), cp = std::cos(phi);
-        // ellipsoidPointFromNormal with the row's one normal z.
-        const double primeVertical =
-            wgs84::kSemiMajorMeters / std::sqrt(1.0 - wgs84::kEccentricitySquared * sp * sp);
-        const double z = primeVertical * (1.0 - wgs84::kEccentricitySquared) * sp;
+        const glm::dvec3 meridian =
+            wgs84::ellipsoidPointFromNormal(glm::dvec3(std::cos(phi), 0.0, std::sin(phi)));
         for (int k = 0; k < count; ++k) {
             const int i = i0 + k;
             // Columns beyond the grid (none in the viewshed's use) the slow way.
@@ -210,7 +208,7 @@ void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
                 continue;
             }
             const glm::dvec2 lon = _columnTrig[std::size_t(i)];
-            out[k] = {primeVertical * cp * lon.x, primeVertical * cp * lon.y, z};
+            out[k] = {meridian.x * lon.x, meridian.x * lon.y, meridian.z};
         }
         return;
     }

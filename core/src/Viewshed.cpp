@@ -189,8 +189,7 @@ class CurvedEarthFilter {
         // Widely spread corners (large cells, lines of similar length): each target's
         // own bound is tighter, and the undecided lines would cost more than it.
         if (!(eHi - eLo < 0.25 * eLo + 0.02)) return std::nullopt;
-        const double reach = 1.05 * 0.5 * blockDiagonalMeters(i0, j0, i1, j1) +
-                             0.5 * (zHi - zLo) + 1.0;
+        const double reach = blockReachMeters(i0, j0, i1, j1) + 0.5 * (zHi - zLo) + 1.0;
         lLo -= reach, lHi += reach;
         if (!(lLo > 1.0) || !std::isfinite(lHi)) return std::nullopt;
         Bound b;
@@ -201,10 +200,12 @@ class CurvedEarthFilter {
         return b;
     }
 
-    /// The longer diagonal of samples [i0, i1] × [j0, j1] on the ellipsoid, metres.
-    double blockDiagonalMeters(int i0, int j0, int i1, int j1) const {
+    /// How far on the ellipsoid a sample of [i0, i1] × [j0, j1] may lie from the
+    /// block's nearest corner, metres: half its longer diagonal, 5 % to spare.
+    double blockReachMeters(int i0, int j0, int i1, int j1) const {
         auto at = [&](int i, int j) { return _world.worldFromGrid(glm::dvec3(i, j, 0.0)); };
-        return std::max(glm::length(at(i1, j1) - at(i0, j0)), glm::length(at(i0, j1) - at(i1, j0)));
+        return 1.05 * 0.5 *
+               std::max(glm::length(at(i1, j1) - at(i0, j0)), glm::length(at(i0, j1) - at(i1, j0)));
     }
 
     /// The verdict for the target at grid sample `grid`, height `z` (its ground plus
@@ -488,6 +489,9 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     TERRACAST_CHECK(observer.has_value());
     // Distances are horizontal: between the points on the height reference.
     const glm::dvec3 observerBase = world.worldFromGrid(glm::dvec3(request.observerGrid, 0.0));
+    auto distanceOf = [&](glm::dvec2 grid) {
+        return glm::length(world.worldFromGrid(glm::dvec3(grid, 0.0)) - observerBase);
+    };
     const double maxDistance = request.maxDistanceMeters;
     // Every sight line lies in the round Earth's window (CurvedEarthFilter::windowOf).
     const HoleTiles holes = [&] {
@@ -550,17 +554,15 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                 const int ci0 = std::max(i0, win.i0), ci1 = std::min(i1, win.i1);
                 const int cj0 = std::max(j0, win.j0), cj1 = std::min(j1, win.j1);
                 if (ci0 > ci1 || cj0 > cj1) continue;
-                const double halfDiagonal =
-                    1.05 * 0.5 * filter->blockDiagonalMeters(ci0, cj0, ci1, cj1);
+                const double reach = filter->blockReachMeters(ci0, cj0, ci1, cj1);
                 double dLo = std::numeric_limits<double>::infinity(), dHi = 0.0;
                 for (const int j : {cj0, cj1})
                     for (const int i : {ci0, ci1}) {
-                        const double d = glm::length(
-                            world.worldFromGrid(glm::dvec3(i, j, 0.0)) - observerBase);
+                        const double d = distanceOf(glm::dvec2(i, j));
                         dLo = std::min(dLo, d), dHi = std::max(dHi, d);
                     }
-                if (dHi + halfDiagonal < maxDistance) b.reach = Reach::All;
-                if (dLo - halfDiagonal > maxDistance) b.reach = Reach::None;
+                if (dHi + reach < maxDistance) b.reach = Reach::All;
+                if (dLo - reach > maxDistance) b.reach = Reach::None;
             } else {
                 b.reach = Reach::All;
             }
@@ -593,8 +595,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                     block ? block->at(i, j, i - i % kBlock, j0) : nullptr;
                 const glm::dvec2 grid(i, j);
                 if (maxDistance > 0.0 && !(block && block->reach == Reach::All) &&
-                    glm::length(world.worldFromGrid(glm::dvec3(grid, 0.0)) - observerBase) >
-                        maxDistance)
+                    distanceOf(grid) > maxDistance)
                     continue;
                 ++tested;
                 const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
