@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <mutex>
 
 #include <tbb/parallel_for.h>
@@ -212,18 +213,21 @@ class CurvedEarthFilter {
     /// the target height), world position `to`. `hiddenLikely`: walk the raised line
     /// first (the previous target was hidden). `witness` (grid i, j; NaN: none; may
     /// be null): where a raised line last met the surface, tried first as a point
-    /// of this one under the surface, and updated when a walk finds another.
+    /// of this one under the surface, and updated when a walk finds another or one
+    /// of `also` (the obstructions of other nearby targets, tried next) serves.
     Verdict test(glm::dvec2 grid, double z, glm::dvec3 to, bool hiddenLikely,
-                 TraversalStats& stats, glm::dvec2* witness = nullptr) const {
+                 TraversalStats& stats, glm::dvec2* witness = nullptr,
+                 std::span<const glm::dvec2> also = {}) const {
         const auto bound = boundAt(grid, z, to);
         if (!bound) return Verdict::Undecided;
-        return decide(grid, z, *bound, hiddenLikely, stats, witness);
+        return decide(grid, z, *bound, hiddenLikely, stats, witness, also);
     }
 
     /// test() with the line's bound given (boundAt, or blockBound of a block that
     /// holds the target).
     Verdict decide(glm::dvec2 grid, double z, const Bound& bound, bool hiddenLikely,
-                   TraversalStats& stats, glm::dvec2* witness = nullptr) const {
+                   TraversalStats& stats, glm::dvec2* witness = nullptr,
+                   std::span<const glm::dvec2> also = {}) const {
         if (!covers(int(grid.x), int(grid.y))) return Verdict::Undecided;
         const glm::dvec2 ab = grid - _gridA;
         const double zB = zBOf(grid, z), e = bound.e, sag = bound.sag;
@@ -241,17 +245,24 @@ class CurvedEarthFilter {
         // surface (by a millimetre more than the walk's float rounding)? Then the
         // raised line crosses the surface before it, the first time in a cell without
         // a hole when no hole lies along the way: the walk's verdict, without the walk.
-        auto witnessBlocks = [&] {
-            if (!witness || !std::isfinite(witness->x)) return false;
-            const double tw = glm::dot(*witness - _gridA, ab) / glm::dot(ab, ab);
+        auto witnessBlocks = [&](glm::dvec2 point) {
+            if (!std::isfinite(point.x)) return false;
+            const double tw = glm::dot(point - _gridA, ab) / glm::dot(ab, ab);
             if (!(tw > 0.0 && tw < bound.tEndHigh)) return false;
             const glm::dvec2 at = _gridA + tw * ab;
-            const auto ground = surfaceHeight(_flat.heights, at.x - _window.i0, at.y - _window.j0);
             const double line = _zA + sag + e * std::min({4.0 * tw, 1.0, 4.0 * (1.0 - tw)}) +
                                 tw * (zB - _zA);
-            return ground && line < *ground - 1e-3 && !_holes.nearSegment(_gridA, at, 1.0);
+            return line < filledHeight(at - glm::dvec2(_window.i0, _window.j0)) - 1e-3 &&
+                   !_holes.nearSegment(_gridA, at, 1.0);
         };
-        if (witnessBlocks()) return Verdict::Hidden;
+        if (witness) {
+            if (witnessBlocks(*witness)) return Verdict::Hidden;
+            for (const glm::dvec2 other : also)
+                if (witnessBlocks(other)) {
+                    *witness = other;
+                    return Verdict::Hidden;
+                }
+        }
         if (hiddenLikely) {
             if (highBlocked()) return Verdict::Hidden;
             if (lowClear()) return Verdict::Visible;
@@ -268,6 +279,19 @@ class CurvedEarthFilter {
     double zBOf(glm::dvec2 grid, double z) const {
         const int i = int(grid.x), j = int(grid.y);
         return double(_flat.heights.at(i - _window.i0, j - _window.j0)) + (z - double(_true.at(i, j)));
+    }
+
+    /// The filled grid's surface at window grid point g (as surfaceHeight, which
+    /// this inlines: the filled grid has no holes); NaN off the grid.
+    double filledHeight(glm::dvec2 g) const {
+        const HeightField& f = _flat.heights;
+        if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= f.cellsX() && g.y <= f.cellsY())) return kNaN;
+        const int i = std::min(int(g.x), f.cellsX() - 1), j = std::min(int(g.y), f.cellsY() - 1);
+        const double u = g.x - i, v = g.y - j;
+        const double h00 = f.at(i, j), h10 = f.at(i + 1, j), h01 = f.at(i, j + 1),
+                     h11 = f.at(i + 1, j + 1);
+        return u >= v ? h00 + u * (h10 - h00) + v * (h11 - h10)   // triangle 00, 10, 11
+                      : h00 + u * (h11 - h01) + v * (h01 - h00);  // triangle 00, 11, 01
     }
 
     /// c d², d the distance of grid point g's foot from the observer's.
@@ -582,6 +606,10 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         const std::vector<Block> blocks = byBlocks ? blocksOf(j0, j1) : std::vector<Block>();
         TraversalStats s;
         std::uint64_t tested = 0, seen = 0, fallbacks = 0, byBlock = 0;
+        // What hid each column's target in the row before (NaN: visible, none):
+        // the obstructions of the targets above and above-right, tried after the
+        // row's last one (a ridge crosses neighbouring lines at nearly one point).
+        std::vector<glm::dvec2> columnWitness(std::size_t(w), glm::dvec2{kNaN, kNaN});
         for (int j = j0; j <= j1; ++j) {
             bool lastHidden = false;
             glm::dvec2 witness(kNaN);  // the row's last obstruction (CurvedEarthFilter::test)
@@ -610,14 +638,16 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                     continue;
                 }
                 const double z = double(ground) + request.targetHeightMeters;
+                const std::span<const glm::dvec2> above(columnWitness.data() + i,
+                                                        i + 1 < w ? 2 : 1);
                 std::optional<glm::dvec3> target;
                 auto verdict = CurvedEarthFilter::Verdict::Undecided;
                 if (bound) {
-                    verdict = filter->decide(grid, z, *bound, lastHidden, s, &witness);
+                    verdict = filter->decide(grid, z, *bound, lastHidden, s, &witness, above);
                     ++byBlock;
                 } else if (filter) {
                     target = world.worldFromGrid(glm::dvec3(grid, z));
-                    verdict = filter->test(grid, z, *target, lastHidden, s, &witness);
+                    verdict = filter->test(grid, z, *target, lastHidden, s, &witness, above);
                 }
                 bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
                 if (verdict == CurvedEarthFilter::Verdict::Undecided) {
@@ -626,6 +656,8 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                     ++fallbacks;
                 }
                 lastHidden = !clear;
+                columnWitness[std::size_t(i)] =
+                    verdict == CurvedEarthFilter::Verdict::Hidden ? witness : glm::dvec2(kNaN);
                 out[p] = clear ? 1.0f : 0.0f;
                 seen += clear;
             }
