@@ -361,17 +361,13 @@ class CurvedEarthFilter {
     }
 
     /// The filled grid's h' over the window (and its S in _slope). The samples are
-    /// copied only when the window has holes to fill.
+    /// copied only when the window has holes to fill (_holes, built over the
+    /// window, counts them).
     HeightGrid correctedHeights(const HeightField& hf) {
         const int i0 = _window.i0, j0 = _window.j0;
         const int w = _window.i1 - i0 + 1, rows = _window.j1 - j0 + 1;
-        std::atomic<bool> holes{false};
-        tbb::parallel_for(0, rows, [&](int j) {
-            for (int i = 0; i < w && !holes.load(std::memory_order_relaxed); ++i)
-                if (std::isnan(hf.at(i0 + i, j0 + j))) holes = true;
-        });
         std::vector<float> filled;
-        if (holes) {
+        if (_holes.holeSamples() > 0) {
             filled.resize(std::size_t(w) * std::size_t(rows));
             for (int j = 0; j < rows; ++j)
                 for (int i = 0; i < w; ++i)
@@ -382,16 +378,24 @@ class CurvedEarthFilter {
             return filled.empty() ? hf.at(i0 + i, j0 + j)
                                   : filled[std::size_t(j) * std::size_t(w) + std::size_t(i)];
         };
-        _slope = steepest(sample, w, rows);
         HeightGrid out(w, rows);
+        // S (steepest() over the filled samples) in the same pass: each row's rises.
+        std::vector<glm::dvec2> rises(std::size_t(rows), glm::dvec2(0.0));
         tbb::parallel_for(0, rows, [&](int j) {
             std::vector<glm::dvec3> row(static_cast<std::size_t>(w));
             _globe.ecefRow(j0 + j, i0, w, row.data());
+            glm::dvec2 rise(0.0);
             for (int i = 0; i < w; ++i) {
+                const double here = double(sample(i, j));
+                if (i + 1 < w) rise.x = std::max(rise.x, std::abs(double(sample(i + 1, j)) - here));
+                if (j + 1 < rows)
+                    rise.y = std::max(rise.y, std::abs(double(sample(i, j + 1)) - here));
                 const glm::dvec3 d = row[std::size_t(i)] - _foot;
-                out.set(i, j, float(double(sample(i, j)) - _drop * glm::dot(d, d)));
+                out.set(i, j, float(here - _drop * glm::dot(d, d)));
             }
+            rises[std::size_t(j)] = rise;
         });
+        for (const glm::dvec2& rise : rises) _slope = glm::max(_slope, rise);
         return out;
     }
 

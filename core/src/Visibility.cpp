@@ -3,8 +3,11 @@
 #include <terracast/core/Visibility.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
+
+#include <tbb/parallel_for.h>
 
 #include <terracast/core/Globe.h>
 #include <terracast/core/PrimaryEarthRays.h>
@@ -84,17 +87,39 @@ HoleTiles::HoleTiles(const HeightField& hf, int i0, int j0, int i1, int j1) {
     _tilesX = ((cellsX - 1) >> kTileLog2) + 1;
     _tilesY = ((cellsY - 1) >> kTileLog2) + 1;
     std::vector<std::uint8_t> tile(std::size_t(_tilesX) * std::size_t(_tilesY), 0);
-    auto mark = [&](int ci, int cj) {
-        tile[std::size_t(cj >> kTileLog2) * std::size_t(_tilesX) + std::size_t(ci >> kTileLog2)] = 1;
+    auto mark = [&](int ci, int cj) {  // from any thread (a byte set, never cleared)
+        std::atomic_ref<std::uint8_t>(
+            tile[std::size_t(cj >> kTileLog2) * std::size_t(_tilesX) + std::size_t(ci >> kTileLog2)])
+            .store(1, std::memory_order_relaxed);
     };
-    // A sample in a hole makes the (up to four) cells around it holes.
-    for (int j = j0; j <= j1; ++j)
-        for (int i = i0; i <= i1; ++i) {
-            if (!std::isnan(hf.at(i, j))) continue;
-            ++_count;
-            for (int cj = std::max(j - 1, 0); cj <= std::min(j, cellsY - 1); ++cj)
-                for (int ci = std::max(i - 1, 0); ci <= std::min(i, cellsX - 1); ++ci) mark(ci, cj);
+    // A sample in a hole makes the (up to four) cells around it holes. The height
+    // field's storage tiles (kTileSize² samples, contiguous) in parallel: one pass
+    // over its memory finds most without a NaN; the others are read sample by sample.
+    constexpr int kStore = HeightField::kTileSize;
+    const int storeX = HeightField::tilesAcross(hf.width());
+    std::atomic<std::uint64_t> samples{0};
+    tbb::parallel_for(j0 / kStore, j1 / kStore + 1, [&](int ty) {
+        std::uint64_t found = 0;
+        const int sj0 = std::max(ty * kStore, j0), sj1 = std::min(ty * kStore + kStore - 1, j1);
+        for (int tx = i0 / kStore; tx <= i1 / kStore && tx < storeX; ++tx) {
+            const float* stored = hf.data() + hf.columnOffset(tx * kStore) + hf.rowOffset(ty * kStore);
+            bool any = false;
+            for (int k = 0; k < kStore * kStore; ++k) any |= std::isnan(stored[k]);
+            if (!any) continue;
+            const int si0 = std::max(tx * kStore, i0), si1 = std::min(tx * kStore + kStore - 1, i1);
+            for (int j = sj0; j <= sj1; ++j)
+                for (int i = si0; i <= si1; ++i) {
+                    if (!std::isnan(hf.at(i, j))) continue;
+                    ++found;
+                    for (int cj = std::max(j - 1, 0); cj <= std::min(j, cellsY - 1); ++cj)
+                        for (int ci = std::max(i - 1, 0); ci <= std::min(i, cellsX - 1); ++ci)
+                            mark(ci, cj);
+                }
         }
+        samples += found;
+    });
+    _samples = samples;
+    _count = _samples;
     // The cells beyond the box: every tile holding one.
     const bool whole = i0 == 0 && j0 == 0 && i1 == hf.width() - 1 && j1 == hf.height() - 1;
     if (!whole) {

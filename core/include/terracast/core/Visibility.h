@@ -39,6 +39,8 @@ class HoleTiles {
     /// line near them takes the careful way), for lines that stay inside the box.
     HoleTiles(const HeightField& heights, int i0, int j0, int i1, int j1);
     bool empty() const { return _count == 0; }
+    /// The samples in holes among those read.
+    std::uint64_t holeSamples() const { return _samples; }
     /// True when a cell with a hole corner lies in the box spanned by grid points a
     /// and b, widened by `margin` cells.
     bool near(glm::dvec2 a, glm::dvec2 b, double margin) const;
@@ -48,7 +50,8 @@ class HoleTiles {
 
   private:
     int _tilesX = 0, _tilesY = 0;
-    std::uint64_t _count = 0;
+    std::uint64_t _count = 0;    ///< hole samples, plus one for cells beyond the box
+    std::uint64_t _samples = 0;  ///< hole samples read
     std::vector<std::uint32_t> _sums;  ///< (tilesX + 1) × (tilesY + 1) prefix sums
 };
 
