@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <type_traits>
 
 #include <cpl_string.h>
 #include <gdal_priv.h>
@@ -52,24 +54,40 @@ Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& 
     band->SetDescription(spec.description.c_str());
     if (!spec.unit.empty()) band->SetUnitType(spec.unit.c_str());
     ok = ok && band->SetNoDataValue(spec.nodata) == CE_None;
-    // One row at a time in the band's type (NaN becomes the nodata value).
-    const double lo = 0.0;
-    const double hi = spec.type == GridRasterType::Byte     ? 255.0
-                      : spec.type == GridRasterType::UInt16 ? 65535.0
-                                                            : 0.0;
-    std::vector<float> row(std::size_t(spec.width));
-    for (int j = 0; j < spec.height && ok; ++j) {
-        for (int i = 0; i < spec.width; ++i) {
-            float v = values[std::size_t(j) * std::size_t(spec.width) + std::size_t(i)];
-            if (std::isnan(v))
-                v = float(spec.nodata);
-            else if (spec.type != GridRasterType::Float32)
-                v = float(std::clamp(std::round(double(v)), lo, hi));
-            row[std::size_t(i)] = v;
+    // A row of blocks at a time, in the band's type (NaN becomes the nodata value),
+    // each flushed when written: GDAL then reuses the blocks' memory rather than
+    // caching a new block for every tile of the raster (page faults, half the time).
+    int blockW = 0, blockH = 0;
+    band->GetBlockSize(&blockW, &blockH);
+    const int chunkRows = std::clamp(blockH, 1, spec.height);
+    const std::size_t w = std::size_t(spec.width);
+    auto writeRows = [&](auto zero) {
+        using T = decltype(zero);
+        const double hi = double(std::numeric_limits<T>::max());  // integers from 0
+        std::vector<T> chunk(w * std::size_t(chunkRows));
+        for (int j0 = 0; j0 < spec.height && ok; j0 += chunkRows) {
+            const int rows = std::min(chunkRows, spec.height - j0);
+            const float* from = values.data() + std::size_t(j0) * w;
+            for (std::size_t p = 0; p < w * std::size_t(rows); ++p) {
+                const float v = from[p];
+                if (std::isnan(v))
+                    chunk[p] = T(spec.nodata);
+                else if constexpr (std::is_floating_point_v<T>)
+                    chunk[p] = v;
+                else
+                    chunk[p] = T(std::clamp(std::round(double(v)), 0.0, hi));
+            }
+            ok = band->RasterIO(GF_Write, 0, j0, spec.width, rows, chunk.data(), spec.width, rows,
+                                type, 0, 0, nullptr) == CE_None &&
+                 band->FlushCache(false) == CE_None;
         }
-        ok = band->RasterIO(GF_Write, 0, j, spec.width, 1, row.data(), spec.width, 1, GDT_Float32,
-                            0, 0, nullptr) == CE_None;
-    }
+    };
+    if (spec.type == GridRasterType::Byte)
+        writeRows(std::uint8_t{});
+    else if (spec.type == GridRasterType::UInt16)
+        writeRows(std::uint16_t{});
+    else
+        writeRows(float{});
     GDALClose(ds);  // flushes; a failure shows up as a captured error
     if (!errors.lastError().empty()) ok = false;
     if (!ok) return fail("GDAL failed");

@@ -2,7 +2,8 @@
 // Large buffers that are filled at once: a std::vector whose pages the kernel may
 // back with transparent huge pages (madvise; Linux's default mode on Debian), so a
 // buffer of hundreds of megabytes costs a few hundred page faults, not hundreds of
-// thousands (each one expensive on a virtual machine).
+// thousands (each one expensive on a virtual machine), and whose pages are faulted
+// in by all cores before the one thread that fills it writes them.
 
 #include <cstddef>
 #include <vector>
@@ -10,18 +11,19 @@
 namespace terracast {
 
 namespace detail {
-/// Asks for huge pages over the 2 MiB-aligned interior of [data, data + bytes);
-/// a hint only (nothing happens where the kernel does not offer them).
-void adviseHugePages(void* data, std::size_t bytes);
+/// Asks for huge pages over the 2 MiB-aligned interior of [data, data + bytes),
+/// then has the kernel fault that interior in, in parallel pieces; hints only
+/// (nothing happens where the kernel does not offer them).
+void prepareLargeBuffer(void* data, std::size_t bytes);
 }  // namespace detail
 
-/// `count` copies of `value`, in a buffer advised for huge pages before it is
-/// written.
+/// `count` copies of `value`, in a buffer prepared (prepareLargeBuffer) before it
+/// is written.
 template <class T>
 std::vector<T> largeBuffer(std::size_t count, const T& value) {
     std::vector<T> v;
     v.reserve(count);
-    detail::adviseHugePages(v.data(), count * sizeof(T));
+    detail::prepareLargeBuffer(v.data(), count * sizeof(T));
     v.assign(count, value);
     return v;
 }
