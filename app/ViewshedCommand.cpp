@@ -76,6 +76,7 @@ void run(const ViewshedOptions& o) {
         total.targets += stats.targets;
         total.visible += stats.visible;
         total.exactFallbacks += stats.exactFallbacks;
+        total.blockHidden += stats.blockHidden;
         total.seconds += stats.seconds;
         total.traversal += stats.traversal;
         if (k == 0) {  // as merged into all-NaN: itself
@@ -128,12 +129,14 @@ void run(const ViewshedOptions& o) {
     std::fprintf(
         stderr,
         "terracast: viewshed: %zu observer%s, %llu targets, %.1f%% %s, %.2f s "
-        "(%.1f cells walked per target, %.2f%% on the exact sight line)\n",
+        "(%.1f cells walked per target, %.2f%% on the exact sight line, %.1f%% hidden a block "
+        "at a time)\n",
         observers.size(), observers.size() == 1 ? "" : "s",
         static_cast<unsigned long long>(total.targets), share,
         mode == ViewshedMode::MinHeight ? "visible at the ground" : "visible", total.seconds,
         total.targets ? double(total.traversal.cellsTested) / double(total.targets) : 0.0,
-        total.targets ? 100.0 * double(total.exactFallbacks) / double(total.targets) : 0.0);
+        total.targets ? 100.0 * double(total.exactFallbacks) / double(total.targets) : 0.0,
+        total.targets ? 100.0 * double(total.blockHidden) / double(total.targets) : 0.0);
     std::printf("%s\n", o.output.c_str());
 }
 

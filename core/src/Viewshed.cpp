@@ -4,6 +4,7 @@
 #include <terracast/core/Visibility.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -24,6 +25,9 @@ namespace terracast {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// The z of the cross product of a and b (as 3-vectors in the plane).
+double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
 
 
 /// The round Earth's viewshed decided mostly on a flat grid.
@@ -70,6 +74,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 class CurvedEarthFilter {
   public:
     enum class Verdict { Visible, Hidden, Undecided };
+    /// Cells past a raised line's crossing searched for its deepest point (test()).
+    static constexpr int kWitnessSearch = 16;
 
     /// Samples [i0, i1] × [j0, j1] of the terrain's grid.
     struct Window {
@@ -235,10 +241,32 @@ class CurvedEarthFilter {
         auto lowClear = [&] {
             return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats).valid();
         };
+        // The raised line's height (crossing()'s three pieces) and its depth under
+        // the filled surface at fraction t.
+        auto raisedAt = [&](double t) {
+            return _zA + sag + e * std::min({4.0 * t, 1.0, 4.0 * (1.0 - t)}) + t * (zB - _zA);
+        };
+        auto depthAt = [&](double t) {
+            const glm::dvec2 at = _gridA + t * ab - glm::dvec2(_window.i0, _window.j0);
+            return filledHeight(at) - raisedAt(t);
+        };
         auto highBlocked = [&] {
             const Hit hit = crossing(grid, zB, e, sag, bound.tEndHigh, stats);
             const bool blocked = hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
-            if (blocked && witness) *witness = _gridA + double(hit.t) * ab;
+            if (blocked && witness) {
+                // The obstruction the next targets try first: the deepest point of
+                // the line's next cells under the surface (a deeper one serves more
+                // of them), else the crossing itself.
+                double best = double(hit.t), deepest = depthAt(best);
+                const double step = 1.0 / std::max(glm::length(ab), 1.0);
+                for (int k = 1; k <= kWitnessSearch; ++k) {
+                    const double t = double(hit.t) + k * step;
+                    if (!(t < bound.tEndHigh)) break;
+                    const double depth = depthAt(t);
+                    if (depth > deepest) best = t, deepest = depth;
+                }
+                *witness = _gridA + best * ab;
+            }
             return blocked;
         };
         // A neighbour's obstruction: where the raised line passes it, is it under the
@@ -249,11 +277,7 @@ class CurvedEarthFilter {
             if (!std::isfinite(point.x)) return false;
             const double tw = glm::dot(point - _gridA, ab) / glm::dot(ab, ab);
             if (!(tw > 0.0 && tw < bound.tEndHigh)) return false;
-            const glm::dvec2 at = _gridA + tw * ab;
-            const double line = _zA + sag + e * std::min({4.0 * tw, 1.0, 4.0 * (1.0 - tw)}) +
-                                tw * (zB - _zA);
-            return line < filledHeight(at - glm::dvec2(_window.i0, _window.j0)) - 1e-3 &&
-                   !_holes.nearSegment(_gridA, at, 1.0);
+            return depthAt(tw) > 1e-3 && !_holes.nearSegment(_gridA, _gridA + tw * ab, 1.0);
         };
         if (witness) {
             if (witnessBlocks(*witness)) return Verdict::Hidden;
@@ -271,6 +295,90 @@ class CurvedEarthFilter {
             if (highBlocked()) return Verdict::Hidden;
         }
         return Verdict::Undecided;
+    }
+
+    /// Whether every target over samples [i0, i1] × [j0, j1], all of whose lines
+    /// have `bound` and rise at most `slope` (height per cell, steepestLine) from
+    /// A's height to their end, is hidden by the obstruction `w` (grid i, j):
+    /// decide()'s test of a neighbour's obstruction for all of them at once. Each
+    /// target T's raised line passes the circle of radius r = |w − A| around A at
+    /// fraction r / |T − A| (before tEndHigh when r is less than the block's least
+    /// distance by that factor), at a height of at most z_A + sag + E + r · slope
+    /// (the envelope at most E). Where the circle crosses the block's lines, its arc
+    /// strays from the chord between the extreme crossings by its sagitta; the
+    /// surface there is no lower than its least value along the chord less what the
+    /// steepest rise gives over the sagitta. A line under that by a millimetre is
+    /// under the surface at its crossing, in a cell without a hole when none is near
+    /// the way to it: every target is hidden.
+    bool blockHidden(int i0, int j0, int i1, int j1, double slope, const Bound& bound,
+                     glm::dvec2 w) const {
+        if (!std::isfinite(w.x) || !covers(i0, j0) || !covers(i1, j1)) return false;
+        const double r = glm::length(w - _gridA);
+        const glm::dvec2 off(std::max({double(i0) - _gridA.x, 0.0, _gridA.x - double(i1)}),
+                             std::max({double(j0) - _gridA.y, 0.0, _gridA.y - double(j1)}));
+        const double dMin = glm::length(off);
+        if (!(r > 0.0 && r < dMin * bound.tEndHigh)) return false;
+        // The corners' lines at radius r: the extreme directions of the block's.
+        glm::dvec2 at[4];
+        for (int c = 0; c < 4; ++c) {
+            const glm::dvec2 corner(c % 2 ? i1 : i0, c / 2 ? j1 : j0);
+            at[c] = _gridA + (r / glm::length(corner - _gridA)) * (corner - _gridA);
+        }
+        // The extreme crossings: the farthest apart.
+        glm::dvec2 p = at[0], q = at[0];
+        for (int a = 0; a < 4; ++a)
+            for (int b = a + 1; b < 4; ++b)
+                if (glm::length(at[a] - at[b]) > glm::length(p - q)) p = at[a], q = at[b];
+        const double chord = glm::length(p - q);
+        if (!(chord < std::min(0.5 * r, 64.0))) return false;  // near the observer: a wide arc
+        // The arc from p to q in n pieces, each straying from its chord by at most
+        // a thousandth of a cell (its sagitta). Along a chord the surface is linear
+        // between its crossings of the cells' edges and diagonals: its least value is
+        // at one of them or at an end. Over the sagitta the surface changes by at most
+        // S_i + S_j per cell.
+        const double turn = std::atan2(cross2(p - _gridA, q - _gridA), glm::dot(p - _gridA, q - _gridA));
+        const double sagitta = r * (1.0 - std::cos(0.5 * turn));
+        const int pieces = std::clamp(int(std::ceil(std::sqrt(sagitta / 1e-3))), 1, 64);
+        const double pieceSagitta = r * (1.0 - std::cos(0.5 * turn / pieces));
+        const glm::dvec2 origin(_window.i0, _window.j0);
+        auto onArc = [&](int k) {  // in the window's grid
+            const double a = turn * k / pieces, c = std::cos(a), sn = std::sin(a);
+            const glm::dvec2 u = p - _gridA;
+            return _gridA + glm::dvec2(c * u.x - sn * u.y, sn * u.x + c * u.y) - origin;
+        };
+        double ground = std::numeric_limits<double>::infinity();
+        glm::dvec2 from = onArc(0);
+        for (int k = 1; k <= pieces; ++k) {
+            const glm::dvec2 to = onArc(k), d = to - from;
+            const double hFrom = filledHeight(from), hTo = filledHeight(to);
+            if (std::isnan(hFrom) || std::isnan(hTo)) return false;  // off the grid
+            ground = std::min({ground, hFrom, hTo});
+            auto crossings = [&](double o, double step) {
+                const double lo = std::min(o, o + step), hi = std::max(o, o + step);
+                for (double line = std::floor(lo) + 1.0; line < hi; line += 1.0)
+                    ground = std::min(ground, filledHeight(from + ((line - o) / step) * d));
+            };
+            crossings(from.x, d.x);
+            crossings(from.y, d.y);
+            crossings(from.x - from.y, d.x - d.y);
+            from = to;
+        }
+        ground -= (_slope.x + _slope.y) * (pieceSagitta + 1e-9);
+        const double line = _zA + bound.sag + bound.e + r * slope;
+        // Every crossing lies within an arc's length (under 1.6 chords) of at[0]'s.
+        return line < ground - 1e-3 && !_holes.nearSegment(_gridA, at[0], 1.0 + 1.6 * chord);
+    }
+
+    /// The steepest rise (z_B − z_A) / |B − A| (height per cell) of the lines to the
+    /// targets over samples [i0, i1] of row j, `targetHeight` above the ground.
+    double steepestLine(int i0, int i1, int j, double targetHeight) const {
+        double slope = -std::numeric_limits<double>::infinity();
+        for (int i = i0; i <= i1; ++i) {
+            const double rise =
+                double(_flat.heights.at(i - _window.i0, j - _window.j0)) + targetHeight - _zA;
+            slope = std::max(slope, rise / glm::length(glm::dvec2(i, j) - _gridA));
+        }
+        return slope;
     }
 
   private:
@@ -534,7 +642,8 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                        *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
                            request.observerHeightMeters,
                        maxDistance);
-    std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0}, blockBounded{0};
+    std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0}, blockBounded{0},
+        blockHidden{0};
     std::atomic<int> rowsDone{0};
     std::mutex statsMutex, progressMutex;
     TraversalStats total;
@@ -549,6 +658,25 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         /// The block's bound, else its quarters' (row-major: [j ≥ half][i ≥ half]).
         std::optional<CurvedEarthFilter::Bound> bound, quarters[4];
         Reach reach = Reach::Some;
+        /// From this row on the block's targets are hidden by `witness`.
+        int hiddenFrom = std::numeric_limits<int>::max();
+        glm::dvec2 witness{kNaN, kNaN};
+        /// The steepest line (CurvedEarthFilter::steepestLine) of rows j0 + n and below.
+        std::array<double, kBlock> steepest;
+        bool steepestKnown = false;
+        /// A bound for all its targets: the block's, else its quarters' together
+        /// (the largest envelope and sag, the earliest end of the raised walk).
+        std::optional<CurvedEarthFilter::Bound> whole() const {
+            if (bound) return bound;
+            CurvedEarthFilter::Bound all;
+            all.tEndHigh = 1.0;
+            for (const auto& q : quarters) {
+                if (!q) return std::nullopt;
+                all.e = std::max(all.e, q->e), all.sag = std::max(all.sag, q->sag);
+                all.tEndHigh = std::min(all.tEndHigh, q->tEndHigh);
+            }
+            return all;
+        }
         const CurvedEarthFilter::Bound* at(int i, int j, int i0, int j0) const {
             if (bound) return &*bound;
             const auto& q = quarters[2 * int(j - j0 >= kHalf) + int(i - i0 >= kHalf)];
@@ -607,9 +735,9 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
     };
     tbb::parallel_for(0, (h + kBlock - 1) / kBlock, [&](int blockRow) {
         const int j0 = blockRow * kBlock, j1 = std::min(j0 + kBlock, h) - 1;
-        const std::vector<Block> blocks = byBlocks ? blocksOf(j0, j1) : std::vector<Block>();
+        std::vector<Block> blocks = byBlocks ? blocksOf(j0, j1) : std::vector<Block>();
         TraversalStats s;
-        std::uint64_t tested = 0, seen = 0, fallbacks = 0, byBlock = 0;
+        std::uint64_t tested = 0, seen = 0, fallbacks = 0, byBlock = 0, hiddenByBlock = 0;
         // What hid each column's target in the row before (NaN: visible, none):
         // the obstructions of the targets above and above-right, tried after the
         // row's last one (a ridge crosses neighbouring lines at nearly one point).
@@ -618,6 +746,30 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             bool lastHidden = false;
             glm::dvec2 witness(kNaN);  // the row's last obstruction (CurvedEarthFilter::test)
             for (int i = 0; i < w; ++i) {
+                // At a block's first column, on each row: does the row's obstruction
+                // hide the block's rest (CurvedEarthFilter::blockHidden)?
+                if (byBlocks && i % kBlock == 0) {
+                    Block& b = blocks[std::size_t(i / kBlock)];
+                    const int bi1 = std::min(i + kBlock, w) - 1;
+                    const auto whole = b.reach == Reach::All && j < b.hiddenFrom &&
+                                               std::isfinite(witness.x)
+                                           ? b.whole()
+                                           : std::nullopt;
+                    if (whole && filter->covers(i, j) && filter->covers(bi1, j1)) {
+                        if (!b.steepestKnown)  // each row's steepest line and those below
+                            for (int r = j1; r >= j0; --r)
+                                b.steepest[std::size_t(r - j0)] = std::max(
+                                    filter->steepestLine(i, bi1, r, request.targetHeightMeters),
+                                    r < j1 ? b.steepest[std::size_t(r - j0 + 1)]
+                                           : -std::numeric_limits<double>::infinity());
+                        b.steepestKnown = true;
+                        if (filter->blockHidden(i, j, bi1, j1, b.steepest[std::size_t(j - j0)],
+                                                *whole, witness)) {
+                            b.hiddenFrom = j;
+                            b.witness = witness;
+                        }
+                    }
+                }
                 if (filter && !filter->covers(i, j)) continue;  // beyond the distance limit
                 const float ground = hf.at(i, j);
                 if (std::isnan(ground)) continue;
@@ -646,7 +798,11 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                                                         i + 1 < w ? 2 : 1);
                 std::optional<glm::dvec3> target;
                 auto verdict = CurvedEarthFilter::Verdict::Undecided;
-                if (bound) {
+                if (block && j >= block->hiddenFrom) {
+                    verdict = CurvedEarthFilter::Verdict::Hidden;
+                    witness = block->witness;
+                    ++byBlock, ++hiddenByBlock;
+                } else if (bound) {
                     verdict = filter->decide(grid, z, *bound, lastHidden, s, &witness, above);
                     ++byBlock;
                 } else if (filter) {
@@ -675,6 +831,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         visible += seen;
         exactFallbacks += fallbacks;
         blockBounded += byBlock;
+        blockHidden += hiddenByBlock;
         std::lock_guard lock(statsMutex);
         total += s;
     });
@@ -683,6 +840,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         stats->visible = visible;
         stats->exactFallbacks = exactFallbacks;
         stats->blockBounded = blockBounded;
+        stats->blockHidden = blockHidden;
         stats->traversal = total;
         stats->seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -215,41 +215,46 @@ TEST_CASE("a viewshed is its sight lines, and min-height is the least height tha
 
 namespace {
 
-/// The round-Earth viewshed from `observer` (150 m over the ground) against every
-/// target's exact SightLine; returns nothing, checks as it goes.
-void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double k,
-                                    glm::dvec2 observer) {
+/// The round-Earth viewshed from `observer` (`eyeHeight` over the ground) on a
+/// width × height grid against every target's exact SightLine; returns its stats,
+/// checks as it goes.
+ViewshedStats checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double k,
+                                             glm::dvec2 observer, int width = 96,
+                                             int height = 80, double eyeHeight = 150.0) {
     INFO("cell " << cellDeg << "°, holes " << holeFraction << ", k " << k << ", observer "
-                 << observer.x << "," << observer.y);
-    const auto owned = makeRoundTerrain(96, 80, 17, holeFraction, 7.0, 46.0, cellDeg);
+                 << observer.x << "," << observer.y << ", " << width << " × " << height);
+    const auto owned = makeRoundTerrain(width, height, 17, holeFraction, 7.0, 46.0, cellDeg);
     const Terrain terrain = owned->terrain(1.0, k);
     const World world = owned->world(terrain);
     ViewshedRequest request;
     request.observerGrid = observer;
-    request.observerHeightMeters = 150.0;
+    request.observerHeightMeters = eyeHeight;
     REQUIRE(surfaceHeight(terrain.heights, observer.x, observer.y));
     ViewshedStats stats;
     const std::vector<float> fast = viewshed(terrain, world, request, &stats);
     const HoleTiles holes(terrain.heights);
-    const SightOrigin eye = SightOrigin::at(terrain, world, above(terrain, world, observer, 150.0));
+    const SightOrigin eye =
+        SightOrigin::at(terrain, world, above(terrain, world, observer, eyeHeight));
     int disagree = 0, grazing = 0, hidden = 0;
     TraversalStats traversal;
     // The ground's steepest rise per metre between neighbouring samples.
     double rise = 0.0;
-    const glm::dvec3 centre = world.worldFromGrid(glm::dvec3(48, 40, 0));
-    const double metresI = glm::length(world.worldFromGrid(glm::dvec3(49, 40, 0)) - centre),
-                 metresJ = glm::length(world.worldFromGrid(glm::dvec3(48, 41, 0)) - centre);
-    for (int j = 0; j + 1 < 80; ++j)
-        for (int i = 0; i + 1 < 96; ++i) {
+    const glm::dvec3 centre = world.worldFromGrid(glm::dvec3(width / 2, height / 2, 0));
+    const double metresI = glm::length(
+                     world.worldFromGrid(glm::dvec3(width / 2 + 1, height / 2, 0)) - centre),
+                 metresJ = glm::length(
+                     world.worldFromGrid(glm::dvec3(width / 2, height / 2 + 1, 0)) - centre);
+    for (int j = 0; j + 1 < height; ++j)
+        for (int i = 0; i + 1 < width; ++i) {
             const double h = terrain.heights.at(i, j);
             const double di = std::abs(terrain.heights.at(i + 1, j) - h) / metresI,
                          dj = std::abs(terrain.heights.at(i, j + 1) - h) / metresJ;
             if (std::isfinite(di)) rise = std::max(rise, di);
             if (std::isfinite(dj)) rise = std::max(rise, dj);
         }
-    for (int j = 0; j < 80; ++j)
-        for (int i = 0; i < 96; ++i) {
-            const float v = fast[std::size_t(j) * 96 + std::size_t(i)];
+    for (int j = 0; j < height; ++j)
+        for (int i = 0; i < width; ++i) {
+            const float v = fast[std::size_t(j) * std::size_t(width) + std::size_t(i)];
             if (std::isnan(terrain.heights.at(i, j))) {
                 CHECK(std::isnan(v));
                 continue;
@@ -302,6 +307,7 @@ void checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double 
     // blocks are too wide, and those bounds per target).
     if (cellDeg < 0.001) CHECK(stats.blockBounded > stats.targets / 2);
     if (cellDeg >= 0.01) CHECK(stats.blockBounded < stats.targets / 2);
+    return stats;
 }
 
 }  // namespace
@@ -320,4 +326,17 @@ TEST_CASE("on the round Earth a viewshed decides every target as its exact sight
                 checkViewshedAgainstSightLines(cellDeg, holeFraction, k, {40.5, 30.25});
                 checkViewshedAgainstSightLines(cellDeg, holeFraction, k, {4.5, 74.75});
             }
+}
+
+TEST_CASE("on the round Earth whole blocks hidden by one obstruction are what their lines say",
+          "[visibility]") {
+    // A low observer on 33 m cells: most targets lie behind ridges, and many of
+    // those are found hidden a block at a time (CurvedEarthFilter::blockHidden);
+    // every target is still checked against its exact line, with and without holes
+    // (near holes, which are on nearly every line here, blocks are not tried).
+    for (const double holeFraction : {0.0, 0.03}) {
+        const ViewshedStats stats = checkViewshedAgainstSightLines(
+            0.0003, holeFraction, 0.13, {100.5, 90.25}, 224, 192, 10.0);
+        if (holeFraction == 0.0) CHECK(stats.blockHidden > stats.targets / 10);
+    }
 }

@@ -160,6 +160,9 @@ struct ViewshedStats {
     /// Round Earth, visible mode: targets whose filter bound was their block's
     /// (no geodetic inverse of their own; see viewshed()).
     std::uint64_t blockBounded = 0;
+    /// Of those, targets found hidden with the rest of their block, by one
+    /// obstruction for all (no test of their own; see viewshed()).
+    std::uint64_t blockHidden = 0;
     double seconds = 0;
     TraversalStats traversal;
 };
