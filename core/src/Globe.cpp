@@ -213,11 +213,14 @@ void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
         return;
     }
     // The normals' bilinear interpolation is linear along a row within a lattice
-    // cell: a + f · b, f the fraction across the cell.
+    // cell: a + f · b, f the fraction across the cell. Its point on the ellipsoid,
+    // ellipsoidPointFromNormal(normalize(m)) for the interpolated m, is in one root:
+    // a (m_x, m_y, (1 − e²) m_z) / √(m_x² + m_y² + (1 − e²) m_z²).
     const Lattice& l = _normals;
     const double v = (double(j) - l.origin.y) / l.step.y;
     const int b = std::clamp(int(std::floor(v)), 0, l.ny - 2);
     const double fy = v - double(b);
+    constexpr double kPolar = 1.0 - wgs84::kEccentricitySquared;
     for (int k = 0; k < count;) {
         const double u = (double(i0 + k) - l.origin.x) / l.step.x;
         const int a = std::clamp(int(std::floor(u)), 0, l.nx - 2);
@@ -230,9 +233,13 @@ void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
         // The samples in this cell (the last cell extends beyond the lattice).
         const double cellEnd = a + 2 < l.nx ? l.origin.x + double(a + 1) * l.step.x
                                             : std::numeric_limits<double>::infinity();
+        const double perColumn = 1.0 / l.step.x, fx0 = (l.origin.x) / l.step.x + double(a);
         do {
-            const double fx = (double(i0 + k) - l.origin.x) / l.step.x - double(a);
-            out[k] = wgs84::ellipsoidPointFromNormal(glm::normalize(base + fx * slope));
+            const double fx = double(i0 + k) * perColumn - fx0;
+            const glm::dvec3 m = base + fx * slope;
+            const double scale = wgs84::kSemiMajorMeters /
+                                 std::sqrt(m.x * m.x + m.y * m.y + kPolar * m.z * m.z);
+            out[k] = {scale * m.x, scale * m.y, scale * kPolar * m.z};
             ++k;
         } while (k < count && double(i0 + k) < cellEnd);
     }

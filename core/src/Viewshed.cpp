@@ -12,6 +12,8 @@
 #include <span>
 #include <mutex>
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <terracast/core/Check.h>
@@ -489,19 +491,22 @@ class CurvedEarthFilter {
         HeightGrid out(w, rows);
         // S (steepest() over the filled samples) in the same pass: each row's rises.
         std::vector<glm::dvec2> rises(std::size_t(rows), glm::dvec2(0.0));
-        tbb::parallel_for(0, rows, [&](int j) {
-            std::vector<glm::dvec3> row(static_cast<std::size_t>(w));
-            _globe.ecefRow(j0 + j, i0, w, row.data());
-            glm::dvec2 rise(0.0);
-            for (int i = 0; i < w; ++i) {
-                const double here = double(sample(i, j));
-                if (i + 1 < w) rise.x = std::max(rise.x, std::abs(double(sample(i + 1, j)) - here));
-                if (j + 1 < rows)
-                    rise.y = std::max(rise.y, std::abs(double(sample(i, j + 1)) - here));
-                const glm::dvec3 d = row[std::size_t(i)] - _foot;
-                out.set(i, j, float(here - _drop * glm::dot(d, d)));
+        tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& js) {
+            std::vector<glm::dvec3> row(static_cast<std::size_t>(w));  // one per range
+            for (int j = js.begin(); j < js.end(); ++j) {
+                _globe.ecefRow(j0 + j, i0, w, row.data());
+                glm::dvec2 rise(0.0);
+                for (int i = 0; i < w; ++i) {
+                    const double here = double(sample(i, j));
+                    if (i + 1 < w)
+                        rise.x = std::max(rise.x, std::abs(double(sample(i + 1, j)) - here));
+                    if (j + 1 < rows)
+                        rise.y = std::max(rise.y, std::abs(double(sample(i, j + 1)) - here));
+                    const glm::dvec3 d = row[std::size_t(i)] - _foot;
+                    out.set(i, j, float(here - _drop * glm::dot(d, d)));
+                }
+                rises[std::size_t(j)] = rise;
             }
-            rises[std::size_t(j)] = rise;
         });
         for (const glm::dvec2& rise : rises) _slope = glm::max(_slope, rise);
         return out;
@@ -684,9 +689,9 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
         }
     };
     // Blocks [n·kBlock, n·kBlock + kBlock) × [j0, j1] of the filter's window.
-    auto blocksOf = [&](int j0, int j1) {
+    auto blocksOf = [&](int j0, int j1, std::vector<Block>& blocks) {
         const CurvedEarthFilter::Window win = filter->window();
-        std::vector<Block> blocks(std::size_t((w + kBlock - 1) / kBlock));
+        blocks.assign(std::size_t((w + kBlock - 1) / kBlock), Block{});
         // The bound over samples [i0, i1] × [j0, j1] clipped to the window.
         auto boundOver = [&](int i0, int bj0, int i1, int bj1)
             -> std::optional<CurvedEarthFilter::Bound> {
@@ -731,17 +736,25 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                                           std::min(qj + kHalf - 1, j1));
             }
         }
-        return blocks;
     };
+    // Each thread's blocks and witnesses, reused by its block rows.
+    struct Scratch {
+        std::vector<Block> blocks;
+        std::vector<glm::dvec2> columnWitness;
+    };
+    tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(0, (h + kBlock - 1) / kBlock, [&](int blockRow) {
         const int j0 = blockRow * kBlock, j1 = std::min(j0 + kBlock, h) - 1;
-        std::vector<Block> blocks = byBlocks ? blocksOf(j0, j1) : std::vector<Block>();
+        Scratch& mine = scratch.local();
+        std::vector<Block>& blocks = mine.blocks;
+        if (byBlocks) blocksOf(j0, j1, blocks);
         TraversalStats s;
         std::uint64_t tested = 0, seen = 0, fallbacks = 0, byBlock = 0, hiddenByBlock = 0;
         // What hid each column's target in the row before (NaN: visible, none):
         // the obstructions of the targets above and above-right, tried after the
         // row's last one (a ridge crosses neighbouring lines at nearly one point).
-        std::vector<glm::dvec2> columnWitness(std::size_t(w), glm::dvec2{kNaN, kNaN});
+        std::vector<glm::dvec2>& columnWitness = mine.columnWitness;
+        columnWitness.assign(std::size_t(w), glm::dvec2{kNaN, kNaN});
         for (int j = j0; j <= j1; ++j) {
             bool lastHidden = false;
             glm::dvec2 witness(kNaN);  // the row's last obstruction (CurvedEarthFilter::test)
@@ -768,6 +781,18 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                             b.hiddenFrom = j;
                             b.witness = witness;
                         }
+                    }
+                    if (j >= b.hiddenFrom) {  // the block's part of the row, at once
+                        for (int k = i; k <= bi1; ++k) {
+                            if (std::isnan(hf.at(k, j))) continue;
+                            out[std::size_t(j) * std::size_t(w) + std::size_t(k)] = 0.0f;
+                            columnWitness[std::size_t(k)] = b.witness;
+                            ++tested, ++byBlock, ++hiddenByBlock;
+                        }
+                        witness = b.witness;
+                        lastHidden = true;
+                        i = bi1;
+                        continue;
                     }
                 }
                 if (filter && !filter->covers(i, j)) continue;  // beyond the distance limit
@@ -798,11 +823,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                                                         i + 1 < w ? 2 : 1);
                 std::optional<glm::dvec3> target;
                 auto verdict = CurvedEarthFilter::Verdict::Undecided;
-                if (block && j >= block->hiddenFrom) {
-                    verdict = CurvedEarthFilter::Verdict::Hidden;
-                    witness = block->witness;
-                    ++byBlock, ++hiddenByBlock;
-                } else if (bound) {
+                if (bound) {
                     verdict = filter->decide(grid, z, *bound, lastHidden, s, &witness, above);
                     ++byBlock;
                 } else if (filter) {
