@@ -737,7 +737,9 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             }
         }
     };
-    // Each thread's blocks and witnesses, reused by its block rows.
+    // Each thread's blocks and witnesses, reused by its block rows (nothing in a
+    // block row may run a TBB loop of its own: this thread could take another block
+    // row there, and that row would reuse the scratch of the one it interrupted).
     struct Scratch {
         std::vector<Block> blocks;
         std::vector<glm::dvec2> columnWitness;
