@@ -1,7 +1,10 @@
 #pragma once
 // What the sight lines (Visibility.cpp) and the viewshed's filter (Viewshed.cpp)
-// share: the round Earth's sight line as a curve, and where a visibility test stops.
-// Internal to core.
+// share: the round Earth's sight line as a curve, where a visibility test stops, and
+// where a straight grid segment crosses the cells' edges. Internal to core.
+
+#include <algorithm>
+#include <cmath>
 
 #include <glm/glm.hpp>
 
@@ -20,5 +23,23 @@ CurvedRay sightArc(const SightOrigin& origin, glm::dvec3 to);
 /// The fraction of a sight line of `lengthMeters` where its visibility test stops:
 /// the end's last 1e-6 of the length, and 1 cm (Visibility.h).
 double endFractionOf(double lengthMeters);
+
+/// f(t) for every t in (t0, t1) where the grid segment origin + t · dir crosses a
+/// cell edge or diagonal (an integer x, y or x − y), unsorted: the surface is linear
+/// along the segment between them. Nothing for a segment over a million cells long
+/// (no sight line is).
+template <class F>
+void forEachCellCrossing(glm::dvec2 origin, glm::dvec2 dir, double t0, double t1, F&& f) {
+    auto crossings = [&](double o, double d) {
+        if (d == 0.0) return;
+        const double a = o + t0 * d, b = o + t1 * d;
+        const double lo = std::min(a, b), hi = std::max(a, b);
+        if (!(hi - lo < 1e6)) return;
+        for (double line = std::floor(lo) + 1.0; line < hi; line += 1.0) f((line - o) / d);
+    };
+    crossings(origin.x, dir.x);
+    crossings(origin.y, dir.y);
+    crossings(origin.x - origin.y, dir.x - dir.y);
+}
 
 }  // namespace terracast::detail

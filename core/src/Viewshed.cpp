@@ -355,14 +355,9 @@ class CurvedEarthFilter {
             const double hFrom = filledHeight(from), hTo = filledHeight(to);
             if (std::isnan(hFrom) || std::isnan(hTo)) return false;  // off the grid
             ground = std::min({ground, hFrom, hTo});
-            auto crossings = [&](double o, double step) {
-                const double lo = std::min(o, o + step), hi = std::max(o, o + step);
-                for (double line = std::floor(lo) + 1.0; line < hi; line += 1.0)
-                    ground = std::min(ground, filledHeight(from + ((line - o) / step) * d));
-            };
-            crossings(from.x, d.x);
-            crossings(from.y, d.y);
-            crossings(from.x - from.y, d.x - d.y);
+            detail::forEachCellCrossing(from, d, 0.0, 1.0, [&](double t) {
+                ground = std::min(ground, filledHeight(from + t * d));
+            });
             from = to;
         }
         ground -= (_slope.x + _slope.y) * (pieceSagitta + 1e-9);

@@ -25,19 +25,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 void breakpoints(const GridRay& seg, double t0, double t1, std::vector<double>& out) {
     out.clear();
     out.push_back(t0);
-    const double ox = seg.origin.x, oy = seg.origin.y, dx = seg.dir.x, dy = seg.dir.y;
-    auto crossings = [&](double o, double d) {
-        if (d == 0.0) return;
-        const double a = o + t0 * d, b = o + t1 * d;
-        const double lo = std::min(a, b), hi = std::max(a, b);
-        // At most a million crossings: a segment longer than that is no sight line.
-        if (!(hi - lo < 1e6)) return;
-        for (double line = std::floor(lo) + 1.0; line < hi; line += 1.0)
-            out.push_back((line - o) / d);
-    };
-    crossings(ox, dx);
-    crossings(oy, dy);
-    crossings(ox - oy, dx - dy);
+    detail::forEachCellCrossing(glm::dvec2(seg.origin), glm::dvec2(seg.dir), t0, t1,
+                                [&](double t) { out.push_back(t); });
     out.push_back(t1);
     std::sort(out.begin(), out.end());
 }
