@@ -25,6 +25,7 @@ add_library(terracast_core STATIC
   src/World.cpp
   src/Visibility.cpp
   src/Viewshed.cpp
+  src/CurvedEarthFilter.cpp
   src/LargeBuffer.cpp
   src/Peaks.cpp
   src/Labels.cpp

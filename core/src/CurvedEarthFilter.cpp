@@ -1,0 +1,361 @@
+// The round Earth viewshed's filter (CurvedEarthFilter.h).
+#include "CurvedEarthFilter.h"
+
+namespace terracast::detail {
+
+CurvedEarthFilter::Window CurvedEarthFilter::windowOf(const Terrain& terrain, glm::dvec2 observer,
+                                                      double maxDistanceMeters) {
+    const int w = terrain.heights.width(), h = terrain.heights.height();
+    const double spacing = terrain.globe->minSampleSpacingMeters();
+    if (!(maxDistanceMeters > 0.0) || !(spacing > 0.0)) return {0, 0, w - 1, h - 1};
+    const double cells = std::min(1.01 * maxDistanceMeters / spacing + 2.0, 1e9);
+    auto span = [&](double centre, int samples, int& lo, int& hi) {
+        lo = std::clamp(int(std::floor(centre - cells)), 0, samples - 2);
+        hi = std::clamp(int(std::ceil(centre + cells)), lo + 1, samples - 1);
+    };
+    Window window{};
+    span(observer.x, w, window.i0, window.i1);
+    span(observer.y, h, window.j0, window.j1);
+    return window;
+}
+
+CurvedEarthFilter::CurvedEarthFilter(const Terrain& terrain, const HoleTiles& holes,
+                                     const World& world, const SightOrigin& origin,
+                                     glm::dvec2 observerGrid, double observerHeight,
+                                     double maxDistanceMeters)
+    : _window(windowOf(terrain, observerGrid, maxDistanceMeters)),
+      _holes(holes),
+      _globe(*terrain.globe),
+      _world(world),
+      _true(terrain.heights),
+      _origin(origin),
+      _gridA(observerGrid),
+      _zA(observerHeight),
+      _foot(world.worldFromGrid(glm::dvec3(observerGrid, 0.0))),
+      _drop((1.0 - origin.refraction) / (2.0 * wgs84::kMeanRadiusMeters)),
+      _heights(correctedHeights(terrain.heights)),
+      _pyramid(_heights.view(), terrain.pyramid.tileLog2()) {
+    _flat.heights = _heights.view();
+    _flat.pyramid = _pyramid.view();
+    _flat.frame = terrain.frame;
+    auto metersTo = [&](glm::dvec2 step) {
+        return glm::length(world.worldFromGrid(glm::dvec3(observerGrid + step, 0.0)) - _foot);
+    };
+    _cellMeters = {metersTo({1.0, 0.0}), metersTo({0.0, 1.0})};
+}
+
+std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::boundAt(glm::dvec2 grid, double z,
+                                                                   glm::dvec3 to) const {
+    const CurvedRay arc = detail::sightArc(_origin, to);
+    const double length = arc.dirLength;
+    if (!(length > 1.0) || !covers(int(grid.x), int(grid.y))) return std::nullopt;
+    const glm::dvec2 ab = grid - _gridA;
+    const glm::dvec3 mid = _globe.gridFromEcef(arc.at(0.5), _origin.nearI);
+    const glm::dvec2 abMeters = ab * _cellMeters;
+    const double tm =
+        glm::dot((glm::dvec2(mid) - _gridA) * _cellMeters, abMeters) / glm::dot(abMeters, abMeters);
+    if (!(tm > 0.25 && tm < 0.75)) return std::nullopt;  // NaN too
+    const glm::dvec2 q = _gridA + tm * ab;
+    const glm::dvec2 off = glm::abs(glm::dvec2(mid) - q);
+    // Far off the segment (the other way round a wrapping grid): no parabola.
+    if (!(off.x + off.y < 1.0 + 0.01 * (std::abs(ab.x) + std::abs(ab.y)))) return std::nullopt;
+    const double ez = mid.z - (_zA + tm * (zBOf(grid, z) - _zA) + dropAt(q));
+    Bound b;
+    b.sag = KnotSchedule::sagBound(1.0, length);
+    b.e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
+          b.sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
+          _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
+    b.tEndLow = b.tEndHigh = detail::endFractionOf(length);
+    b.length = length;
+    if (!std::isfinite(b.e)) return std::nullopt;
+    return b;
+}
+
+std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(int i0, int j0, int i1,
+                                                                      int j1, double zLo,
+                                                                      double zHi) const {
+    double eLo = std::numeric_limits<double>::infinity(), eHi = -eLo, lLo = eLo, lHi = -eLo;
+    for (const int j : {j0, j1})
+        for (const int i : {i0, i1})
+            for (const double z : {zLo, zHi}) {
+                const glm::dvec2 g(i, j);
+                const auto b = boundAt(g, z, _world.worldFromGrid(glm::dvec3(g, z)));
+                if (!b) return std::nullopt;
+                eLo = std::min(eLo, b->e), eHi = std::max(eHi, b->e);
+                lLo = std::min(lLo, b->length), lHi = std::max(lHi, b->length);
+            }
+    // Widely spread corners (large cells, lines of similar length): each target's
+    // own bound is tighter, and the undecided lines would cost more than it.
+    if (!(eHi - eLo < 0.25 * eLo + 0.02)) return std::nullopt;
+    const double reach = blockReachMeters(i0, j0, i1, j1) + 0.5 * (zHi - zLo) + 1.0;
+    lLo -= reach, lHi += reach;
+    if (!(lLo > 1.0) || !std::isfinite(lHi)) return std::nullopt;
+    Bound b;
+    b.sag = KnotSchedule::sagBound(1.0, lHi);
+    b.e = eHi + (eHi - eLo) + 0.01;
+    b.tEndLow = detail::endFractionOf(lHi);
+    b.tEndHigh = detail::endFractionOf(lLo);
+    return b;
+}
+
+double CurvedEarthFilter::blockReachMeters(int i0, int j0, int i1, int j1) const {
+    auto at = [&](int i, int j) { return _world.worldFromGrid(glm::dvec3(i, j, 0.0)); };
+    return 1.05 * 0.5 *
+           std::max(glm::length(at(i1, j1) - at(i0, j0)), glm::length(at(i0, j1) - at(i1, j0)));
+}
+
+CurvedEarthFilter::Verdict CurvedEarthFilter::decide(glm::dvec2 grid, double z, const Bound& bound,
+                                                     bool hiddenLikely, TraversalStats& stats,
+                                                     glm::dvec2* witness,
+                                                     std::span<const glm::dvec2> also) const {
+    if (!covers(int(grid.x), int(grid.y))) return Verdict::Undecided;
+    const glm::dvec2 ab = grid - _gridA;
+    const double zB = zBOf(grid, z), e = bound.e, sag = bound.sag;
+    if (!std::isfinite(zB)) return Verdict::Undecided;
+    auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats).valid(); };
+    // The raised line's height (crossing()'s three pieces) and its depth under
+    // the filled surface at fraction t.
+    auto raisedAt = [&](double t) {
+        return _zA + sag + e * std::min({4.0 * t, 1.0, 4.0 * (1.0 - t)}) + t * (zB - _zA);
+    };
+    auto depthAt = [&](double t) {
+        const glm::dvec2 at = _gridA + t * ab - glm::dvec2(_window.i0, _window.j0);
+        return filledHeight(at) - raisedAt(t);
+    };
+    auto highBlocked = [&] {
+        const Hit hit = crossing(grid, zB, e, sag, bound.tEndHigh, stats);
+        const bool blocked = hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
+        if (blocked && witness) {
+            // The obstruction the next targets try first: the deepest point of
+            // the line's next cells under the surface (a deeper one serves more
+            // of them), else the crossing itself.
+            double best = double(hit.t), deepest = depthAt(best);
+            const double step = 1.0 / std::max(glm::length(ab), 1.0);
+            for (int k = 1; k <= kWitnessSearch; ++k) {
+                const double t = double(hit.t) + k * step;
+                if (!(t < bound.tEndHigh)) break;
+                const double depth = depthAt(t);
+                if (depth > deepest) best = t, deepest = depth;
+            }
+            *witness = _gridA + best * ab;
+        }
+        return blocked;
+    };
+    // A neighbour's obstruction: where the raised line passes it, is it under the
+    // surface (by a millimetre more than the walk's float rounding)? Then the
+    // raised line crosses the surface before it, the first time in a cell without
+    // a hole when no hole lies along the way: the walk's verdict, without the walk.
+    auto witnessBlocks = [&](glm::dvec2 point) {
+        if (!std::isfinite(point.x)) return false;
+        const double tw = glm::dot(point - _gridA, ab) / glm::dot(ab, ab);
+        if (!(tw > 0.0 && tw < bound.tEndHigh)) return false;
+        return depthAt(tw) > 1e-3 && !_holes.nearSegment(_gridA, _gridA + tw * ab, 1.0);
+    };
+    if (witness) {
+        if (witnessBlocks(*witness)) return Verdict::Hidden;
+        for (const glm::dvec2 other : also)
+            if (witnessBlocks(other)) {
+                *witness = other;
+                return Verdict::Hidden;
+            }
+    }
+    if (hiddenLikely) {
+        if (highBlocked()) return Verdict::Hidden;
+        if (lowClear()) return Verdict::Visible;
+    } else {
+        if (lowClear()) return Verdict::Visible;
+        if (highBlocked()) return Verdict::Hidden;
+    }
+    return Verdict::Undecided;
+}
+
+bool CurvedEarthFilter::blockHidden(int i0, int j0, int i1, int j1, double slope,
+                                    const Bound& bound, glm::dvec2 w) const {
+    if (!std::isfinite(w.x) || !covers(i0, j0) || !covers(i1, j1)) return false;
+    const double r = glm::length(w - _gridA);
+    const glm::dvec2 off(std::max({double(i0) - _gridA.x, 0.0, _gridA.x - double(i1)}),
+                         std::max({double(j0) - _gridA.y, 0.0, _gridA.y - double(j1)}));
+    const double dMin = glm::length(off);
+    if (!(r > 0.0 && r < dMin * bound.tEndHigh)) return false;
+    // The corners' lines at radius r: the extreme directions of the block's.
+    glm::dvec2 at[4];
+    for (int c = 0; c < 4; ++c) {
+        const glm::dvec2 corner(c % 2 ? i1 : i0, c / 2 ? j1 : j0);
+        at[c] = _gridA + (r / glm::length(corner - _gridA)) * (corner - _gridA);
+    }
+    // The extreme crossings: the farthest apart.
+    glm::dvec2 p = at[0], q = at[0];
+    for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b)
+            if (glm::length(at[a] - at[b]) > glm::length(p - q)) p = at[a], q = at[b];
+    const double chord = glm::length(p - q);
+    if (!(chord < std::min(0.5 * r, 64.0))) return false;  // near the observer: a wide arc
+    // The arc from p to q in n pieces, each straying from its chord by at most
+    // a thousandth of a cell (its sagitta). Along a chord the surface is linear
+    // between its crossings of the cells' edges and diagonals: its least value is
+    // at one of them or at an end. Over the sagitta the surface changes by at most
+    // S_i + S_j per cell.
+    const double turn =
+        std::atan2(cross2(p - _gridA, q - _gridA), glm::dot(p - _gridA, q - _gridA));
+    const double sagitta = r * (1.0 - std::cos(0.5 * turn));
+    const int pieces = std::clamp(int(std::ceil(std::sqrt(sagitta / 1e-3))), 1, 64);
+    const double pieceSagitta = r * (1.0 - std::cos(0.5 * turn / pieces));
+    const glm::dvec2 origin(_window.i0, _window.j0);
+    auto onArc = [&](int k) {  // in the window's grid
+        const double a = turn * k / pieces, c = std::cos(a), sn = std::sin(a);
+        const glm::dvec2 u = p - _gridA;
+        return _gridA + glm::dvec2(c * u.x - sn * u.y, sn * u.x + c * u.y) - origin;
+    };
+    double ground = std::numeric_limits<double>::infinity();
+    glm::dvec2 from = onArc(0);
+    for (int k = 1; k <= pieces; ++k) {
+        const glm::dvec2 to = onArc(k), d = to - from;
+        const double hFrom = filledHeight(from), hTo = filledHeight(to);
+        if (std::isnan(hFrom) || std::isnan(hTo)) return false;  // off the grid
+        ground = std::min({ground, hFrom, hTo});
+        detail::forEachCellCrossing(from, d, 0.0, 1.0, [&](double t) {
+            ground = std::min(ground, filledHeight(from + t * d));
+        });
+        from = to;
+    }
+    ground -= (_slope.x + _slope.y) * (pieceSagitta + 1e-9);
+    const double line = _zA + bound.sag + bound.e + r * slope;
+    // Every crossing lies within an arc's length (under 1.6 chords) of at[0]'s.
+    return line < ground - 1e-3 && !_holes.nearSegment(_gridA, at[0], 1.0 + 1.6 * chord);
+}
+
+double CurvedEarthFilter::steepestLine(int i0, int i1, int j, double targetHeight) const {
+    double slope = -std::numeric_limits<double>::infinity();
+    for (int i = i0; i <= i1; ++i) {
+        const double rise =
+            double(_flat.heights.at(i - _window.i0, j - _window.j0)) + targetHeight - _zA;
+        slope = std::max(slope, rise / glm::length(glm::dvec2(i, j) - _gridA));
+    }
+    return slope;
+}
+
+template <class Get>
+glm::dvec2 CurvedEarthFilter::steepest(const Get& get, int w, int rows) {
+    std::vector<glm::dvec2> perRow(std::size_t(rows), glm::dvec2(0.0));
+    tbb::parallel_for(0, rows, [&](int j) {
+        glm::dvec2 m(0.0);
+        for (int i = 0; i < w; ++i) {
+            const double here = double(get(i, j));
+            if (i + 1 < w) m.x = std::max(m.x, std::abs(double(get(i + 1, j)) - here));
+            if (j + 1 < rows) m.y = std::max(m.y, std::abs(double(get(i, j + 1)) - here));
+        }
+        perRow[std::size_t(j)] = m;
+    });
+    glm::dvec2 s(0.0);
+    for (const glm::dvec2& m : perRow) s = glm::max(s, m);
+    return s;
+}
+
+void CurvedEarthFilter::fillHoles(std::vector<float>& h, int w, int rows) {
+    const glm::dvec2 s = steepest(  // over the true neighbours
+        [&](int i, int j) { return h[std::size_t(j) * std::size_t(w) + std::size_t(i)]; }, w, rows);
+    std::vector<std::uint8_t> hole(h.size());
+    for (std::size_t p = 0; p < h.size(); ++p) {
+        hole[p] = std::isnan(h[p]);
+        if (hole[p]) h[p] = -std::numeric_limits<float>::infinity();
+    }
+    auto relax = [&](std::size_t p, std::size_t from, double step) {
+        h[p] = std::max(h[p], float(double(h[from]) - step));
+    };
+    // A pair of sweeps fills every hole sample with a monotone path to the border;
+    // a winding hole takes more.
+    for (bool unfilled = true; unfilled;) {
+        for (int j = 0; j < rows; ++j)
+            for (int i = 0; i < w; ++i) {
+                const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
+                if (!hole[p]) continue;
+                if (i > 0) relax(p, p - 1, s.x);
+                if (j > 0) relax(p, p - std::size_t(w), s.y);
+            }
+        unfilled = false;
+        for (int j = rows - 1; j >= 0; --j)
+            for (int i = w - 1; i >= 0; --i) {
+                const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
+                if (!hole[p]) continue;
+                if (i + 1 < w) relax(p, p + 1, s.x);
+                if (j + 1 < rows) relax(p, p + std::size_t(w), s.y);
+                unfilled = unfilled || std::isinf(h[p]);
+            }
+    }
+}
+
+HeightGrid CurvedEarthFilter::correctedHeights(const HeightField& hf) {
+    const int i0 = _window.i0, j0 = _window.j0;
+    const int w = _window.i1 - i0 + 1, rows = _window.j1 - j0 + 1;
+    std::vector<float> filled;
+    if (_holes.holeSamples() > 0) {
+        filled.resize(std::size_t(w) * std::size_t(rows));
+        for (int j = 0; j < rows; ++j)
+            for (int i = 0; i < w; ++i)
+                filled[std::size_t(j) * std::size_t(w) + std::size_t(i)] = hf.at(i0 + i, j0 + j);
+        fillHoles(filled, w, rows);
+    }
+    auto sample = [&](int i, int j) {
+        return filled.empty() ? hf.at(i0 + i, j0 + j)
+                              : filled[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+    };
+    HeightGrid out(w, rows);
+    // S (steepest() over the filled samples) in the same pass: each row's rises.
+    std::vector<glm::dvec2> rises(std::size_t(rows), glm::dvec2(0.0));
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& js) {
+        std::vector<glm::dvec3> row(static_cast<std::size_t>(w));  // one per range
+        for (int j = js.begin(); j < js.end(); ++j) {
+            _globe.ecefRow(j0 + j, i0, w, row.data());
+            glm::dvec2 rise(0.0);
+            for (int i = 0; i < w; ++i) {
+                const double here = double(sample(i, j));
+                if (i + 1 < w) rise.x = std::max(rise.x, std::abs(double(sample(i + 1, j)) - here));
+                if (j + 1 < rows)
+                    rise.y = std::max(rise.y, std::abs(double(sample(i, j + 1)) - here));
+                const glm::dvec3 d = row[std::size_t(i)] - _foot;
+                out.set(i, j, float(here - _drop * glm::dot(d, d)));
+            }
+            rises[std::size_t(j)] = rise;
+        }
+    });
+    for (const glm::dvec2& rise : rises) _slope = glm::max(_slope, rise);
+    return out;
+}
+
+Hit CurvedEarthFilter::crossing(glm::dvec2 grid, double zB, double side, double lift, double tEnd,
+                                TraversalStats& stats) const {
+    const glm::dvec2 ab = grid - _gridA;
+    const glm::dvec2 a = _gridA - glm::dvec2(_window.i0, _window.j0);  // the window's grid
+    const double dz = zB - _zA;
+    const double z0 = _zA + lift;
+    struct Piece {
+        double originZ, dirZ, t0, t1;
+    };
+    const Piece pieces[] = {{z0, dz + 4.0 * side, 0.0, 0.25},
+                            {z0 + side, dz, 0.25, 0.75},
+                            {z0 + 4.0 * side, dz - 4.0 * side, 0.75, tEnd}};
+    for (std::size_t n = 0; n < 3; ++n) {
+        const Piece& p = pieces[n];
+        const GridRay ray{glm::vec3(float(a.x), float(a.y), float(p.originZ)),
+                          glm::vec3(float(ab.x), float(ab.y), float(p.dirZ))};
+        // The joint with the piece before: a crossing there can fall between the
+        // two pieces' float roundings (PathWalk::crossingAtKnot).
+        if (n > 0) {
+            const glm::dvec3 q = glm::dvec3(ray.origin) + p.t0 * glm::dvec3(ray.dir);
+            const double before =
+                double(float(pieces[n - 1].originZ)) + p.t0 * double(float(pieces[n - 1].dirZ));
+            const auto ground = surfaceHeight(_flat.heights, q.x, q.y);
+            if (ground && q.z <= *ground && before > *ground) {
+                const int i = std::min(int(q.x), _flat.heights.cellsX() - 1),
+                          j = std::min(int(q.y), _flat.heights.cellsY() - 1);
+                return {float(p.t0), i, j, 0, -1};
+            }
+        }
+        const Hit hit =
+            castRay(_flat, ray, Traversal::Pyramid, float(p.t0), stats, -1, float(p.t1));
+        if (hit.valid()) return hit;
+    }
+    return {};
+}
+
+}  // namespace terracast::detail
