@@ -186,17 +186,14 @@ class CurvedEarthFilter {
                (z - double(_true.at(i, j)));
     }
 
-    /// The filled grid's surface at window grid point g (as surfaceHeight, which
-    /// this inlines: the filled grid has no holes); NaN off the grid.
+    /// The filled grid's surface at window grid point g (surfaceHeight without its
+    /// holes' cases, inline: the filled grid has none); NaN off the grid.
     double filledHeight(glm::dvec2 g) const {
         const HeightField& f = _flat.heights;
         if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= f.cellsX() && g.y <= f.cellsY())) return kNaN;
         const int i = std::min(int(g.x), f.cellsX() - 1), j = std::min(int(g.y), f.cellsY() - 1);
         const double u = g.x - i, v = g.y - j;
-        const double h00 = f.at(i, j), h10 = f.at(i + 1, j), h01 = f.at(i, j + 1),
-                     h11 = f.at(i + 1, j + 1);
-        return u >= v ? h00 + u * (h10 - h00) + v * (h11 - h10)   // triangle 00, 10, 11
-                      : h00 + u * (h11 - h01) + v * (h01 - h00);  // triangle 00, 11, 01
+        return trianglePlane(f, i, j, u >= v ? 0 : 1).heightAt(u, v);
     }
 
     /// c d², d the distance of grid point g's foot from the observer's.
