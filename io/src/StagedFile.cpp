@@ -137,6 +137,9 @@ Result<StagedFile> StagedFile::create(const fs::path& target, Kind kind, const s
         std::string pattern = (dir / temporaryName(target, false)).string();
         pattern.resize(pattern.size() - 16);  // the random part: mkdtemp's own
         pattern += "XXXXXX";
+        // mkdtemp names the directory as it makes it, so it is registered after:
+        // a signal in between waits for the registration (else the directory stays).
+        const CommitGuard guard;
         if (!::mkdtemp(pattern.data()))
             return R::failure(f.failureText("cannot create a private directory: " + errnoText()));
         f._temp = pattern;
