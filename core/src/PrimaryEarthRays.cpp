@@ -190,18 +190,27 @@ PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, 
             if (near.hit.valid() || leaving) return near;
             walked = !above;
         }
-        if (!_bounds.clip(segments.ray(), schedule, zIn, zOut) || !(zOut > zFirst)) return {};
         --stats.rays;  // the same ray, continued
-        // The knot after the segment walked is checked with it (castPath's `before`).
-        return castPath(_terrain, segments, schedule, dirLength, zFirst, zOut, traversal, stats, -1,
-                        first + 1, walked ? &seg : nullptr);
+        // Most rays that pass over the terrain of the segment they start in hit in
+        // the next: it is walked before the terrain's bounds are clipped (walking a
+        // segment past them finds nothing, as above). The knot after the segment
+        // walked is checked with it (castPath's `before`).
+        return _path.cast(segments, schedule, dirLength, zFirst, schedule.depth(first + 2),
+                          traversal, stats, -1, first + 1, walked ? &seg : nullptr, true);
     }
     if (!_bounds.clip(segments.ray(), schedule, zIn, zOut)) {
         ++stats.rays;
         return {};
     }
-    return castPath(_terrain, segments, schedule, dirLength, std::max(zStart, zIn), zOut, traversal,
-                    stats, startLevel);
+    return _path.cast(segments, schedule, dirLength, std::max(zStart, zIn), zOut, traversal, stats,
+                      startLevel);
+}
+
+bool PrimaryEarthRays::Segments::extendEnd(double& zEnd) const {
+    double zIn = 0, zOut = 0;
+    if (!_rays._bounds.clip(ray(), _cell.schedule(), zIn, zOut) || !(zOut > zEnd)) return false;
+    zEnd = zOut;
+    return true;
 }
 
 ExactEarthSegments::ExactEarthSegments(const Terrain& terrain, const CurvedRay& ray,

@@ -579,10 +579,17 @@ bool PathWalk::aboveFootprint(const GridRay& seg, float t0, float t1, double low
 PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
                  double dirLength, double zStart, double zEnd, Traversal traversal,
                  TraversalStats& stats, int startLevel, int firstSegment, const GridRay* before) {
+    return PathWalk::of(terrain).cast(segments, schedule, dirLength, zStart, zEnd, traversal, stats,
+                                      startLevel, firstSegment, before);
+}
+
+PathHit PathWalk::cast(const RaySegments& segments, const KnotSchedule& schedule, double dirLength,
+                       double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+                       int startLevel, int firstSegment, const GridRay* before,
+                       bool openEnd) const {
     ++stats.rays;
     if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return {};
-    const PathWalk path = PathWalk::of(terrain);
-    if (path.empty) return {};
+    if (empty) return {};
     const int first = firstSegment >= 0 ? firstSegment : schedule.segmentOf(std::max(zStart, 0.0));
     int retry16 = 0, retry4 = 0;
     GridRay previous;  // the last segment walked, number `walked`, not above its footprint
@@ -590,14 +597,18 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
     if (before) previous = *before, walked = first - 1;
     for (int k = first;; ++k) {
         const double z0 = schedule.depth(k);
-        if (!(z0 < zEnd) && !(k == first && z0 <= zEnd)) break;
+        if (!(z0 < zEnd) && !(k == first && z0 <= zEnd)) {
+            // An open end reached: ask for the real one, once.
+            if (!openEnd || !segments.extendEnd(zEnd) || !(z0 < zEnd)) break;
+            openEnd = false;
+        }
         // Past the first segment, runs of 16, then 4, segments far above the terrain
         // are passed over as one: the chord from the run's first knot to its last
         // lies within the curve's sag over the run plus the knots' errors of every
         // knot between (PathWalk::runMargin), so if it clears the terrain under its
         // footprint with that margin, so does every segment of the run.
         // A run that failed is not tried again until the walk has passed it.
-        if (k > first && path.period <= 0.0) {
+        if (k > first && period <= 0.0) {
             bool skipped = false;
             for (int n = 16; n >= 4 && !skipped; n /= 4) {
                 int& retry = n == 16 ? retry16 : retry4;
@@ -608,8 +619,8 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
                 const GridRay chord{a.origin, d};
                 const double low = double(std::min(a.origin.z, b.origin.z));
                 const double tFar = schedule.depth(k + n) * dirLength;
-                const glm::dvec2 margin = path.runMargin(schedule, k, n, dirLength, tFar);
-                if (path.aboveFootprint(chord, 0.0f, 1.0f, low, margin.x, margin.y)) {
+                const glm::dvec2 margin = runMargin(schedule, k, n, dirLength, tFar);
+                if (aboveFootprint(chord, 0.0f, 1.0f, low, margin.x, margin.y)) {
                     stats.segments += std::uint64_t(n);
                     k += n - 1;
                     skipped = true;
@@ -628,13 +639,13 @@ PathHit castPath(const Terrain& terrain, const RaySegments& segments, const Knot
             GridRay fetched;  // a walk that starts at knot k itself, without `before`
             if (!last && k == first && !before && segments.segment(k - 1, fetched)) last = &fetched;
             if (last)
-                if (const PathHit knot = path.crossingAtKnot(*last, seg, k, schedule, dirLength);
+                if (const PathHit knot = crossingAtKnot(*last, seg, k, schedule, dirLength);
                     knot.hit.valid())
                     return knot;
         }
         bool leaving = false, above = false;
-        const PathHit hit = path.segment(seg, k, schedule, dirLength, zStart, zEnd, traversal,
-                                         stats, k == first ? startLevel : -1, leaving, &above);
+        const PathHit hit = segment(seg, k, schedule, dirLength, zStart, zEnd, traversal, stats,
+                                    k == first ? startLevel : -1, leaving, &above);
         if (hit.hit.valid()) return hit;
         if (leaving) break;
         previous = seg;

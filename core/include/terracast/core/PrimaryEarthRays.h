@@ -123,6 +123,8 @@ class PrimaryEarthRays {
       public:
         Segments(const PrimaryEarthRays& rays, Cell& cell, double px, double py);
         bool segment(int k, GridRay& out) const override;
+        /// The terrain bounds' exit (TerrainBounds::clip).
+        bool extendEnd(double& zEnd) const override;
         /// |D| of the ray (CurvedRay::dirLength, the same arithmetic).
         double dirLength() const { return _dirLength; }
         /// The curved ray, built when first asked for (exact knots, the bounds):

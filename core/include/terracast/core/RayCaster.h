@@ -98,6 +98,13 @@ class RaySegments {
     /// at knot k + 1 (the direction per unit of depth). False where the curve has
     /// no grid position (outside a projected CRS's domain): the segment is skipped.
     virtual bool segment(int k, GridRay& ray) const = 0;
+    /// For a cast whose end was left open (castPath's `openEnd`): the depth past
+    /// which the ray can meet no terrain, if later than `zEnd` (then true and zEnd
+    /// is set to it). The default: no terrain past `zEnd`.
+    virtual bool extendEnd(double& zEnd) const {
+        (void)zEnd;
+        return false;
+    }
 };
 
 /// A hit of castPath with the segment it lies on.
@@ -143,6 +150,11 @@ struct PathWalk {
     PathHit segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
                     double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
                     int startLevel, bool& leaving, bool* above = nullptr) const;
+    /// castPath with this walk's constants.
+    PathHit cast(const RaySegments& segments, const KnotSchedule& schedule, double dirLength,
+                 double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+                 int startLevel = -1, int firstSegment = -1, const GridRay* before = nullptr,
+                 bool openEnd = false) const;
 };
 
 /// First hit of a round-Earth ray at a depth in [zStart, zEnd], walking its
@@ -153,7 +165,10 @@ struct PathWalk {
 /// `firstSegment`: schedule.segmentOf(zStart) when the caller knows it (-1: computed).
 /// `before`: segment firstSegment − 1 when the caller walked it up to zStart (the
 /// knot between is checked with it; null: taken from `segments` when zStart is that
-/// knot). @attention terrain.globe is set.
+/// knot). `openEnd`: zEnd is a knot's depth the caller expects the hit before,
+/// not the ray's end; reaching it, the walk asks segments.extendEnd for the end
+/// (most rays that start on a GPU box hit within a segment or two, and never need
+/// the terrain bounds' clip). @attention terrain.globe is set.
 PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
                  double dirLength, double zStart, double zEnd, Traversal traversal,
                  TraversalStats& stats, int startLevel = -1, int firstSegment = -1,
