@@ -159,14 +159,20 @@ void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe,
         }
         return;
     }
-    auto smaller = [](const Info& a, const Info& b) { return a.pixels < b.pixels; };
-    std::priority_queue<Info, std::vector<Info>, decltype(smaller)> open(smaller);
-    open.push(rootInfo);
+    // The queue orders (size, index) pairs; the nodes (up to 100 bytes) stay put.
+    struct Open {
+        double pixels;
+        std::size_t index;
+        bool operator<(const Open& o) const { return pixels < o.pixels; }
+    };
+    std::vector<Info> nodes{rootInfo};
+    std::priority_queue<Open> open;
+    open.push({rootInfo.pixels, 0});
     std::size_t done = 0;
     const std::size_t budget = std::size_t(std::max(1, cut.maxBoxes));
     std::vector<Info> children;
     while (!open.empty()) {
-        const Info n = open.top();
+        const Info n = nodes[open.top().index];
         open.pop();
         if (n.level <= finest || !(n.pixels > cut.targetPixels)) {
             emit(n);
@@ -183,7 +189,10 @@ void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe,
             ++done;
             continue;
         }
-        for (const Info& c : children) open.push(c);
+        for (const Info& c : children) {
+            open.push({c.pixels, nodes.size()});
+            nodes.push_back(c);
+        }
     }
 }
 
@@ -279,20 +288,27 @@ double bendAt(double curvature, double t) {
     return std::abs(2.0 * s * s / curvature);
 }
 
-RoundNodeInfo describeRound(const Terrain& terrain, const RoundView& v, int level, int x, int y) {
-    RoundNodeInfo n;
-    n.level = level;
-    n.x = x;
-    n.y = y;
-    const MinMax mm = boxRange(terrain, level, x, y);
-    if (mm.empty()) return n;
+RoundBoxCache::Node nodeBox(const Terrain& terrain, int level, int x, int y) {
+    RoundBoxCache::Node node;
+    node.range = boxRange(terrain, level, x, y);
+    if (node.range.empty()) return node;
     const int shift = cellLog2(terrain, level);
     const double x0 = double(x << shift), y0 = double(y << shift);
     const double x1 = double(std::min((x + 1) << shift, terrain.heights.cellsX()));
     const double y1 = double(std::min((y + 1) << shift, terrain.heights.cellsY()));
-    const EarthBox box = earthBox(*terrain.globe, x0, y0, x1, y1, double(mm.min), double(mm.max),
-                                  terrain.frame.exaggeration);
-    if (box.empty()) return n;
+    node.box = earthBox(*terrain.globe, x0, y0, x1, y1, double(node.range.min),
+                        double(node.range.max), terrain.frame.exaggeration);
+    return node;
+}
+
+RoundNodeInfo describeRound(const RoundView& v, const RoundBoxCache::Node& node, int level, int x,
+                            int y) {
+    RoundNodeInfo n;
+    n.level = level;
+    n.x = x;
+    n.y = y;
+    const EarthBox& box = node.box;
+    if (node.range.empty() || box.empty()) return n;
     n.drawable = true;
     if (!std::isfinite(box.halfExtent.x)) {
         // Outside the CRS's domain somewhere: every ray starts at the camera.
@@ -365,7 +381,20 @@ RoundNodeInfo describeRound(const Terrain& terrain, const RoundView& v, int leve
 
 }  // namespace
 
-RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut) {
+const RoundBoxCache::Node& RoundBoxCache::node(const Terrain& terrain, int level, int x, int y) {
+    // Levels from -tileLog2 up; node indices below 2^28 (a grid side is at most 2^20
+    // samples, io/Limits.h).
+    TERRACAST_DCHECK(level > -64 && level < 64 && x >= 0 && y >= 0 && x < (1 << 28) &&
+                     y < (1 << 28));
+    const std::uint64_t key =
+        std::uint64_t(level + 64) << 56 | std::uint64_t(y) << 28 | std::uint64_t(x);
+    if (auto it = _nodes.find(key); it != _nodes.end()) return it->second;
+    if (_nodes.size() >= kMaxNodes) _nodes.clear();
+    return _nodes.emplace(key, nodeBox(terrain, level, x, y)).first->second;
+}
+
+RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,
+                            RoundBoxCache* cache) {
     TERRACAST_CHECK(terrain.globe != nullptr);
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
     TERRACAST_CHECK(camera.fovYDeg > 0 && camera.fovYDeg < 180);
@@ -387,7 +416,11 @@ RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const 
     out.levelsUsedMin = std::numeric_limits<int>::max();
     out.levelsUsedMax = std::numeric_limits<int>::min();
     selectNodes(
-        terrain, cut, [&](int l, int x, int y) { return describeRound(terrain, v, l, x, y); },
+        terrain, cut,
+        [&](int l, int x, int y) {
+            if (cache) return describeRound(v, cache->node(terrain, l, x, y), l, x, y);
+            return describeRound(v, nodeBox(terrain, l, x, y), l, x, y);
+        },
         [&](const RoundNodeInfo& n) {
             (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
             out.levelsUsedMin = std::min(out.levelsUsedMin, n.level);

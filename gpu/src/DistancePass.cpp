@@ -78,6 +78,7 @@ struct DistancePass::Impl {
 
     Terrain terrain;
     BoxCut cut;
+    RoundBoxCache roundBoxes;  // the round Earth's node boxes, from frame to frame
     std::thread::id thread = std::this_thread::get_id();
     GLuint program = 0, vao = 0, instances = 0, fbo = 0, colour = 0;
     GLsizeiptr instanceBytes = 0;
@@ -315,7 +316,7 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     std::size_t n = 0, fullscreenCount = 0;
     int levelMin = 0, levelMax = 0;
     if (m.terrain.round()) {
-        roundCut = buildRoundCut(m.terrain, camera, m.cut);
+        roundCut = buildRoundCut(m.terrain, camera, m.cut, &m.roundBoxes);
         n = roundCut->boxCount();
         fullscreenCount = roundCut->fullscreenBoxes.size();
         levelMin = roundCut->levelsUsedMin;

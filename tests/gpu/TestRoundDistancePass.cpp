@@ -4,6 +4,7 @@
 // raster modes return the CPU walks' hits bit for bit.
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -234,4 +235,38 @@ TEST_CASE(
     if (tally.cameras == 0) return;
     INFO("cameras " << tally.cameras << " hit pixels " << tally.hitPixels);
     CHECK(tally.hitPixels > tally.pixels / 5);
+}
+
+TEST_CASE("BoxCut: on the round Earth, the node box cache changes no box", "[round][realdata]") {
+    const auto ds = openReal("hgt/alps/N45E006.hgt");
+    if (!ds) return;
+    const Terrain terrain = ds->terrain(1.0, EarthModel{true, 0.13});
+    REQUIRE(terrain.round());
+    const World world = ds->world(terrain);
+    RoundCameraMaker maker{*ds, terrain, world, std::mt19937(7u)};
+    RoundBoxCache cache;  // warm from the second camera on: nodes shared between views
+    auto same = [](const std::vector<ObbInstance>& a, const std::vector<ObbInstance>& b) {
+        return a.size() == b.size() &&
+               (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(ObbInstance)) == 0);
+    };
+    std::size_t boxes = 0;
+    for (int k = 0; k < 24; ++k) {
+        const auto [cam, kind] = maker.make(k);
+        BoxCut cut;
+        if (k % 4 == 3) {
+            cut.mode = BoxCut::Mode::Fixed;
+            cut.level = -2 + k % 5;
+        }
+        INFO("camera " << k << " " << kind);
+        const RoundCutFrame fresh = buildRoundCut(terrain, cam, cut);
+        const RoundCutFrame cached = buildRoundCut(terrain, cam, cut, &cache);
+        REQUIRE(same(fresh.rasterBoxes, cached.rasterBoxes));
+        REQUIRE(same(fresh.fullscreenBoxes, cached.fullscreenBoxes));
+        CHECK(fresh.levelsUsedMin == cached.levelsUsedMin);
+        CHECK(fresh.levelsUsedMax == cached.levelsUsedMax);
+        boxes += fresh.boxCount();
+    }
+    CHECK(boxes > 1000);
+    CHECK(cache.size() > 0);
+    CHECK(cache.size() <= RoundBoxCache::kMaxNodes);
 }

@@ -25,11 +25,13 @@
 // analytic entry distance (0 inside the box) whatever the near plane would clip.
 
 #include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include <terracast/core/Camera.h>
+#include <terracast/core/EarthRays.h>
 #include <terracast/core/Terrain.h>
 
 namespace terracast::gpu {
@@ -121,8 +123,32 @@ struct RoundCutFrame {
     std::size_t boxCount() const { return rasterBoxes.size() + fullscreenBoxes.size(); }
 };
 
+/// The round pass's nodes' height ranges and oriented boxes, kept from frame to
+/// frame. A node's earthBox (a lattice of geodetic conversions, about a
+/// microsecond) depends on the terrain alone, and one frame's cut shares most of
+/// its nodes with the last: without it the cut of a 33 k-box view took 45–100 ms
+/// of CPU a frame. For one terrain (a DistancePass's own), one thread; bounded:
+/// emptied when it outgrows kMaxNodes.
+class RoundBoxCache {
+  public:
+    static constexpr std::size_t kMaxNodes = std::size_t(1) << 18;  ///< about 40 MiB
+    struct Node {
+        MinMax range;
+        EarthBox box;  ///< empty when the range is
+    };
+    /// Node (x, y) at `level` (below 0: BoxCut::finestLevel's squares) of `terrain`,
+    /// computed on first use.
+    const Node& node(const Terrain& terrain, int level, int x, int y);
+    std::size_t size() const { return _nodes.size(); }
+
+  private:
+    std::unordered_map<std::uint64_t, Node> _nodes;
+};
+
 /// The cut of a round-Earth terrain (terrain.globe set) for `camera` (ECEF).
-/// Same refinement as buildCut.
-RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut);
+/// Same refinement as buildCut. `cache` (optional): nodes' boxes from earlier
+/// frames of the same terrain; the cut is the same with or without it.
+RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,
+                            RoundBoxCache* cache = nullptr);
 
 }  // namespace terracast::gpu
