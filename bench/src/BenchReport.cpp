@@ -52,6 +52,7 @@ std::string benchJson(const BenchDataset& dataset, const BenchSetup& setup,
                              {"mode", r.mode},
                              {"frame_ms", r.frameMs},
                              {"gpu_ms", r.gpuMs},
+                             {"cut_ms", r.cutMs},
                              {"cast_ms", r.castMs},
                              {"cast_alone_ms", r.castAloneMs},
                              {"paired_speedup", r.pairedSpeedup},
@@ -87,10 +88,11 @@ std::string benchTable(const BenchDataset& dataset, const BenchSetup& setup,
     if (!results.peers.empty())
         appendf(out, "peak resident memory with peers: %.0f MiB\n", results.peakWithPeersMiB);
     out +=
-        "| earth | camera | mode | frame ms | GPU pass ms | CPU cast ms | CPU cast alone ms | "
+        "| earth | camera | mode | frame ms | GPU pass ms | cut ms | CPU cast ms | CPU cast alone "
+        "ms | "
         "Mrays/s | cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | "
         "agree | raster+pyramid faster, paired |\n";
-    out += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    out += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const BenchRow& r : results.rows) {
         char speedup[32] = "-", agree[32] = "-";
         if (r.speedup > 0) std::snprintf(speedup, sizeof speedup, "%.2fx", r.speedup);
@@ -98,21 +100,23 @@ std::string benchTable(const BenchDataset& dataset, const BenchSetup& setup,
         char paired[32] = "-";
         if (r.pairedSpeedup > 0) std::snprintf(paired, sizeof paired, "%.2fx", r.pairedSpeedup);
         if (r.peer())
+            appendf(out,
+                    "| %s | %s | %s | %.1f | - | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | "
+                    "%s | "
+                    "%s |\n",
+                    r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs,
+                    r.castAloneMs, r.mrays, speedup, agree, paired);
+        else
             appendf(
                 out,
-                "| %s | %s | %s | %.1f | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | %s | "
-                "%s |\n",
-                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs,
-                r.castAloneMs, r.mrays, speedup, agree, paired);
-        else
-            appendf(out,
-                    "| %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | "
-                    "%.1f %% | %zu | %s | %s | - |\n",
-                    r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.castMs,
-                    r.castAloneMs, r.mrays, r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay,
-                    r.skyPercent, r.boxes, speedup, agree);
+                "| %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | "
+                "%.1f %% | %zu | %s | %s | - |\n",
+                r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.gpuMs, r.cutMs,
+                r.castMs, r.castAloneMs, r.mrays, r.cellsPerRay, r.cellsPerPixel, r.nodesPerRay,
+                r.skyPercent, r.boxes, speedup, agree);
     }
     out +=
+        "cut ms: CPU time of the GPU pass's thread choosing and uploading the boxes (median); "
         "agree: pixels whose hit/sky class and distance (within 1e-4 relative) equal "
         "the first mode's; CPU cast alone: the raster modes' start distances cast again "
         "with no GPU pass (here llvmpipe, on the same cores) running beside the cast;\n"

@@ -60,7 +60,7 @@ Result<ModelRun> runModel(const BenchSetup& o, const BenchModel& model, std::vec
             if (loop.mode() != requested) continue;  // no GL: the fallback row would repeat
             if (!loop.gpuSummary().empty()) gpuSummary = loop.gpuSummary();
             std::vector<Camera> path(std::size_t(o.frames) + 1, cam.camera);  // +1 warm-up
-            std::vector<double> frame, gpu, cast, cells, cellsPixel, nodes, sky;
+            std::vector<double> frame, gpu, cut, cast, cells, cellsPixel, nodes, sky;
             std::size_t boxesDrawn = 0;
             double agree = -1;
             std::vector<float> lastStart;  // the last frame's start distances (raster modes)
@@ -89,6 +89,7 @@ Result<ModelRun> runModel(const BenchSetup& o, const BenchModel& model, std::vec
                 }
                 frame.push_back(wall);
                 gpu.push_back(s.gpuMs);
+                cut.push_back(s.cutMs);
                 cast.push_back(s.castMs);
                 cells.push_back(s.cellsPerRay());
                 const auto& t = s.cast.traversal;
@@ -107,6 +108,7 @@ Result<ModelRun> runModel(const BenchSetup& o, const BenchModel& model, std::vec
             r.mode = toString(requested);
             r.frameMs = median(frame);
             r.gpuMs = mean(gpu);
+            r.cutMs = median(cut);
             r.castMs = r.castAloneMs = median(cast);
             if (!lastStart.empty()) {
                 CastOptions alone;

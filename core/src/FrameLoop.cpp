@@ -100,6 +100,7 @@ Status FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
             stats.waitMs = msSince(waitStart);
             if (!frame) return Status::failure("GPU start-point pass failed: " + frame.error());
             stats.gpuMs = frame->gpuMs;
+            stats.cutMs = frame->cutMs;
             stats.readbackMs = frame->readbackMs;
             stats.boxes = frame->boxes;
             startDistance = std::move(frame->distance);

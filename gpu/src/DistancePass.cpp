@@ -310,7 +310,9 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     Impl& m = *_impl;
     TERRACAST_CHECK(std::this_thread::get_id() == m.thread);
     TERRACAST_CHECK_LT(m.count, kRingSize);
-    const auto t0 = SteadyClock::now();
+    // The thread's CPU time, not the wall's: on a machine whose cores the cast
+    // shares, the wall time would count the cast's time slices.
+    const double cpu0 = threadCpuMs();
     std::optional<CutFrame> flatCut;
     std::optional<RoundCutFrame> roundCut;
     std::size_t n = 0, fullscreenCount = 0;
@@ -333,12 +335,14 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
         m.upload(flatCut->rasterBoxes, flatCut->fullscreenBoxes);
     else
         m.upload(roundCut->rasterBoxes, roundCut->fullscreenBoxes);
+    const double cutMs = threadCpuMs() - cpu0;
 
     Impl::Slot& slot = m.ring[std::size_t((m.head + m.count) % kRingSize)];
     slot.frame = DistanceFrame{};
     slot.frame.frameIndex = frameIndex;
     slot.frame.width = camera.width;
     slot.frame.height = camera.height;
+    slot.frame.stats.cutMs = cutMs;
     slot.frame.stats.boxesDrawn = n;
     slot.frame.stats.fullscreenBoxes = fullscreenCount;
     slot.frame.stats.levelMin = levelMin;
@@ -379,7 +383,6 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     slot.fence = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
     glFlush();
-    slot.frame.stats.cutMs = msSince(t0);
     ++m.count;
     return checkGlError("DistancePass::submit");
 }

@@ -20,6 +20,7 @@ class GpuStartDistances final : public StartDistanceSource {
         StartDistances d;
         d.distance = std::move(frame->startDistance);
         d.gpuMs = frame->stats.gpuMs;
+        d.cutMs = frame->stats.cutMs;
         d.readbackMs = frame->stats.readbackMs;
         d.boxes = frame->stats.boxesDrawn;
         return d;

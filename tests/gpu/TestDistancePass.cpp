@@ -273,6 +273,9 @@ TEST_CASE(
     CHECK(stats.boxesDrawn >= 1);
     CHECK(stats.gpuMs >= 0);
     CHECK(stats.readbackMs >= 0);
+    // The cut's CPU time: the thread's clock, so no more than the frame's wall time.
+    CHECK(stats.cutMs >= 0);
+    CHECK(stats.cutMs < 1e3);
     ctx->releaseCurrent();
 }
 

@@ -62,8 +62,8 @@ struct BenchSetup {
 struct BenchRow {
     std::string earth;  ///< "round" or "flat"
     std::string camera, mode;
-    double frameMs = 0, gpuMs = 0, castMs = 0, mrays = 0, cellsPerRay = 0, cellsPerPixel = 0,
-           nodesPerRay = 0, skyPercent = 0, speedup = 0;
+    double frameMs = 0, gpuMs = 0, cutMs = 0, castMs = 0, mrays = 0, cellsPerRay = 0,
+           cellsPerPixel = 0, nodesPerRay = 0, skyPercent = 0, speedup = 0;
     /// The CPU cast with nothing else running: for the raster modes the same start
     /// distances cast again after the pipelined frames, so that llvmpipe's pass for
     /// the next frame no longer shares the cores (it would run on a GPU). Equal to

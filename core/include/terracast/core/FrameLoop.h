@@ -42,6 +42,7 @@ struct StartDistances {
     /// World metres along each pixel's unit primary ray, row-major; +inf: sky.
     std::vector<float> distance;
     double gpuMs = 0;       ///< the pass itself (a GPU timer query)
+    double cutMs = 0;       ///< CPU time choosing and uploading its boxes
     double readbackMs = 0;  ///< fence wait + map of the distance buffer
     std::size_t boxes = 0;  ///< boxes drawn
 };
@@ -62,6 +63,7 @@ class StartDistanceSource {
 /// Times and counters of one frame.
 struct FrameStats {
     double gpuMs = 0;       ///< GPU pass (timer query on the GL thread)
+    double cutMs = 0;       ///< CPU time of the GL thread choosing and uploading the boxes
     double readbackMs = 0;  ///< fence wait + map of the distance buffer
     double waitMs = 0;      ///< time the CPU waited for the GPU result
     double castMs = 0;      ///< CPU cast of all primary rays

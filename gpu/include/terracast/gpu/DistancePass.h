@@ -29,7 +29,7 @@ namespace terracast::gpu {
 
 /// Counters and times of one frame of the pass.
 struct DistanceStats {
-    double cutMs = 0;                 ///< CPU: cut selection and upload
+    double cutMs = 0;                 ///< CPU time of the GL thread: cut selection, upload
     double gpuMs = 0;                 ///< GPU: clear + draws (GL_TIME_ELAPSED query)
     double readbackMs = 0;            ///< CPU: fence wait, map and row flip in fetch()
     std::size_t boxesDrawn = 0;       ///< all boxes of the cut
