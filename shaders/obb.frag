@@ -10,9 +10,9 @@ uniform vec3 uUp;
 uniform vec3 uForward;
 uniform float uShrink;   // relative safety margin on the distance
 
-flat in vec3 vCentre;
 flat in mat3 vAxes;
-flat in vec3 vHalf;
+flat in vec3 vLo;  // the slab box relative to the camera, along its axes
+flat in vec3 vHi;
 
 layout(location = 0) out float oDistance;
 
@@ -20,17 +20,17 @@ void main() {
     // GL's window origin is bottom-left: 1 - 2·py/H = 2·y_gl/H - 1 for the centre.
     vec2 s = 2.0 * gl_FragCoord.xy / uViewport - 1.0;
     vec3 dw = normalize(uForward + (s.x * uTan.x) * uRight + (s.y * uTan.y) * uUp);
-    // The ray in box coordinates: origin -centre, direction dw, both along the axes.
-    vec3 o = -(transpose(vAxes) * vCentre);
+    // The ray's direction along the box's axes (its origin, the camera, is the
+    // vertex shader's: vLo and vHi are the slabs relative to it).
     vec3 d = transpose(vAxes) * dw;
     float tEnter = 0.0;
     float tExit = 3.0e38;
     for (int k = 0; k < 3; ++k) {
         if (abs(d[k]) < 1e-30) {
-            if (abs(o[k]) > vHalf[k]) discard;
+            if (vLo[k] > 0.0 || vHi[k] < 0.0) discard;
         } else {
-            float a = (-vHalf[k] - o[k]) / d[k];
-            float b = (vHalf[k] - o[k]) / d[k];
+            float a = vLo[k] / d[k];
+            float b = vHi[k] / d[k];
             tEnter = max(tEnter, min(a, b));
             tExit = min(tExit, max(a, b));
         }

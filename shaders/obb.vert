@@ -13,25 +13,28 @@ uniform mat3 uViewFromWorld;  // ECEF offset -> (alpha, beta, gamma) in right/up
 uniform vec2 uTan;            // tan(fovY/2) * aspect, tan(fovY/2)
 uniform bool uFullscreen;
 
-flat out vec3 vCentre;
 flat out mat3 vAxes;
-flat out vec3 vHalf;
+flat out vec3 vLo;  // the slab box relative to the camera, along its axes
+flat out vec3 vHi;
 
 const int kCorner[36] = int[36](0, 2, 6, 0, 6, 4,  1, 5, 7, 1, 7, 3,
                                 0, 4, 5, 0, 5, 1,  2, 3, 7, 2, 7, 6,
                                 0, 1, 3, 0, 3, 2,  4, 6, 7, 4, 7, 5);
 
 void main() {
-    vCentre = aCentre.xyz;
     vAxes = mat3(aAxisX.xyz, aAxisY.xyz, aAxisZ.xyz);
-    vHalf = vec3(aAxisX.w, aAxisY.w, aAxisZ.w);
+    vec3 halfExtent = vec3(aAxisX.w, aAxisY.w, aAxisZ.w);
+    // The camera in the box's frame: the fragments' rays start there.
+    vec3 o = -(transpose(vAxes) * aCentre.xyz);
+    vLo = -halfExtent - o;
+    vHi = halfExtent - o;
     if (uFullscreen) {
         gl_Position = vec4(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID >> 1) * 4 - 1),
                            0.0, 1.0);
         return;
     }
     int c = kCorner[gl_VertexID];
-    vec3 h = vHalf + vec3(aCentre.w);
+    vec3 h = halfExtent + vec3(aCentre.w);
     vec3 local = vec3((c & 1) != 0 ? h.x : -h.x, (c & 2) != 0 ? h.y : -h.y,
                       (c & 4) != 0 ? h.z : -h.z);
     vec3 s = uViewFromWorld * (aCentre.xyz + vAxes * local);
