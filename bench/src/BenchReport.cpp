@@ -88,10 +88,9 @@ std::string benchTable(const BenchDataset& dataset, const BenchSetup& setup,
     if (!results.peers.empty())
         appendf(out, "peak resident memory with peers: %.0f MiB\n", results.peakWithPeersMiB);
     out +=
-        "| earth | camera | mode | frame ms | GPU pass ms | cut ms | CPU cast ms | CPU cast alone "
-        "ms | "
-        "Mrays/s | cells/ray | cells/pixel | nodes/ray | sky skipped | boxes | speedup vs grid | "
-        "agree | raster+pyramid faster, paired |\n";
+        "| earth | camera | mode | frame ms | GPU pass ms | cut ms | CPU cast ms | "
+        "CPU cast alone ms | Mrays/s | cells/ray | cells/pixel | nodes/ray | sky skipped | "
+        "boxes | speedup vs grid | agree | raster+pyramid faster, paired |\n";
     out += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const BenchRow& r : results.rows) {
         char speedup[32] = "-", agree[32] = "-";
@@ -101,9 +100,8 @@ std::string benchTable(const BenchDataset& dataset, const BenchSetup& setup,
         if (r.pairedSpeedup > 0) std::snprintf(paired, sizeof paired, "%.2fx", r.pairedSpeedup);
         if (r.peer())
             appendf(out,
-                    "| %s | %s | %s | %.1f | - | - | %.1f | %.1f | %.2f | - | - | - | - | - | %s | "
-                    "%s | "
-                    "%s |\n",
+                    "| %s | %s | %s | %.1f | - | - | %.1f | %.1f | %.2f | - | - | - | - | - | "
+                    "%s | %s | %s |\n",
                     r.earth.c_str(), r.camera.c_str(), r.mode.c_str(), r.frameMs, r.castMs,
                     r.castAloneMs, r.mrays, speedup, agree, paired);
         else

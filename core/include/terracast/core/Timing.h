@@ -1,6 +1,6 @@
 #pragma once
-// Wall-clock (and thread CPU) timing of stages (frames, casts, preparation), in one place: times
-// are printed and benchmarked, never used to decide what is computed.
+// Wall-clock (and thread CPU) timing of stages (frames, casts, preparation), in one
+// place: times are printed and benchmarked, never used to decide what is computed.
 
 #include <chrono>
 #include <ctime>

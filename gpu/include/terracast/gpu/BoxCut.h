@@ -126,8 +126,8 @@ struct RoundCutFrame {
 /// The round pass's nodes' height ranges and oriented boxes, kept from frame to
 /// frame. A node's earthBox (a lattice of geodetic conversions, about a
 /// microsecond) depends on the terrain alone, and one frame's cut shares most of
-/// its nodes with the last: without it the cut of a 33 k-box view took 45–100 ms
-/// of CPU a frame. For one terrain (a DistancePass's own), one thread; bounded:
+/// its nodes with the last: without it the cut of a 33 k-box view took 40–70 ms
+/// of CPU a frame (`terracast bench`'s cut ms). For one terrain (a DistancePass's own), one thread; bounded:
 /// emptied when it outgrows kMaxNodes.
 class RoundBoxCache {
   public:
