@@ -171,11 +171,11 @@ PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, 
     const KnotSchedule& schedule = cell.schedule();
     const double dirLength = segments.dirLength();
     const double zStart = tStart / dirLength;
-    double zIn = 0, zOut = 0;
     if (tStart > 0.0) {
         // A start on a GPU box is close to the terrain: most rays hit in the segment
-        // they start in, and need the terrain's bounds only when they do not. (A hit
-        // lies inside the bounds, so walking a segment past them finds nothing more.)
+        // they start in or the next, and need the terrain's bounds only when they do
+        // not. (A hit lies inside the bounds, so walking a segment past them finds
+        // nothing more.)
         const int first = schedule.segmentNear(zStart, cell.lastSegment);
         cell.lastSegment = first;
         const double zFirst = schedule.depth(first + 1);
@@ -192,12 +192,13 @@ PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, 
         }
         --stats.rays;  // the same ray, continued
         // Most rays that pass over the terrain of the segment they start in hit in
-        // the next: it is walked before the terrain's bounds are clipped (walking a
-        // segment past them finds nothing, as above). The knot after the segment
-        // walked is checked with it (castPath's `before`).
+        // the next: it is walked before the terrain's bounds are clipped
+        // (Segments::extendEnd). The knot after the segment walked is checked with it
+        // (castPath's `before`).
         return _path.cast(segments, schedule, dirLength, zFirst, schedule.depth(first + 2),
                           traversal, stats, -1, first + 1, walked ? &seg : nullptr, true);
     }
+    double zIn = 0, zOut = 0;
     if (!_bounds.clip(segments.ray(), schedule, zIn, zOut)) {
         ++stats.rays;
         return {};

@@ -273,7 +273,8 @@ TEST_CASE(
     CHECK(stats.boxesDrawn >= 1);
     CHECK(stats.gpuMs >= 0);
     CHECK(stats.readbackMs >= 0);
-    // The cut's CPU time: the thread's clock, so no more than the frame's wall time.
+    // The cut's CPU time (a thread clock's difference): never negative, and for one
+    // box far below a second.
     CHECK(stats.cutMs >= 0);
     CHECK(stats.cutMs < 1e3);
     ctx->releaseCurrent();
