@@ -26,6 +26,7 @@ add_library(terracast_core STATIC
   src/Visibility.cpp
   src/Viewshed.cpp
   src/CurvedEarthFilter.cpp
+  src/SightHorizon.cpp
   src/LargeBuffer.cpp
   src/Peaks.cpp
   src/Labels.cpp

@@ -34,7 +34,9 @@ CurvedEarthFilter::CurvedEarthFilter(const Terrain& terrain, const HoleTiles& ho
       _foot(world.worldFromGrid(glm::dvec3(observerGrid, 0.0))),
       _drop((1.0 - origin.refraction) / (2.0 * wgs84::kMeanRadiusMeters)),
       _heights(correctedHeights(terrain.heights)),
-      _pyramid(_heights.view(), terrain.pyramid.tileLog2()) {
+      _pyramid(_heights.view(), terrain.pyramid.tileLog2()),
+      _horizon(_heights.view(), observerGrid - glm::dvec2(_window.i0, _window.j0), observerHeight,
+               kHorizonBins) {
     _flat.heights = _heights.view();
     _flat.pyramid = _pyramid.view();
     _flat.frame = terrain.frame;
@@ -112,7 +114,30 @@ CurvedEarthFilter::Verdict CurvedEarthFilter::decide(glm::dvec2 grid, double z, 
     const glm::dvec2 ab = grid - _gridA;
     const double zB = zBOf(grid, z), e = bound.e, sag = bound.sag;
     if (!std::isfinite(zB)) return Verdict::Undecided;
-    auto lowClear = [&] { return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats).valid(); };
+    // The lowered line is above zA + t (dz − 4E) (its envelope is at most E · 4t):
+    // over the span where the horizon has the surface under that straight line
+    // (SightHorizon::clearSpan), it is clear without a walk. Only the rest is walked:
+    // the near cells when the span starts past them, and the last cells before the
+    // target, where the line comes down to the surface.
+    auto lowClear = [&] {
+        const double length = glm::length(ab);
+        if (length > 4.0 * SightHorizon::kNear) {
+            const double slope = (zB - _zA - 4.0 * e) / length;
+            const auto span = _horizon.clearSpan(ab, slope, bound.tEndLow * length);
+            if (span.to > span.from) {
+                ++stats.horizonSpans;
+                if (span.from > 0.0 &&
+                    crossing(grid, zB, -e, 0.0, span.from / length, stats, 0.0, 0).valid())
+                    return false;
+                // The rest from the bottom of the pyramid when it is short (as
+                // a walk that starts near the surface), else from its top.
+                const int level = (bound.tEndLow * length - span.to) < 64.0 ? 0 : -1;
+                return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats, span.to / length, level)
+                            .valid();
+            }
+        }
+        return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats).valid();
+    };
     // The raised line's height (crossing()'s three pieces) and its depth under
     // the filled surface at fraction t.
     auto raisedAt = [&](double t) {
@@ -323,7 +348,7 @@ HeightGrid CurvedEarthFilter::correctedHeights(const HeightField& hf) {
 }
 
 Hit CurvedEarthFilter::crossing(glm::dvec2 grid, double zB, double side, double lift, double tEnd,
-                                TraversalStats& stats) const {
+                                TraversalStats& stats, double tStart, int startLevel) const {
     const glm::dvec2 ab = grid - _gridA;
     const glm::dvec2 a = _gridA - glm::dvec2(_window.i0, _window.j0);  // the window's grid
     const double dz = zB - _zA;
@@ -336,11 +361,13 @@ Hit CurvedEarthFilter::crossing(glm::dvec2 grid, double zB, double side, double 
                             {z0 + 4.0 * side, dz - 4.0 * side, 0.75, tEnd}};
     for (std::size_t n = 0; n < 3; ++n) {
         const Piece& p = pieces[n];
+        const double from = std::max(p.t0, tStart), to = std::min(p.t1, tEnd);
+        if (!(from < to)) continue;
         const GridRay ray{glm::vec3(float(a.x), float(a.y), float(p.originZ)),
                           glm::vec3(float(ab.x), float(ab.y), float(p.dirZ))};
         // The joint with the piece before: a crossing there can fall between the
         // two pieces' float roundings (PathWalk::crossingAtKnot).
-        if (n > 0) {
+        if (n > 0 && from == p.t0) {
             const glm::dvec3 q = glm::dvec3(ray.origin) + p.t0 * glm::dvec3(ray.dir);
             const double before =
                 double(float(pieces[n - 1].originZ)) + p.t0 * double(float(pieces[n - 1].dirZ));
@@ -352,7 +379,7 @@ Hit CurvedEarthFilter::crossing(glm::dvec2 grid, double zB, double side, double 
             }
         }
         const Hit hit =
-            castRay(_flat, ray, Traversal::Pyramid, float(p.t0), stats, -1, float(p.t1));
+            castRay(_flat, ray, Traversal::Pyramid, float(from), stats, startLevel, float(to));
         if (hit.valid()) return hit;
     }
     return {};

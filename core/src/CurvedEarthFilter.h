@@ -23,6 +23,7 @@
 #include <terracast/core/HeightField.h>
 #include <terracast/core/MinMaxPyramid.h>
 #include <terracast/core/RayCaster.h>
+#include <terracast/core/SightHorizon.h>
 #include <terracast/core/Terrain.h>
 #include <terracast/core/Visibility.h>
 #include <terracast/core/Wgs84.h>
@@ -70,6 +71,13 @@ inline double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x;
 /// finite, the exact SightLine decides. Both walks stop where the exact one does
 /// (endFractionOf). What is left, a line whose clearance at its last centimetres
 /// is within the polyline's sag, is the exact walk's own grazing tie.
+///
+/// Most of a lowered segment is cleared without a walk: the segment lies above the
+/// straight line from A of slope (h'_B − h_A − 4E) / |B − A|, and a horizon of the
+/// filled grid around A (SightHorizon: per narrow wedge and one-cell ring, a bound
+/// on the slope at which the surface rises from A) has the surface under that line
+/// over most of its length; only the rest (the first cells, the last before B) is
+/// walked.
 ///
 /// Holes: the flat grid has none. They are filled by the steepest-descent extension
 /// of their border (a hole sample is the highest of its neighbours' heights less
@@ -223,9 +231,10 @@ class CurvedEarthFilter {
 
     /// The first crossing with the filled grid, before tEnd, of the segment to
     /// (grid, zB) moved by `side` · min(4t, 1, 4(1 − t)) and by `lift`: three
-    /// straight pieces.
+    /// straight pieces, walked over [tStart, tEnd] from pyramid level `startLevel`
+    /// (-1: the top; 0 for a piece near the surface, as castRay's).
     Hit crossing(glm::dvec2 grid, double zB, double side, double lift, double tEnd,
-                 TraversalStats& stats) const;
+                 TraversalStats& stats, double tStart = 0.0, int startLevel = -1) const;
 
     Window _window;
     const HoleTiles& _holes;
@@ -240,6 +249,10 @@ class CurvedEarthFilter {
     glm::dvec2 _slope{0.0};  ///< S_i, S_j of the filled grid (set by correctedHeights)
     HeightGrid _heights;
     OwnedPyramid _pyramid;
+    /// Bins of the horizon (SightHorizon, 16 MiB): 1000 to 2000 cells around the
+    /// observer; the rest of a longer line is walked.
+    static constexpr std::size_t kHorizonBins = std::size_t(4) << 20;
+    SightHorizon _horizon;
     Terrain _flat;
     glm::dvec2 _cellMeters{1.0};
 };

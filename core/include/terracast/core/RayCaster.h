@@ -60,8 +60,10 @@ struct TraversalStats {
     std::uint64_t nodesVisited = 0;  ///< pyramid boxes examined
     std::uint64_t nodesSkipped = 0;  ///< pyramid boxes the ray passed above or below
     std::uint64_t segments = 0;      ///< round Earth: grid-space segments walked
+    std::uint64_t horizonSpans = 0;  ///< viewshed: lines walked in part only (SightHorizon)
     TraversalStats& operator+=(const TraversalStats& o) {
         segments += o.segments;
+        horizonSpans += o.horizonSpans;
         rays += o.rays;
         cellsTested += o.cellsTested;
         cellsVisited += o.cellsVisited;
