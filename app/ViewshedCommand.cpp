@@ -130,14 +130,14 @@ void run(const ViewshedOptions& o) {
         stderr,
         "terracast: viewshed: %zu observer%s, %llu targets, %.1f%% %s, %.2f s "
         "(%.1f cells walked per target, %.2f%% on the exact sight line, %.1f%% hidden a block "
-        "at a time, %.1f%% walked in part past the horizon)\n",
+        "at a time, %.2f walks in part past the horizon per target)\n",
         observers.size(), observers.size() == 1 ? "" : "s",
         static_cast<unsigned long long>(total.targets), share,
         mode == ViewshedMode::MinHeight ? "visible at the ground" : "visible", total.seconds,
         total.targets ? double(total.traversal.cellsTested) / double(total.targets) : 0.0,
         total.targets ? 100.0 * double(total.exactFallbacks) / double(total.targets) : 0.0,
         total.targets ? 100.0 * double(total.blockHidden) / double(total.targets) : 0.0,
-        total.targets ? 100.0 * double(total.traversal.horizonSpans) / double(total.targets) : 0.0);
+        total.targets ? double(total.traversal.horizonSpans) / double(total.targets) : 0.0);
     std::printf("%s\n", o.output.c_str());
 }
 

@@ -114,29 +114,32 @@ CurvedEarthFilter::Verdict CurvedEarthFilter::decide(glm::dvec2 grid, double z, 
     const glm::dvec2 ab = grid - _gridA;
     const double zB = zBOf(grid, z), e = bound.e, sag = bound.sag;
     if (!std::isfinite(zB)) return Verdict::Undecided;
-    // The lowered line is above zA + t (dz − 4E) (its envelope is at most E · 4t):
-    // over the span where the horizon has the surface under that straight line
-    // (SightHorizon::clearSpan), it is clear without a walk. Only the rest is walked:
-    // the near cells when the span starts past them, and the last cells before the
-    // target, where the line comes down to the surface.
-    auto lowClear = [&] {
-        const double length = glm::length(ab);
+    // The first crossing before tEnd of the segment moved by (side, lift), where it
+    // is above the straight line from A of slope `slope`: over the span where the
+    // horizon has the surface under that line (SightHorizon::clearSpan) there is
+    // none, so only the rest is walked, in order: the near cells when the span
+    // starts past them, and what follows the span (from the pyramid's bottom when
+    // short, as a walk near the surface). The lowered line is above zA + t (dz − 4E)
+    // (its envelope is at most E · 4t), the raised one above zA + t dz.
+    const double length = glm::length(ab);
+    auto crossingPast = [&](double side, double lift, double slope, double tEnd) {
         if (length > 4.0 * SightHorizon::kNear) {
-            const double slope = (zB - _zA - 4.0 * e) / length;
-            const auto span = _horizon.clearSpan(ab, slope, bound.tEndLow * length);
+            const auto span = _horizon.clearSpan(ab, slope, tEnd * length);
             if (span.to > span.from) {
                 ++stats.horizonSpans;
-                if (span.from > 0.0 &&
-                    crossing(grid, zB, -e, 0.0, span.from / length, stats, 0.0, 0).valid())
-                    return false;
-                // The rest from the bottom of the pyramid when it is short (as
-                // a walk that starts near the surface), else from its top.
-                const int level = (bound.tEndLow * length - span.to) < 64.0 ? 0 : -1;
-                return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats, span.to / length, level)
-                            .valid();
+                if (span.from > 0.0) {
+                    const Hit near =
+                        crossing(grid, zB, side, lift, span.from / length, stats, 0.0, 0);
+                    if (near.valid()) return near;
+                }
+                const int level = tEnd * length - span.to < 64.0 ? 0 : -1;
+                return crossing(grid, zB, side, lift, tEnd, stats, span.to / length, level);
             }
         }
-        return !crossing(grid, zB, -e, 0.0, bound.tEndLow, stats).valid();
+        return crossing(grid, zB, side, lift, tEnd, stats);
+    };
+    auto lowClear = [&] {
+        return !crossingPast(-e, 0.0, (zB - _zA - 4.0 * e) / length, bound.tEndLow).valid();
     };
     // The raised line's height (crossing()'s three pieces) and its depth under
     // the filled surface at fraction t.
@@ -148,14 +151,14 @@ CurvedEarthFilter::Verdict CurvedEarthFilter::decide(glm::dvec2 grid, double z, 
         return filledHeight(at) - raisedAt(t);
     };
     auto highBlocked = [&] {
-        const Hit hit = crossing(grid, zB, e, sag, bound.tEndHigh, stats);
+        const Hit hit = crossingPast(e, sag, (zB - _zA) / length, bound.tEndHigh);
         const bool blocked = hit.valid() && !holeCell(hit.i + _window.i0, hit.j + _window.j0);
         if (blocked && witness) {
             // The obstruction the next targets try first: the deepest point of
             // the line's next cells under the surface (a deeper one serves more
             // of them), else the crossing itself.
             double best = double(hit.t), deepest = depthAt(best);
-            const double step = 1.0 / std::max(glm::length(ab), 1.0);
+            const double step = 1.0 / std::max(length, 1.0);
             for (int k = 1; k <= kWitnessSearch; ++k) {
                 const double t = double(hit.t) + k * step;
                 if (!(t < bound.tEndHigh)) break;
