@@ -3,6 +3,7 @@
 // over the same surface as render's rays (Visibility.h).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -57,8 +58,13 @@ void run(const ViewshedOptions& o) {
     const io::DatasetInfo& info = dataset.info();
     const std::size_t n = std::size_t(info.width) * std::size_t(info.height);
     // visible: seen by any observer; count: by how many; min-height: the least
-    // height over the ground at which some observer sees it.
-    std::vector<float> result;  // the first observer's raster, then merged into
+    // height over the ground at which some observer sees it. The first two take a
+    // byte per sample from each observer (visibleViewshed), a quarter of a float's
+    // memory on a large grid.
+    const bool count = o.mode == "count";
+    std::vector<float> heights;        // min-height
+    std::vector<std::uint8_t> seen;    // visible: VisibleCodes, merged by max
+    std::vector<std::uint16_t> seers;  // count, kCountNodata where nothing to see
     io::Progress progress("terracast: viewshed " + o.output, true);
     ViewshedStats total;
     for (std::size_t k = 0; k < observers.size(); ++k) {
@@ -70,30 +76,39 @@ void run(const ViewshedOptions& o) {
         request.mode = mode;
         ViewshedStats stats;
         const double share = 1.0 / double(observers.size());
-        std::vector<float> one =
-            viewshed(terrain, world, request, &stats,
-                     [&](double f) { progress.update((double(k) + f) * share); });
+        auto tick = [&](double f) { progress.update((double(k) + f) * share); };
+        if (mode == ViewshedMode::MinHeight) {
+            std::vector<float> one = viewshed(terrain, world, request, &stats, tick);
+            if (k == 0) {
+                heights = std::move(one);
+            } else {
+                for (std::size_t p = 0; p < n; ++p)
+                    if (!std::isnan(one[p]))
+                        heights[p] = std::isnan(heights[p]) ? one[p] : std::min(heights[p], one[p]);
+            }
+        } else {
+            std::vector<std::uint8_t> one = visibleViewshed(terrain, world, request, &stats, tick);
+            if (count) {
+                if (k == 0) seers.assign(n, std::uint16_t(kCountNodata));
+                for (std::size_t p = 0; p < n; ++p)
+                    if (one[p] != VisibleCodes::kNone)
+                        seers[p] = std::uint16_t(
+                            (seers[p] == std::uint16_t(kCountNodata) ? 0 : seers[p]) + one[p]);
+            } else if (k == 0) {
+                seen = std::move(one);
+            } else {
+                for (std::size_t p = 0; p < n; ++p)
+                    if (one[p] != VisibleCodes::kNone)
+                        seen[p] =
+                            seen[p] == VisibleCodes::kNone ? one[p] : std::max(seen[p], one[p]);
+            }
+        }
         total.targets += stats.targets;
         total.visible += stats.visible;
         total.exactFallbacks += stats.exactFallbacks;
         total.blockHidden += stats.blockHidden;
         total.seconds += stats.seconds;
         total.traversal += stats.traversal;
-        if (k == 0) {  // as merged into all-NaN: itself
-            result = std::move(one);
-            continue;
-        }
-        for (std::size_t p = 0; p < n; ++p) {
-            const float v = one[p];
-            if (std::isnan(v)) continue;
-            float& r = result[p];
-            if (mode == ViewshedMode::MinHeight)
-                r = std::isnan(r) ? v : std::min(r, v);
-            else if (o.mode == "count")
-                r = (std::isnan(r) ? 0.0f : r) + v;
-            else
-                r = std::max(std::isnan(r) ? 0.0f : r, v);
-        }
     }
     if (auto ok = io::checkMappedFiles(); !ok) throw UserError{ok.error()};
 
@@ -107,24 +122,29 @@ void run(const ViewshedOptions& o) {
     spec.metadata["TERRACAST_EARTH"] = earth.round ? "round" : "flat";
     if (earth.round) spec.metadata["TERRACAST_REFRACTION"] = std::to_string(earth.refraction);
     if (o.maxDistance > 0) spec.metadata["TERRACAST_MAX_DISTANCE"] = std::to_string(o.maxDistance);
+    Status written = success();
     if (mode == ViewshedMode::MinHeight) {
         spec.type = io::GridRasterType::Float32;
         spec.nodata = std::numeric_limits<double>::quiet_NaN();
         spec.description = "least target height above the ground to be seen";
         spec.unit = "m";
-    } else if (o.mode == "count") {
+        written = io::writeGridRaster(o.output, spec, heights);
+    } else if (count) {
         spec.type = io::GridRasterType::UInt16;
         spec.nodata = kCountNodata;
         spec.description = "observers that see the target";
+        written = io::writeGridRaster(o.output, spec, seers);
     } else {
         spec.type = io::GridRasterType::Byte;
         spec.nodata = kByteNodata;
         spec.description = "visible (255) or not (0)";
-        for (float& v : result)
-            if (!std::isnan(v)) v = v > 0.0f ? float(kVisibleValue) : float(kHiddenValue);
+        for (std::uint8_t& v : seen)
+            v = v == VisibleCodes::kNone      ? std::uint8_t(kByteNodata)
+                : v == VisibleCodes::kVisible ? std::uint8_t(kVisibleValue)
+                                              : std::uint8_t(kHiddenValue);
+        written = io::writeGridRaster(o.output, spec, seen);
     }
-    if (auto written = io::writeGridRaster(o.output, spec, result); !written)
-        throw UserError{written.error()};
+    if (!written) throw UserError{written.error()};
     const double share = total.targets ? 100.0 * double(total.visible) / double(total.targets) : 0;
     std::fprintf(
         stderr,

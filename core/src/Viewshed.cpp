@@ -8,9 +8,11 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <limits>
-#include <span>
 #include <mutex>
+#include <span>
+#include <type_traits>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -74,16 +76,31 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
     return hi;
 }
 
-}  // namespace
+/// A viewshed's values: float (NaN nothing to see, 1 visible, 0 hidden, or the
+/// least height) or a byte per sample (VisibleCodes).
+template <class T>
+struct Values;
+template <>
+struct Values<float> {
+    static constexpr float none = std::numeric_limits<float>::quiet_NaN(), hidden = 0.0f,
+                           visible = 1.0f;
+};
+template <>
+struct Values<std::uint8_t> {
+    static constexpr std::uint8_t none = VisibleCodes::kNone, hidden = VisibleCodes::kHidden,
+                                  visible = VisibleCodes::kVisible;
+};
 
-std::vector<float> viewshed(const Terrain& terrain, const World& world,
-                            const ViewshedRequest& request, ViewshedStats* stats,
-                            const std::function<void(double)>& progress) {
+/// viewshed() and visibleViewshed(): the values of type T (the least heights only
+/// as float).
+template <class T>
+std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
+                          const ViewshedRequest& request, ViewshedStats* stats,
+                          const std::function<void(double)>& progress) {
     const auto start = std::chrono::steady_clock::now();
     const HeightField& hf = terrain.heights;
     const int w = hf.width(), h = hf.height();
-    std::vector<float> out =
-        largeBuffer(std::size_t(w) * std::size_t(h), std::numeric_limits<float>::quiet_NaN());
+    std::vector<T> out = largeBuffer(std::size_t(w) * std::size_t(h), Values<T>::none);
     const auto observer =
         pointAboveGround(terrain, world, request.observerGrid, request.observerHeightMeters);
     TERRACAST_CHECK(observer.has_value());
@@ -246,7 +263,8 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                     if (j >= b.hiddenFrom) {  // the block's part of the row, at once
                         for (int k = i; k <= bi1; ++k) {
                             if (std::isnan(hf.at(k, j))) continue;
-                            out[std::size_t(j) * std::size_t(w) + std::size_t(k)] = 0.0f;
+                            out[std::size_t(j) * std::size_t(w) + std::size_t(k)] =
+                                Values<T>::hidden;
                             columnWitness[std::size_t(k)] = b.witness;
                             ++tested, ++byBlock, ++hiddenByBlock;
                         }
@@ -269,15 +287,17 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                     continue;
                 ++tested;
                 const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
-                if (request.mode == ViewshedMode::MinHeight) {
-                    bool exact = true;
-                    const double need = minimumTargetHeight(
-                        terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
-                        double(ground) + request.targetHeightMeters, exact, s);
-                    fallbacks += exact;
-                    out[p] = float(need);
-                    seen += need == 0.0;
-                    continue;
+                if constexpr (std::is_same_v<T, float>) {
+                    if (request.mode == ViewshedMode::MinHeight) {
+                        bool exact = true;
+                        const double need = minimumTargetHeight(
+                            terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
+                            double(ground) + request.targetHeightMeters, exact, s);
+                        fallbacks += exact;
+                        out[p] = float(need);
+                        seen += need == 0.0;
+                        continue;
+                    }
                 }
                 const double z = double(ground) + request.targetHeightMeters;
                 const std::span<const glm::dvec2> above(columnWitness.data() + i,
@@ -300,7 +320,7 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                 lastHidden = !clear;
                 columnWitness[std::size_t(i)] =
                     verdict == CurvedEarthFilter::Verdict::Hidden ? witness : glm::dvec2(kNaN);
-                out[p] = clear ? 1.0f : 0.0f;
+                out[p] = clear ? Values<T>::visible : Values<T>::hidden;
                 seen += clear;
             }
             const int done = ++rowsDone;
@@ -328,6 +348,21 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return out;
+}
+
+}  // namespace
+
+std::vector<float> viewshed(const Terrain& terrain, const World& world,
+                            const ViewshedRequest& request, ViewshedStats* stats,
+                            const std::function<void(double)>& progress) {
+    return viewshedOf<float>(terrain, world, request, stats, progress);
+}
+
+std::vector<std::uint8_t> visibleViewshed(const Terrain& terrain, const World& world,
+                                          const ViewshedRequest& request, ViewshedStats* stats,
+                                          const std::function<void(double)>& progress) {
+    TERRACAST_CHECK(request.mode == ViewshedMode::Visible);
+    return viewshedOf<std::uint8_t>(terrain, world, request, stats, progress);
 }
 
 }  // namespace terracast

@@ -17,8 +17,13 @@
 
 namespace terracast::io {
 
-Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
-                       const std::vector<float>& values) {
+namespace {
+
+/// writeGridRaster() for values of type V: floats converted to the band's type,
+/// integers written as they are (in a band of their own type).
+template <class V>
+Status writeValues(const std::filesystem::path& path, const GridRasterSpec& spec,
+                   const std::vector<V>& values) {
     ensureGdalRegistered();
     GdalErrorCapture errors;
     const std::size_t n = std::size_t(spec.width) * std::size_t(spec.height);
@@ -67,27 +72,36 @@ Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& 
         std::vector<T> chunk(w * std::size_t(chunkRows));
         for (int j0 = 0; j0 < spec.height && ok; j0 += chunkRows) {
             const int rows = std::min(chunkRows, spec.height - j0);
-            const float* from = values.data() + std::size_t(j0) * w;
-            for (std::size_t p = 0; p < w * std::size_t(rows); ++p) {
-                const float v = from[p];
-                if (std::isnan(v))
-                    chunk[p] = T(spec.nodata);
-                else if constexpr (std::is_floating_point_v<T>)
-                    chunk[p] = v;
-                else
-                    chunk[p] = T(std::clamp(std::round(double(v)), 0.0, hi));
+            const V* from = values.data() + std::size_t(j0) * w;
+            if constexpr (std::is_same_v<V, T>) {
+                std::copy(from, from + w * std::size_t(rows), chunk.begin());
+            } else {
+                (void)hi;
+                for (std::size_t p = 0; p < w * std::size_t(rows); ++p) {
+                    const float v = from[p];
+                    if (std::isnan(v))
+                        chunk[p] = T(spec.nodata);
+                    else if constexpr (std::is_floating_point_v<T>)
+                        chunk[p] = v;
+                    else
+                        chunk[p] = T(std::clamp(std::round(double(v)), 0.0, hi));
+                }
             }
             ok = band->RasterIO(GF_Write, 0, j0, spec.width, rows, chunk.data(), spec.width, rows,
                                 type, 0, 0, nullptr) == CE_None &&
                  band->FlushCache(false) == CE_None;
         }
     };
-    if (spec.type == GridRasterType::Byte)
-        writeRows(std::uint8_t{});
-    else if (spec.type == GridRasterType::UInt16)
-        writeRows(std::uint16_t{});
-    else
-        writeRows(float{});
+    if constexpr (std::is_same_v<V, float>) {
+        if (spec.type == GridRasterType::Byte)
+            writeRows(std::uint8_t{});
+        else if (spec.type == GridRasterType::UInt16)
+            writeRows(std::uint16_t{});
+        else
+            writeRows(float{});
+    } else {
+        writeRows(V{});
+    }
     GDALClose(ds);  // flushes; a failure shows up as a captured error
     if (!errors.lastError().empty()) ok = false;
     if (!ok) return fail("GDAL failed");
@@ -95,6 +109,27 @@ Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& 
     if (auto checked = detail::verifyGdalRaster(file, spec.width, spec.height, 1); !checked)
         return checked;
     return outputs.commit();
+}
+
+}  // namespace
+
+Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
+                       const std::vector<float>& values) {
+    return writeValues(path, spec, values);
+}
+
+Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
+                       const std::vector<std::uint8_t>& values) {
+    if (spec.type != GridRasterType::Byte)
+        return Status::failure(path.string() + ": bytes are written to a Byte band only");
+    return writeValues(path, spec, values);
+}
+
+Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
+                       const std::vector<std::uint16_t>& values) {
+    if (spec.type != GridRasterType::UInt16)
+        return Status::failure(path.string() + ": UInt16 values are written to a UInt16 band only");
+    return writeValues(path, spec, values);
 }
 
 }  // namespace terracast::io

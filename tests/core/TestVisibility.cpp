@@ -232,6 +232,13 @@ ViewshedStats checkViewshedAgainstSightLines(double cellDeg, double holeFraction
     REQUIRE(surfaceHeight(terrain.heights, observer.x, observer.y));
     ViewshedStats stats;
     const std::vector<float> fast = viewshed(terrain, world, request, &stats);
+    // The byte per sample of visibleViewshed is the same raster.
+    const std::vector<std::uint8_t> bytes = visibleViewshed(terrain, world, request);
+    REQUIRE(bytes.size() == fast.size());
+    for (std::size_t p = 0; p < fast.size(); ++p)
+        REQUIRE(bytes[p] == (std::isnan(fast[p]) ? VisibleCodes::kNone
+                             : fast[p] > 0.0f    ? VisibleCodes::kVisible
+                                                 : VisibleCodes::kHidden));
     const HoleTiles holes(terrain.heights);
     const SightOrigin eye =
         SightOrigin::at(terrain, world, above(terrain, world, observer, eyeHeight));

@@ -181,6 +181,17 @@ std::vector<float> viewshed(const Terrain& terrain, const World& world,
                             const ViewshedRequest& request, ViewshedStats* stats = nullptr,
                             const std::function<void(double)>& progress = {});
 
+/// visibleViewshed()'s byte per sample.
+struct VisibleCodes {
+    static constexpr std::uint8_t kHidden = 0, kVisible = 1, kNone = 255;  ///< none: NaN's
+};
+/// viewshed() in the visible mode (`request.mode` must be Visible), a byte per
+/// sample instead of a float: a quarter of the memory on a large grid.
+std::vector<std::uint8_t> visibleViewshed(const Terrain& terrain, const World& world,
+                                          const ViewshedRequest& request,
+                                          ViewshedStats* stats = nullptr,
+                                          const std::function<void(double)>& progress = {});
+
 /// The world position of a point `heightAboveGround` over the surface at grid
 /// position `grid`; nullopt off the grid or over a hole.
 std::optional<glm::dvec3> pointAboveGround(const Terrain& terrain, const World& world,

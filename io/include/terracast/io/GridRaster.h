@@ -3,6 +3,7 @@
 // GeoTIFF: what `terracast viewshed` writes.
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -35,5 +36,11 @@ struct GridRasterSpec {
 /// is renamed into place. The error names the file.
 Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
                        const std::vector<float>& values);
+/// The same, with the values already in the band's type (Byte, UInt16): written as
+/// they are, `spec.nodata` marking nodata among them.
+Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
+                       const std::vector<std::uint8_t>& values);
+Status writeGridRaster(const std::filesystem::path& path, const GridRasterSpec& spec,
+                       const std::vector<std::uint16_t>& values);
 
 }  // namespace terracast::io
