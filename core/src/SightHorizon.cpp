@@ -71,7 +71,7 @@ glm::dvec2 directionOfPseudoAngle(double phi) {
 
 SightHorizon::SightHorizon(const HeightField& heights, glm::dvec2 eye, double zEye,
                            std::size_t maxBins)
-    : _eye(eye), _zEye(zEye) {
+    : _zEye(zEye) {
     const double cx = heights.cellsX(), cy = heights.cellsY();
     const glm::dvec2 corners[4] = {{0.0, 0.0}, {cx, 0.0}, {0.0, cy}, {cx, cy}};
     const bool inside = eye.x >= 0.0 && eye.y >= 0.0 && eye.x <= cx && eye.y <= cy;

@@ -68,15 +68,14 @@ Status writeValues(const std::filesystem::path& path, const GridRasterSpec& spec
     const std::size_t w = std::size_t(spec.width);
     auto writeRows = [&](auto zero) {
         using T = decltype(zero);
-        const double hi = double(std::numeric_limits<T>::max());  // integers from 0
         std::vector<T> chunk(w * std::size_t(chunkRows));
         for (int j0 = 0; j0 < spec.height && ok; j0 += chunkRows) {
             const int rows = std::min(chunkRows, spec.height - j0);
             const V* from = values.data() + std::size_t(j0) * w;
-            if constexpr (std::is_same_v<V, T>) {
+            if constexpr (std::is_same_v<V, T> && std::is_integral_v<V>) {  // as they are
                 std::copy(from, from + w * std::size_t(rows), chunk.begin());
             } else {
-                (void)hi;
+                const double hi = double(std::numeric_limits<T>::max());  // integers from 0
                 for (std::size_t p = 0; p < w * std::size_t(rows); ++p) {
                     const float v = from[p];
                     if (std::isnan(v))

@@ -33,8 +33,8 @@ class SightHorizon {
     /// starts at kNear, and the caller walks the near part.
     static constexpr int kNear = 8;
     /// Level 0 holds rings [0, kLevel0) in kSectors0 wedges; level l ≥ 1 rings
-    /// [kLevel0 · 2^(l−1), kLevel0 · 2^l) in kSectors0 · 2^l: wedges 0.8 to 1.8
-    /// cells wide where they end at every level.
+    /// [kLevel0 · 2^(l−1), kLevel0 · 2^l) in kSectors0 · 2^l: wedges 0.7 to 1.8
+    /// cells wide at every level (the pseudo-angle is within 15 % of uniform).
     static constexpr int kLevel0 = 16, kSectors0 = 64;
 
     /// The horizon of the surface of `heights` (its two triangles per cell; a cell
@@ -83,7 +83,6 @@ class SightHorizon {
         return int(_first[n + 1] - _first[n]);
     }
 
-    glm::dvec2 _eye;
     double _zEye;
     int _levels = 0;
     /// Per level, the index of its first wedge in _first.
