@@ -347,3 +347,26 @@ TEST_CASE("on the round Earth whole blocks hidden by one obstruction are what th
         if (holeFraction == 0.0) CHECK(stats.blockHidden > stats.targets / 10);
     }
 }
+
+TEST_CASE("on the round Earth the horizon's spans change no verdict, from a corner and a low eye",
+          "[visibility]") {
+    // The horizon (SightHorizon) has most of each line walked in part only: from
+    // the highest samples near two corners of the grid (its wedges cut by the
+    // grid's edges) and with eyes 5 cm and 10 m over the ground, every target is
+    // still its exact line's (checkViewshedAgainstSightLines).
+    const auto owned = makeRoundTerrain(224, 192, 17, 0.0, 7.0, 46.0, 0.0003);
+    const HeightField& hf = owned->owned.grid.view();
+    auto highestIn = [&](int i0, int j0, int i1, int j1) {
+        glm::dvec2 best(i0, j0);
+        for (int j = j0; j < j1; ++j)
+            for (int i = i0; i < i1; ++i)
+                if (hf.at(i, j) > hf.at(int(best.x), int(best.y))) best = glm::dvec2(i, j);
+        return best;
+    };
+    for (const glm::dvec2 observer : {highestIn(0, 0, 24, 24), highestIn(200, 168, 224, 192)})
+        for (const double eye : {0.05, 10.0}) {
+            const ViewshedStats stats =
+                checkViewshedAgainstSightLines(0.0003, 0.0, 0.13, observer, 224, 192, eye);
+            CHECK(stats.traversal.horizonSpans > 1000);  // walked in part: thousands
+        }
+}
