@@ -37,8 +37,8 @@ using detail::kNaN;
 /// as the visible mode does).
 double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const World& world,
                            const SightOrigin& observer, const CurvedEarthFilter* filter,
-                           glm::dvec2 grid, double ground, bool& exactAtGround,
-                           TraversalStats& stats) {
+                           const SightHorizon* horizon, glm::dvec2 grid, double ground,
+                           bool& exactAtGround, TraversalStats& stats) {
     bool exact = false;
     auto seen = [&](double h) {
         const glm::dvec3 to = world.worldFromGrid(glm::dvec3(grid, ground + h));
@@ -50,7 +50,7 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
             exact = verdict == CurvedEarthFilter::Verdict::Undecided;
             if (!exact) return verdict == CurvedEarthFilter::Verdict::Visible;
         }
-        return SightLine(terrain, holes, world, observer, to).clear(stats);
+        return SightLine(terrain, holes, world, observer, to).clear(stats, horizon);
     };
     const bool atGround = seen(0.0);
     exactAtGround = exact;
@@ -75,6 +75,10 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
     }
     return hi;
 }
+
+/// The flat Earth's horizon: 8 MiB, as the round Earth filter's
+/// (CurvedEarthFilter::kHorizonBins).
+constexpr std::size_t kFlatHorizonBins = std::size_t(2) << 20;
 
 /// A viewshed's values: float (NaN nothing to see, 1 visible, 0 hidden, or the
 /// least height) or a byte per sample (VisibleCodes).
@@ -123,6 +127,15 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
                        *surfaceHeight(hf, request.observerGrid.x, request.observerGrid.y) +
                            request.observerHeightMeters,
                        maxDistance);
+    // The flat Earth's sight lines are straight over the true grid: a horizon around
+    // their common end A (exactly the float start of SightLine's walk) spares each
+    // the walk of most of its length (SightLine::obstruction).
+    std::optional<SightHorizon> flatHorizon;
+    if (!terrain.round()) {
+        const glm::vec3 a(world.gridFromWorld(origin.point));
+        flatHorizon.emplace(hf, glm::dvec2(a.x, a.y), double(a.z), kFlatHorizonBins);
+    }
+    const SightHorizon* horizon = flatHorizon ? &*flatHorizon : nullptr;
     std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0}, blockBounded{0},
         blockHidden{0};
     std::atomic<int> rowsDone{0};
@@ -291,8 +304,8 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
                     if (request.mode == ViewshedMode::MinHeight) {
                         bool exact = true;
                         const double need = minimumTargetHeight(
-                            terrain, holes, world, origin, filter ? &*filter : nullptr, grid,
-                            double(ground) + request.targetHeightMeters, exact, s);
+                            terrain, holes, world, origin, filter ? &*filter : nullptr, horizon,
+                            grid, double(ground) + request.targetHeightMeters, exact, s);
                         fallbacks += exact;
                         out[p] = float(need);
                         seen += need == 0.0;
@@ -314,7 +327,7 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
                 bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
                 if (verdict == CurvedEarthFilter::Verdict::Undecided) {
                     if (!target) target = world.worldFromGrid(glm::dvec3(grid, z));
-                    clear = SightLine(terrain, holes, world, origin, *target).clear(s);
+                    clear = SightLine(terrain, holes, world, origin, *target).clear(s, horizon);
                     ++fallbacks;
                 }
                 lastHidden = !clear;

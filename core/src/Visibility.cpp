@@ -186,11 +186,11 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
     _endFraction = detail::endFractionOf(_lengthMeters);
 }
 
-bool SightLine::nearHoles() const {
+bool SightLine::nearHoles(double f0, double f1) const {
     if (_holes.empty()) return false;
     if (!_terrain.round()) {
         const glm::dvec2 a(glm::dvec3(_flat.origin)), d(glm::dvec3(_flat.dir));
-        return _holes.nearSegment(a, a + d, 1.0);
+        return _holes.nearSegment(a + f0 * d, a + f1 * d, 1.0);
     }
     // On the round Earth the line's trace over the grid bends away from the straight
     // segment between its ends by at most about L² (1 + tan φ) / 8R (the projection's
@@ -205,23 +205,45 @@ bool SightLine::nearHoles() const {
     return _holes.nearSegment(a, a + da, 1.0 + 2.0 * bendCells);
 }
 
-std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats) const {
-    auto found = crossing(stats);
-    if (found || !nearHoles()) return found;
-    // Clear of the triangles, but near a hole: below the surface anywhere?
-    for (const SightProfilePoint& p : profile()) {
-        if (p.fraction >= _endFraction) break;
-        if (std::isnan(p.terrainHeight) || !(p.lineHeight < p.terrainHeight)) continue;
-        SightObstruction o;
-        o.fraction = p.fraction;
-        o.distanceMeters = p.distanceMeters;
-        o.grid = glm::dvec3(p.grid, p.terrainHeight);
-        return o;
-    }
-    return std::nullopt;
+SightLine::Fractions SightLine::knownClear(const SightHorizon* horizon,
+                                           TraversalStats& stats) const {
+    if (!horizon || _terrain.round()) return {};
+    const glm::dvec3 d(_flat.dir);
+    const double length = glm::length(glm::dvec2(d));
+    if (!(length > 4.0 * SightHorizon::kNear)) return {};
+    const auto span = horizon->clearSpan(glm::dvec2(d), d.z / length, _endFraction * length);
+    if (!(span.to > span.from)) return {};
+    ++stats.horizonSpans;
+    return {span.from / length, span.to / length};
 }
 
-std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats) const {
+std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats,
+                                                       const SightHorizon* horizon) const {
+    const Fractions known = knownClear(horizon, stats);
+    auto found = crossing(stats, known);
+    if (found) return found;
+    // Clear of the triangles, but near a hole: below the surface anywhere? (Not
+    // where the horizon has the line above the surface: a line that comes out of a
+    // hole below the surface is under the edge of a cell with a surface there.)
+    auto belowIn = [&](double f0, double f1) -> std::optional<SightObstruction> {
+        if (!(f1 > f0) || !nearHoles(f0, f1)) return std::nullopt;
+        for (const SightProfilePoint& p : profile(f0, f1)) {
+            if (p.fraction >= _endFraction) break;
+            if (std::isnan(p.terrainHeight) || !(p.lineHeight < p.terrainHeight)) continue;
+            SightObstruction o;
+            o.fraction = p.fraction;
+            o.distanceMeters = p.distanceMeters;
+            o.grid = glm::dvec3(p.grid, p.terrainHeight);
+            return o;
+        }
+        return std::nullopt;
+    };
+    if (!(known.to > known.from)) return belowIn(0.0, 1.0);
+    if (auto o = belowIn(0.0, known.from)) return o;
+    return belowIn(known.to, 1.0);
+}
+
+std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats, Fractions known) const {
     if (!(_endFraction > 0.0)) return std::nullopt;  // A and B within a centimetre
     if (_terrain.round()) {
         const ExactEarthSegments segments(_terrain, _curve, _schedule, _nearI);
@@ -234,8 +256,21 @@ std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats) const
         o.grid = glm::dvec3(hit.ray.origin) + double(hit.rayT) * glm::dvec3(hit.ray.dir);
         return o;
     }
-    const Hit hit =
-        castRay(_terrain, _flat, Traversal::Pyramid, 0.0f, stats, -1, float(_endFraction));
+    // Over the span the horizon has clear the line is above the surface by a
+    // millimetre (more than its float rounding): only the rest is walked, in order.
+    const Hit hit = [&] {
+        if (known.to > known.from) {
+            if (known.from > 0.0) {
+                const Hit near =
+                    castRay(_terrain, _flat, Traversal::Pyramid, 0.0f, stats, 0, float(known.from));
+                if (near.valid()) return near;
+            }
+            const double rest = (_endFraction - known.to) * glm::length(glm::dvec2(_flat.dir));
+            return castRay(_terrain, _flat, Traversal::Pyramid, float(known.to), stats,
+                           rest < 64.0 ? 0 : -1, float(_endFraction));
+        }
+        return castRay(_terrain, _flat, Traversal::Pyramid, 0.0f, stats, -1, float(_endFraction));
+    }();
     if (!hit.valid()) return std::nullopt;
     SightObstruction o;
     o.fraction = double(hit.t);
@@ -244,7 +279,7 @@ std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats) const
     return o;
 }
 
-std::vector<SightProfilePoint> SightLine::profile() const {
+std::vector<SightProfilePoint> SightLine::profile(double f0, double f1) const {
     std::vector<SightProfilePoint> out;
     std::vector<double> ts;
     auto emit = [&](const GridRay& seg, double fraction0, double fractionPerT, double t) {
@@ -259,7 +294,7 @@ std::vector<SightProfilePoint> SightLine::profile() const {
         out.push_back(q);
     };
     if (!_terrain.round()) {
-        breakpoints(_flat, 0.0, 1.0, ts);
+        breakpoints(_flat, f0, f1, ts);
         for (const double t : ts) emit(_flat, 0.0, 1.0, t);
         return out;
     }

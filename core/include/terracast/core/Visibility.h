@@ -22,6 +22,7 @@
 
 #include <terracast/core/EarthRays.h>
 #include <terracast/core/RayCaster.h>
+#include <terracast/core/SightHorizon.h>
 #include <terracast/core/Terrain.h>
 #include <terracast/core/World.h>
 
@@ -96,19 +97,38 @@ class SightLine {
     /// when the line is clear (B is visible from A): nowhere below the surface where
     /// there is one (a line that comes out of a hole below the surface is blocked
     /// where it does).
-    std::optional<SightObstruction> obstruction(TraversalStats& stats) const;
-    bool clear(TraversalStats& stats) const { return !obstruction(stats); }
+    ///
+    /// `horizon` (flat Earth; ignored on the round one): a SightHorizon of the
+    /// terrain's heights around this line's A (its grid position and height): the
+    /// span over which it has the surface under the line is not walked (the first
+    /// crossing is the same).
+    std::optional<SightObstruction> obstruction(TraversalStats& stats,
+                                                const SightHorizon* horizon = nullptr) const;
+    bool clear(TraversalStats& stats, const SightHorizon* horizon = nullptr) const {
+        return !obstruction(stats, horizon);
+    }
     /// The line over the surface at A, at B and at every point between where the
     /// surface's slope can change under it (the cell edges and diagonals it crosses):
     /// between two such points both are straight, so the least clearance of the line
     /// over the surface is the least over these points.
-    std::vector<SightProfilePoint> profile() const;
+    std::vector<SightProfilePoint> profile() const { return profile(0.0, 1.0); }
 
   private:
-    /// Whether the line passes near a hole (then obstruction checks its profile).
-    bool nearHoles() const;
-    /// The first crossing of the cells' triangles before the end.
-    std::optional<SightObstruction> crossing(TraversalStats& stats) const;
+    /// Fractions [from, to) of the line (to > from: known clear of the surface).
+    struct Fractions {
+        double from = 0, to = 0;
+    };
+    /// Flat Earth: the fractions the horizon has clear (none without one).
+    Fractions knownClear(const SightHorizon* horizon, TraversalStats& stats) const;
+    /// Whether the line passes near a hole (then obstruction checks its profile);
+    /// flat Earth: its part between fractions f0 and f1 (round Earth: the whole).
+    bool nearHoles(double f0 = 0.0, double f1 = 1.0) const;
+    /// The first crossing of the cells' triangles before the end, walked outside
+    /// the fractions `known` clear.
+    std::optional<SightObstruction> crossing(TraversalStats& stats, Fractions known) const;
+    /// profile(); flat Earth: its part between fractions f0 and f1 (both ends
+    /// included as points); round Earth: the whole line.
+    std::vector<SightProfilePoint> profile(double f0, double f1) const;
     const Terrain& _terrain;
     const HoleTiles& _holes;
     double _lengthMeters = 0;
