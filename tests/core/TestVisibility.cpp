@@ -370,3 +370,45 @@ TEST_CASE("on the round Earth the horizon's spans change no verdict, from a corn
             CHECK(stats.traversal.horizonSpans > 1000);  // walked in part: thousands
         }
 }
+
+TEST_CASE("on the flat Earth the horizon's spans change no verdict, with holes", "[visibility]") {
+    // The flat Earth's viewshed walks each exact straight line only outside the
+    // span its horizon (SightHorizon) has clear: every target is still what its
+    // line, walked whole and profiled near holes, says.
+    for (const double holes : {0.0, 0.02}) {
+        const OwnedTerrain owned = makeRandomTerrain(160, 140, 29, holes);
+        const Terrain terrain = owned.terrain();
+        const PlainGeoReference geo;
+        const World world = World::flat(geo, terrain.frame);
+        const HoleTiles holeTiles(terrain.heights);
+        for (const glm::dvec2 observer : {glm::dvec2(80.5, 70.25), glm::dvec2(3.25, 2.5)}) {
+            if (!surfaceHeight(terrain.heights, observer.x, observer.y)) continue;
+            ViewshedRequest request;
+            request.observerGrid = observer;
+            request.observerHeightMeters = 30.0;
+            ViewshedStats stats;
+            const std::vector<float> v = viewshed(terrain, world, request, &stats);
+            const glm::dvec3 eye = above(terrain, world, observer, 30.0);
+            TraversalStats traversal;
+            int seen = 0, disagree = 0;
+            for (int j = 0; j < 140; ++j)
+                for (int i = 0; i < 160; ++i) {
+                    const float ground = terrain.heights.at(i, j);
+                    if (std::isnan(ground)) continue;
+                    const bool clear =
+                        SightLine(terrain, holeTiles, world, eye,
+                                  world.worldFromGrid(glm::dvec3(i, j, double(ground))))
+                            .clear(traversal);
+                    seen += clear;
+                    disagree += v[std::size_t(j) * 160 + std::size_t(i)] != (clear ? 1.0f : 0.0f);
+                }
+            INFO("holes " << holes << ", observer " << observer.x << "," << observer.y << ": "
+                          << seen << " seen of " << stats.targets << ", "
+                          << stats.traversal.horizonSpans << " walks in part");
+            CHECK(disagree == 0);
+            CHECK(seen > 300);
+            CHECK(seen < int(stats.targets) - 1000);
+            CHECK(stats.traversal.horizonSpans > stats.targets / 4);
+        }
+    }
+}
