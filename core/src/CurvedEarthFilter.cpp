@@ -36,7 +36,7 @@ CurvedEarthFilter::CurvedEarthFilter(const Terrain& terrain, const HoleTiles& ho
       _heights(correctedHeights(terrain.heights)),
       _pyramid(_heights.view(), terrain.pyramid.tileLog2()),
       _horizon(_heights.view(), observerGrid - glm::dvec2(_window.i0, _window.j0), observerHeight,
-               kHorizonBins) {
+               SightHorizon::kViewshedBins) {
     _flat.heights = _heights.view();
     _flat.pyramid = _pyramid.view();
     _flat.frame = terrain.frame;
@@ -117,23 +117,19 @@ CurvedEarthFilter::Verdict CurvedEarthFilter::decide(glm::dvec2 grid, double z, 
     // The first crossing before tEnd of the segment moved by (side, lift), where it
     // is above the straight line from A of slope `slope`: over the span where the
     // horizon has the surface under that line (SightHorizon::clearSpan) there is
-    // none, so only the rest is walked, in order: the near cells when the span
-    // starts past them, and what follows the span (from the pyramid's bottom when
-    // short, as a walk near the surface). The lowered line is above zA + t (dz − 4E)
-    // (its envelope is at most E · 4t), the raised one above zA + t dz.
+    // none, so only the rest is walked (SightHorizon::walkOutside). The lowered line
+    // is above zA + t (dz − 4E) (its envelope is at most E · 4t), the raised one
+    // above zA + t dz.
     const double length = glm::length(ab);
     auto crossingPast = [&](double side, double lift, double slope, double tEnd) {
         if (length > 4.0 * SightHorizon::kNear) {
             const auto span = _horizon.clearSpan(ab, slope, tEnd * length);
             if (span.to > span.from) {
                 ++stats.horizonSpans;
-                if (span.from > 0.0) {
-                    const Hit near =
-                        crossing(grid, zB, side, lift, span.from / length, stats, 0.0, 0);
-                    if (near.valid()) return near;
-                }
-                const int level = tEnd * length - span.to < 64.0 ? 0 : -1;
-                return crossing(grid, zB, side, lift, tEnd, stats, span.to / length, level);
+                return SightHorizon::walkOutside(
+                    span, length, tEnd, [&](double t0, double t1, int level) {
+                        return crossing(grid, zB, side, lift, t1, stats, t0, level);
+                    });
             }
         }
         return crossing(grid, zB, side, lift, tEnd, stats);

@@ -249,9 +249,6 @@ class CurvedEarthFilter {
     glm::dvec2 _slope{0.0};  ///< S_i, S_j of the filled grid (set by correctedHeights)
     HeightGrid _heights;
     OwnedPyramid _pyramid;
-    /// Bins of the horizon (SightHorizon, 8 MiB): 512 to 1024 cells around the
-    /// observer; the rest of a longer line is walked.
-    static constexpr std::size_t kHorizonBins = std::size_t(2) << 20;
     SightHorizon _horizon;
     Terrain _flat;
     glm::dvec2 _cellMeters{1.0};

@@ -76,10 +76,6 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
     return hi;
 }
 
-/// The flat Earth's horizon: 8 MiB, as the round Earth filter's
-/// (CurvedEarthFilter::kHorizonBins).
-constexpr std::size_t kFlatHorizonBins = std::size_t(2) << 20;
-
 /// A viewshed's values: float (NaN nothing to see, 1 visible, 0 hidden, or the
 /// least height) or a byte per sample (VisibleCodes).
 template <class T>
@@ -133,7 +129,7 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
     std::optional<SightHorizon> flatHorizon;
     if (!terrain.round()) {
         const glm::vec3 a(world.gridFromWorld(origin.point));
-        flatHorizon.emplace(hf, glm::dvec2(a.x, a.y), double(a.z), kFlatHorizonBins);
+        flatHorizon.emplace(hf, glm::dvec2(a.x, a.y), double(a.z), SightHorizon::kViewshedBins);
     }
     const SightHorizon* horizon = flatHorizon ? &*flatHorizon : nullptr;
     std::atomic<std::uint64_t> targets{0}, visible{0}, exactFallbacks{0}, blockBounded{0},

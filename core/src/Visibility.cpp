@@ -205,21 +205,20 @@ bool SightLine::nearHoles(double f0, double f1) const {
     return _holes.nearSegment(a, a + da, 1.0 + 2.0 * bendCells);
 }
 
-SightLine::Fractions SightLine::knownClear(const SightHorizon* horizon,
-                                           TraversalStats& stats) const {
+SightHorizon::Span SightLine::knownClear(const SightHorizon* horizon, TraversalStats& stats) const {
     if (!horizon || _terrain.round()) return {};
-    const glm::dvec3 d(_flat.dir);
-    const double length = glm::length(glm::dvec2(d));
+    const double length = flatCells();
     if (!(length > 4.0 * SightHorizon::kNear)) return {};
-    const auto span = horizon->clearSpan(glm::dvec2(d), d.z / length, _endFraction * length);
+    const auto span = horizon->clearSpan(glm::dvec2(glm::dvec3(_flat.dir)),
+                                         double(_flat.dir.z) / length, _endFraction * length);
     if (!(span.to > span.from)) return {};
     ++stats.horizonSpans;
-    return {span.from / length, span.to / length};
+    return span;
 }
 
 std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats,
                                                        const SightHorizon* horizon) const {
-    const Fractions known = knownClear(horizon, stats);
+    const SightHorizon::Span known = knownClear(horizon, stats);
     auto found = crossing(stats, known);
     if (found) return found;
     // Clear of the triangles, but near a hole: below the surface anywhere? (Not
@@ -239,11 +238,12 @@ std::optional<SightObstruction> SightLine::obstruction(TraversalStats& stats,
         return std::nullopt;
     };
     if (!(known.to > known.from)) return belowIn(0.0, 1.0);
-    if (auto o = belowIn(0.0, known.from)) return o;
-    return belowIn(known.to, 1.0);
+    if (auto o = belowIn(0.0, known.from / flatCells())) return o;
+    return belowIn(known.to / flatCells(), 1.0);
 }
 
-std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats, Fractions known) const {
+std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats,
+                                                    SightHorizon::Span known) const {
     if (!(_endFraction > 0.0)) return std::nullopt;  // A and B within a centimetre
     if (_terrain.round()) {
         const ExactEarthSegments segments(_terrain, _curve, _schedule, _nearI);
@@ -258,19 +258,12 @@ std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats, Fract
     }
     // Over the span the horizon has clear the line is above the surface by a
     // millimetre (more than its float rounding): only the rest is walked, in order.
-    const Hit hit = [&] {
-        if (known.to > known.from) {
-            if (known.from > 0.0) {
-                const Hit near =
-                    castRay(_terrain, _flat, Traversal::Pyramid, 0.0f, stats, 0, float(known.from));
-                if (near.valid()) return near;
-            }
-            const double rest = (_endFraction - known.to) * glm::length(glm::dvec2(_flat.dir));
-            return castRay(_terrain, _flat, Traversal::Pyramid, float(known.to), stats,
-                           rest < 64.0 ? 0 : -1, float(_endFraction));
-        }
-        return castRay(_terrain, _flat, Traversal::Pyramid, 0.0f, stats, -1, float(_endFraction));
-    }();
+    auto walk = [&](double t0, double t1, int level) {
+        return castRay(_terrain, _flat, Traversal::Pyramid, float(t0), stats, level, float(t1));
+    };
+    const Hit hit = known.to > known.from
+                        ? SightHorizon::walkOutside(known, flatCells(), _endFraction, walk)
+                        : walk(0.0, _endFraction, -1);
     if (!hit.valid()) return std::nullopt;
     SightObstruction o;
     o.fraction = double(hit.t);

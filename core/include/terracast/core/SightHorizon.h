@@ -53,6 +53,24 @@ class SightHorizon {
     };
     Span clearSpan(glm::dvec2 dir, double slope, double limit) const;
 
+    /// What a line's walk is left when the horizon has `span` of it clear: over
+    /// fractions [0, tEnd] of a line `length` cells long, the first hit of
+    /// walk(t0, t1, startLevel) over the near part (when the span starts past it)
+    /// and then over what follows the span; the near part from the pyramid's bottom,
+    /// the rest too when it is short (a walk near the surface), else from its top.
+    template <class Walk>
+    static auto walkOutside(const Span& span, double length, double tEnd, const Walk& walk) {
+        if (span.from > 0.0) {
+            const auto near = walk(0.0, span.from / length, 0);
+            if (near.valid()) return near;
+        }
+        return walk(span.to / length, tEnd, tEnd * length - span.to < 64.0 ? 0 : -1);
+    }
+
+    /// The viewsheds' budget: 8 MiB, 512 to 1024 cells around the eye (the rest of a
+    /// longer line is walked).
+    static constexpr std::size_t kViewshedBins = std::size_t(2) << 20;
+
     static constexpr double kMargin = 1e-3;
     /// The distance out to which it holds (cells).
     double reach() const { return double(ringStart(_levels)); }

@@ -114,18 +114,16 @@ class SightLine {
     std::vector<SightProfilePoint> profile() const { return profile(0.0, 1.0); }
 
   private:
-    /// Fractions [from, to) of the line (to > from: known clear of the surface).
-    struct Fractions {
-        double from = 0, to = 0;
-    };
-    /// Flat Earth: the fractions the horizon has clear (none without one).
-    Fractions knownClear(const SightHorizon* horizon, TraversalStats& stats) const;
+    /// Flat Earth: the segment's length over the grid, cells.
+    double flatCells() const { return glm::length(glm::dvec2(glm::dvec3(_flat.dir))); }
+    /// Flat Earth: the span (cells from A) the horizon has clear; empty without one.
+    SightHorizon::Span knownClear(const SightHorizon* horizon, TraversalStats& stats) const;
     /// Whether the line passes near a hole (then obstruction checks its profile);
     /// flat Earth: its part between fractions f0 and f1 (round Earth: the whole).
     bool nearHoles(double f0 = 0.0, double f1 = 1.0) const;
     /// The first crossing of the cells' triangles before the end, walked outside
-    /// the fractions `known` clear.
-    std::optional<SightObstruction> crossing(TraversalStats& stats, Fractions known) const;
+    /// the span `known` clear (knownClear).
+    std::optional<SightObstruction> crossing(TraversalStats& stats, SightHorizon::Span known) const;
     /// profile(); flat Earth: its part between fractions f0 and f1 (both ends
     /// included as points); round Earth: the whole line.
     std::vector<SightProfilePoint> profile(double f0, double f1) const;
