@@ -72,12 +72,13 @@ inline double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x;
 /// (endFractionOf). What is left, a line whose clearance at its last centimetres
 /// is within the polyline's sag, is the exact walk's own grazing tie.
 ///
-/// Most of a lowered segment is cleared without a walk: the segment lies above the
-/// straight line from A of slope (h'_B − h_A − 4E) / |B − A|, and a horizon of the
-/// filled grid around A (SightHorizon: per narrow wedge and one-cell ring, a bound
-/// on the slope at which the surface rises from A) has the surface under that line
-/// over most of its length; only the rest (the first cells, the last before B) is
-/// walked.
+/// Most of a segment is not walked: the lowered one lies above the straight line
+/// from A of slope (h'_B − h_A − 4E) / |B − A|, the raised one above that of slope
+/// (h'_B − h_A) / |B − A|, and a horizon of the filled grid around A (SightHorizon:
+/// per narrow wedge and one-cell ring, a bound on the slope at which the surface
+/// rises from A) has the surface under such a line over most of its length, where
+/// neither can cross it; only the rest (the first cells, what follows the span) is
+/// walked, and a raised walk finds the same first crossing.
 ///
 /// Holes: the flat grid has none. They are filled by the steepest-descent extension
 /// of their border (a hole sample is the highest of its neighbours' heights less

@@ -3,8 +3,8 @@
 // rings one cell wide, an upper bound on the slope at which the surface rises from
 // the eye's height. A straight line from the eye whose slope beats the bounds of
 // its wedge over a range of distances is above the surface there, without a walk
-// (the round Earth viewshed's filter, CurvedEarthFilter::decide, walks only the
-// rest of a visible target's line).
+// (the round Earth viewshed's filter, CurvedEarthFilter::decide, and the flat
+// Earth's sight lines, SightLine::obstruction, walk only the rest of a line).
 
 #include <cstddef>
 #include <cstdint>
