@@ -1,6 +1,7 @@
 #include <terracast/core/Globe.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -242,6 +243,46 @@ void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
             out[k] = {scale * m.x, scale * m.y, scale * kPolar * m.z};
             ++k;
         } while (k < count && double(i0 + k) < cellEnd);
+    }
+}
+
+void Globe::squaredDistanceRow(int j, int i0, int count, glm::dvec3 from, double* out) const {
+    auto exact = [&](int k0, int n) {  // through ecefRow, a few hundred points at a time
+        std::array<glm::dvec3, 256> points;
+        for (int k = k0; k < k0 + n; k += int(points.size())) {
+            const int m = std::min(int(points.size()), k0 + n - k);
+            ecefRow(j, i0 + k, m, points.data());
+            for (int q = 0; q < m; ++q) {
+                const glm::dvec3 d = points[std::size_t(q)] - from;
+                out[k + q] = glm::dot(d, d);
+            }
+        }
+    };
+    if (_axes) return exact(0, count);
+    const Lattice& l = _normals;
+    for (int k = 0; k < count;) {
+        // The run of samples in one lattice cell (the last cell extends beyond the
+        // lattice), at most two cells long.
+        const double u = (double(i0 + k) - l.origin.x) / l.step.x;
+        const int a = std::clamp(int(std::floor(u)), 0, l.nx - 2);
+        const double cellEnd = a + 2 < l.nx ? l.origin.x + double(a + 1) * l.step.x
+                                            : std::numeric_limits<double>::infinity();
+        int n = 1;
+        while (k + n < count && double(i0 + k + n) < cellEnd && n < 2 * int(l.step.x) + 2) ++n;
+        if (n < 4) {
+            exact(k, n);
+            k += n;
+            continue;
+        }
+        // Newton's form through the run's first, middle and last points.
+        const int m = n / 2;
+        exact(k, 1), exact(k + m, 1), exact(k + n - 1, 1);
+        const double f0 = out[k], fm = out[k + m], f1 = out[k + n - 1];
+        const double d01 = (fm - f0) / double(m), d12 = (f1 - fm) / double(n - 1 - m);
+        const double d2 = (d12 - d01) / double(n - 1);
+        for (int q = 1; q < n - 1; ++q)
+            if (q != m) out[k + q] = f0 + double(q) * (d01 + double(q - m) * d2);
+        k += n;
     }
 }
 

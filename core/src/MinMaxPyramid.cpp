@@ -40,14 +40,22 @@ PyramidLayout PyramidLayout::make(int width, int height, int tileLog2) {
 }
 
 MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1) {
+    // Each row a tile's run at a time (contiguous samples); NaN fails both
+    // comparisons, so holes are left out.
     MinMax box = kEmpty;
-    for (int j = j0; j <= j1; ++j)
-        for (int i = i0; i <= i1; ++i) {
-            const float h = heights.at(i, j);
-            if (std::isnan(h)) continue;
-            box.min = std::min(box.min, h);
-            box.max = std::max(box.max, h);
+    for (int j = j0; j <= j1; ++j) {
+        const float* row = heights.data() + heights.rowOffset(j);
+        for (int i = i0; i <= i1;) {
+            const int stop = std::min(i1 + 1, (i | HeightField::kTileMask) + 1);
+            const float* run = row + heights.columnOffset(i);
+            for (int k = 0; k < stop - i; ++k) {
+                const float h = run[k];
+                box.min = h < box.min ? h : box.min;
+                box.max = h > box.max ? h : box.max;
+            }
+            i = stop;
         }
+    }
     return box;
 }
 

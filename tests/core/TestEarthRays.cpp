@@ -102,6 +102,59 @@ TEST_CASE("Globe: ecefRow is ecefAt, row by row, on lon/lat grids and lattice gr
 
 namespace {
 
+/// A fine grid that is not a lon/lat grid: 30 m cells or so, skewed and bent, as
+/// wide as the issue's 16384² DEM.
+class FineBentGeography final : public GridGeography {
+  public:
+    glm::dvec2 lonLatFromGrid(glm::dvec2 g) const override {
+        return {8.0 + 3.7e-4 * g.x + 2e-5 * g.y, 46.0 - 2.7e-4 * g.y + 1e-10 * g.x * g.x};
+    }
+    glm::dvec2 gridFromLonLat(glm::dvec2) const override { return glm::dvec2(NAN); }
+};
+
+}  // namespace
+
+TEST_CASE(
+    "Globe: squaredDistanceRow is ecefRow's squared distances to a fraction of a square "
+    "metre, across a wide fine grid",
+    "[round]") {
+    const FineBentGeography fine;
+    const LonLatGridGeography lonLat({-30.0, 0.25, 60.0, -0.25}, 300);
+    struct Case {
+        const GridGeography* geography;
+        int width, height;
+        double tolerance;  // square metres
+    };
+    // 10 m² is 0.7 µm of the viewshed filter's drop (1 − k) d² / 2R, whose grid is floats
+    // rounded by up to 0.5 mm.
+    for (const Case c : {Case{&fine, 16384, 16384, 10.0}, Case{&lonLat, 300, 240, 1e-3}}) {
+        const auto globe = Globe::create(*c.geography, c.width, c.height);
+        INFO((c.geography == &fine ? "fine lattice grid" : "lon/lat grid"));
+        std::vector<glm::dvec3> row(std::size_t(c.width));
+        std::vector<double> squared(std::size_t(c.width));
+        double worst = 0.0;
+        for (const glm::dvec2 fromGrid :
+             {glm::dvec2(0.5 * c.width, 0.5 * c.height), glm::dvec2(3.0, c.height - 2.0)}) {
+            const glm::dvec3 from = globe->ecefAt(fromGrid, 0.0);
+            for (const int j : {0, 1, c.height / 3, c.height / 2, c.height - 1}) {
+                for (const auto& [i0, count] :
+                     {std::pair{0, c.width}, std::pair{13, c.width / 3}}) {
+                    globe->ecefRow(j, i0, count, row.data());
+                    globe->squaredDistanceRow(j, i0, count, from, squared.data());
+                    for (int k = 0; k < count; ++k) {
+                        const glm::dvec3 d = row[std::size_t(k)] - from;
+                        worst = std::max(worst, std::abs(squared[std::size_t(k)] - glm::dot(d, d)));
+                    }
+                }
+            }
+        }
+        INFO("largest difference " << worst << " m²");
+        CHECK(worst < c.tolerance);
+    }
+}
+
+namespace {
+
 /// The first hit along a round-Earth ray by brute force: for each segment in
 /// order, every cell's triangles against the segment's grid ray over its depth
 /// range (and every copy of a wrapping grid).

@@ -50,6 +50,13 @@ class Globe {
     /// table of the columns' on a lon/lat grid, one interpolation setup per lattice
     /// cell on the others.
     void ecefRow(int j, int i0, int count, glm::dvec3* out) const;
+    /// |p_k − from|² for the points p_k of ecefRow(j, i0, count), into out[k]: on a
+    /// lattice grid exact at three points of each lattice cell's run of the row and
+    /// quadratic between them (the run's points are a smooth curve: the error, of
+    /// the order of its third derivative, is under 5 m² on a 16384-column 30 m grid,
+    /// TestEarthRays), a few operations per point where ecefRow takes a root and a
+    /// division; exact (ecefRow's) on a lon/lat grid.
+    void squaredDistanceRow(int j, int i0, int count, glm::dvec3 from, double* out) const;
     /// (i, j, heightMeters) of an ECEF point. On a grid that wraps around the Earth
     /// (columnsPerTurn() > 0) i is taken within half a turn of `nearI`; elsewhere it
     /// may lie outside the grid (the walk clips it). NaN components where the map

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -46,6 +47,16 @@ class HeightField {
                (std::size_t(j & kTileMask) << kTileLog2);
     }
     const float* data() const { return _samples; }
+    /// Samples i0 … i0 + count − 1 of row j into `out`, a tile's run at a time.
+    /// @attention the samples lie in the grid.
+    void copyRow(int j, int i0, int count, float* out) const {
+        const float* row = _samples + rowOffset(j);
+        for (int i = i0, end = i0 + count; i < end;) {
+            const int stop = std::min(end, (i | kTileMask) + 1);
+            std::copy(row + columnOffset(i), row + columnOffset(i) + (stop - i), out + (i - i0));
+            i = stop;
+        }
+    }
 
     static int tilesAcross(int samples) { return (samples + kTileMask) >> kTileLog2; }
     /// Number of floats in the tiled layout (edge tiles are padded with NaN).
@@ -102,6 +113,16 @@ class HeightGrid {
 
     void set(int i, int j, float h) {
         _samples[HeightField::tiledIndex(i, j, HeightField::tilesAcross(_width))] = h;
+    }
+    /// Samples i0 … i0 + rowSamples.size() − 1 of row j, a tile's run at a time.
+    void setRow(int j, int i0, std::span<const float> rowSamples) {
+        const int tilesX = HeightField::tilesAcross(_width);
+        for (int i = i0, end = i0 + int(rowSamples.size()); i < end;) {
+            const int stop = std::min(end, (i | HeightField::kTileMask) + 1);
+            std::copy(rowSamples.begin() + (i - i0), rowSamples.begin() + (stop - i0),
+                      _samples.begin() + std::ptrdiff_t(HeightField::tiledIndex(i, j, tilesX)));
+            i = stop;
+        }
     }
     HeightField view() const { return HeightField(_width, _height, _samples.data()); }
     int width() const { return _width; }
