@@ -73,23 +73,47 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::boundAt(glm::dvec2 gr
     return b;
 }
 
+CurvedEarthFilter::CornerLines CurvedEarthFilter::cornerLines(int i, int j, double zLo,
+                                                              double zHi) const {
+    CornerLines c;
+    c.zLo = zLo, c.zHi = zHi;
+    const glm::dvec2 g(i, j);
+    for (int k = 0; k < 2; ++k) {
+        const double z = k == 0 ? zLo : zHi;
+        if (const auto b = boundAt(g, z, _world.worldFromGrid(glm::dvec3(g, z))))
+            c.e[k] = b->e, c.length[k] = b->length;
+    }
+    return c;
+}
+
 std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(int i0, int j0, int i1,
                                                                       int j1, double zLo,
                                                                       double zHi) const {
+    std::array<CornerLines, 4> lines;
+    for (int c = 0; c < 4; ++c) {
+        lines[std::size_t(c)] = cornerLines(c % 2 ? i1 : i0, c / 2 ? j1 : j0, zLo, zHi);
+        if (!std::isfinite(lines[std::size_t(c)].e[0] + lines[std::size_t(c)].e[1]))
+            return std::nullopt;
+    }
+    return blockBound(i0, j0, i1, j1, {&lines[0], &lines[1], &lines[2], &lines[3]});
+}
+
+std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(
+    int i0, int j0, int i1, int j1, const std::array<const CornerLines*, 4>& corners) const {
     double eLo = std::numeric_limits<double>::infinity(), eHi = -eLo, lLo = eLo, lHi = -eLo;
-    for (const int j : {j0, j1})
-        for (const int i : {i0, i1})
-            for (const double z : {zLo, zHi}) {
-                const glm::dvec2 g(i, j);
-                const auto b = boundAt(g, z, _world.worldFromGrid(glm::dvec3(g, z)));
-                if (!b) return std::nullopt;
-                eLo = std::min(eLo, b->e), eHi = std::max(eHi, b->e);
-                lLo = std::min(lLo, b->length), lHi = std::max(lHi, b->length);
-            }
+    double heights = 0.0;
+    for (const CornerLines* c : corners) {
+        for (int k = 0; k < 2; ++k) {
+            if (!std::isfinite(c->e[k])) return std::nullopt;
+            eLo = std::min(eLo, c->e[k]), eHi = std::max(eHi, c->e[k]);
+            lLo = std::min(lLo, c->length[k]), lHi = std::max(lHi, c->length[k]);
+        }
+        heights = std::max(heights, c->zHi - c->zLo);
+    }
     // Widely spread corners (large cells, lines of similar length): each target's
     // own bound is tighter, and the undecided lines would cost more than it.
     if (!(eHi - eLo < 0.25 * eLo + 0.02)) return std::nullopt;
-    const double reach = blockReachMeters(i0, j0, i1, j1) + 0.5 * (zHi - zLo) + 1.0;
+    const double reach = blockReachMeters(i0, j0, i1, j1) + 0.5 * heights + 1.0;
     lLo -= reach, lHi += reach;
     if (!(lLo > 1.0) || !std::isfinite(lHi)) return std::nullopt;
     Bound b;
@@ -249,13 +273,30 @@ bool CurvedEarthFilter::blockHidden(int i0, int j0, int i1, int j1, double slope
 }
 
 double CurvedEarthFilter::steepestLine(int i0, int i1, int j, double targetHeight) const {
-    double slope = -std::numeric_limits<double>::infinity();
-    for (int i = i0; i <= i1; ++i) {
-        const double rise =
-            double(_flat.heights.at(i - _window.i0, j - _window.j0)) + targetHeight - _zA;
-        slope = std::max(slope, rise / glm::length(glm::dvec2(i, j) - _gridA));
+    // The largest rise |rise| / d², d the distance from A: the steepest slope's sign
+    // and square (monotone in it), a division per target where the slope took a root
+    // too. The root's and the division's rounding (parts in 10^16) are covered by a
+    // part in 10^12.
+    // A run of kRun samples at a time, with kRun independent maxima.
+    constexpr int kRun = 16;
+    const double dy = double(j) - _gridA.y, dy2 = dy * dy, base = targetHeight - _zA;
+    std::array<double, kRun> keys;
+    keys.fill(-std::numeric_limits<double>::infinity());
+    std::array<float, kRun> heights;
+    for (int i = i0; i <= i1; i += kRun) {
+        const int count = std::min(kRun, i1 + 1 - i);
+        _flat.heights.copyRow(j - _window.j0, i - _window.i0, count, heights.data());
+        for (int k = 0; k < count; ++k) {
+            const double rise = double(heights[std::size_t(k)]) + base;
+            const double dx = double(i + k) - _gridA.x;
+            const double key = rise * std::abs(rise) / (dx * dx + dy2);
+            keys[std::size_t(k)] = key > keys[std::size_t(k)] ? key : keys[std::size_t(k)];
+        }
     }
-    return slope;
+    double key = keys[0];
+    for (const double k : keys) key = k > key ? k : key;
+    const double slope = std::copysign(std::sqrt(std::abs(key)), key);
+    return std::isfinite(slope) ? slope + 1e-12 * std::abs(slope) : slope;
 }
 
 template <class Get>
@@ -315,31 +356,41 @@ HeightGrid CurvedEarthFilter::correctedHeights(const HeightField& hf) {
     if (_holes.holeSamples() > 0) {
         filled.resize(std::size_t(w) * std::size_t(rows));
         for (int j = 0; j < rows; ++j)
-            for (int i = 0; i < w; ++i)
-                filled[std::size_t(j) * std::size_t(w) + std::size_t(i)] = hf.at(i0 + i, j0 + j);
+            hf.copyRow(j0 + j, i0, w, filled.data() + std::size_t(j) * std::size_t(w));
         fillHoles(filled, w, rows);
     }
-    auto sample = [&](int i, int j) {
-        return filled.empty() ? hf.at(i0 + i, j0 + j)
-                              : filled[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+    // Row j of the (filled) samples into `into`.
+    auto load = [&](int j, std::vector<float>& into) {
+        if (filled.empty())
+            hf.copyRow(j0 + j, i0, w, into.data());
+        else
+            std::copy_n(filled.begin() + std::ptrdiff_t(j) * w, w, into.begin());
     };
     HeightGrid out(w, rows);
     // S (steepest() over the filled samples) in the same pass: each row's rises.
     std::vector<glm::dvec2> rises(std::size_t(rows), glm::dvec2(0.0));
     tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& js) {
-        std::vector<glm::dvec3> row(static_cast<std::size_t>(w));  // one per range
+        // One each per range: the row's squared distances from the foot, its
+        // samples, the next row's samples and the row's h'.
+        const std::size_t n = std::size_t(w);
+        std::vector<double> distances(n);
+        std::vector<float> here(n), below(n), lowered(n);
+        load(js.begin(), here);
         for (int j = js.begin(); j < js.end(); ++j) {
-            _globe.ecefRow(j0 + j, i0, w, row.data());
+            const bool last = j + 1 >= rows;
+            if (!last) load(j + 1, below);
+            _globe.squaredDistanceRow(j0 + j, i0, w, _foot, distances.data());
             glm::dvec2 rise(0.0);
             for (int i = 0; i < w; ++i) {
-                const double here = double(sample(i, j));
-                if (i + 1 < w) rise.x = std::max(rise.x, std::abs(double(sample(i + 1, j)) - here));
-                if (j + 1 < rows)
-                    rise.y = std::max(rise.y, std::abs(double(sample(i, j + 1)) - here));
-                const glm::dvec3 d = row[std::size_t(i)] - _foot;
-                out.set(i, j, float(here - _drop * glm::dot(d, d)));
+                const std::size_t k = std::size_t(i);
+                const double h = double(here[k]);
+                if (i + 1 < w) rise.x = std::max(rise.x, std::abs(double(here[k + 1]) - h));
+                if (!last) rise.y = std::max(rise.y, std::abs(double(below[k]) - h));
+                lowered[k] = float(h - _drop * distances[k]);
             }
+            out.setRow(j, 0, lowered);
             rises[std::size_t(j)] = rise;
+            std::swap(here, below);
         }
     });
     for (const glm::dvec2& rise : rises) _slope = glm::max(_slope, rise);

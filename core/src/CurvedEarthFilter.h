@@ -143,6 +143,23 @@ class CurvedEarthFilter {
     /// worth its inverse).
     std::optional<Bound> blockBound(int i0, int j0, int i1, int j1, double zLo, double zHi) const;
 
+    /// The lines to grid sample (i, j) at heights zLo and zHi, as a corner of a block
+    /// (blockBound): their envelopes and lengths (NaN where boundAt has none).
+    struct CornerLines {
+        double e[2] = {kNaN, kNaN}, length[2] = {kNaN, kNaN};
+        double zLo = kNaN, zHi = kNaN;
+    };
+    CornerLines cornerLines(int i, int j, double zLo, double zHi) const;
+
+    /// blockBound from the lines of its corners, (i0, j0), (i1, j0), (i0, j1), (i1, j1)
+    /// in that order, each taken at heights [zLo, zHi] that span the block's: blocks
+    /// that meet at a corner share its lines, taken over all their heights. An affine
+    /// function's largest value over the wider heights is no less than over the
+    /// block's, and the corners' spread no narrower; the lines' lengths are widened
+    /// by half the widest corner's heights.
+    std::optional<Bound> blockBound(int i0, int j0, int i1, int j1,
+                                    const std::array<const CornerLines*, 4>& corners) const;
+
     /// How far on the ellipsoid a sample of [i0, i1] × [j0, j1] may lie from the
     /// block's nearest corner, metres: half its longer diagonal, 5 % to spare.
     double blockReachMeters(int i0, int j0, int i1, int j1) const;

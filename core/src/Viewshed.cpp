@@ -19,6 +19,7 @@
 
 #include <terracast/core/Check.h>
 #include <terracast/core/LargeBuffer.h>
+#include <terracast/core/MinMaxPyramid.h>
 
 #include "CurvedEarthFilter.h"
 #include "SightArc.h"
@@ -173,10 +174,62 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
             return q ? &*q : nullptr;
         }
     };
+    // Blocks share their corners' lines (CurvedEarthFilter::blockBound): block (n, m)
+    // is bounded over the box [n·kBlock, (n + 1)·kBlock] × [m·kBlock, (m + 1)·kBlock],
+    // a sample past its own, so that neighbours meet at a corner, whose lines are
+    // taken over the heights of all the blocks around it (one geodetic inverse per
+    // corner and height, where each block took eight). Blocks whose box leaves the
+    // window (the distance limit's, or the grid's last row and column) take their own.
+    const int blocksX = (w + kBlock - 1) / kBlock, blocksY = (h + kBlock - 1) / kBlock;
+    auto sharesCorners = [&](int n, int m) {
+        const CurvedEarthFilter::Window win = filter->window();
+        return n * kBlock >= win.i0 && (n + 1) * kBlock <= win.i1 && m * kBlock >= win.j0 &&
+               (m + 1) * kBlock <= win.j1;
+    };
+    // Each block's least and greatest target height over its samples in the window
+    // (NaN: none), then each corner's lines.
+    std::vector<glm::dvec2> blockHeights;
+    std::vector<CurvedEarthFilter::CornerLines> cornerLines;
+    const std::size_t cornersX = std::size_t(blocksX) + 1;
+    if (byBlocks) {
+        const CurvedEarthFilter::Window win = filter->window();
+        blockHeights.assign(std::size_t(blocksX) * std::size_t(blocksY), glm::dvec2(kNaN));
+        tbb::parallel_for(0, blocksY, [&](int m) {
+            const int j0 = std::max(m * kBlock, win.j0),
+                      j1 = std::min({m * kBlock + kBlock - 1, win.j1, h - 1});
+            for (int n = 0; n < blocksX; ++n) {
+                const int i0 = std::max(n * kBlock, win.i0),
+                          i1 = std::min({n * kBlock + kBlock - 1, win.i1, w - 1});
+                const MinMax z = sampleRange(hf, i0, j0, i1, j1);
+                if (!z.empty())
+                    blockHeights[std::size_t(m) * std::size_t(blocksX) + std::size_t(n)] =
+                        glm::dvec2(z.min, z.max) + request.targetHeightMeters;
+            }
+        });
+        cornerLines.resize(cornersX * (std::size_t(blocksY) + 1));
+        tbb::parallel_for(0, blocksY + 1, [&](int b) {
+            for (int a = 0; a <= blocksX; ++a) {
+                glm::dvec2 z(std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity());
+                for (int m = b - 1; m <= b; ++m)
+                    for (int n = a - 1; n <= a; ++n)
+                        if (n >= 0 && m >= 0 && n < blocksX && m < blocksY && sharesCorners(n, m)) {
+                            const glm::dvec2 zn =
+                                blockHeights[std::size_t(m) * std::size_t(blocksX) +
+                                             std::size_t(n)];
+                            if (std::isnan(zn.x)) continue;
+                            z = glm::dvec2(std::min(z.x, zn.x), std::max(z.y, zn.y));
+                        }
+                if (z.x <= z.y)
+                    cornerLines[std::size_t(b) * cornersX + std::size_t(a)] =
+                        filter->cornerLines(a * kBlock, b * kBlock, z.x, z.y);
+            }
+        });
+    }
     // Blocks [n·kBlock, n·kBlock + kBlock) × [j0, j1] of the filter's window.
     auto blocksOf = [&](int j0, int j1, std::vector<Block>& blocks) {
         const CurvedEarthFilter::Window win = filter->window();
-        blocks.assign(std::size_t((w + kBlock - 1) / kBlock), Block{});
+        blocks.assign(std::size_t(blocksX), Block{});
         // The bound over samples [i0, i1] × [j0, j1] clipped to the window.
         auto boundOver = [&](int i0, int bj0, int i1, int bj1)
             -> std::optional<CurvedEarthFilter::Bound> {
@@ -213,7 +266,19 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
                 b.reach = Reach::All;
             }
             if (b.reach == Reach::None) continue;
-            b.bound = boundOver(i0, j0, i1, j1);
+            const int m = j0 / kBlock;
+            if (sharesCorners(int(n), m)) {
+                if (std::isnan(blockHeights[std::size_t(m) * std::size_t(blocksX) + n].x))
+                    continue;  // no target
+                auto corner = [&](int a, int c) {
+                    return &cornerLines[std::size_t(c) * cornersX + std::size_t(a)];
+                };
+                b.bound = filter->blockBound(i0, j0, i0 + kBlock, j0 + kBlock,
+                                             {corner(int(n), m), corner(int(n) + 1, m),
+                                              corner(int(n), m + 1), corner(int(n) + 1, m + 1)});
+            } else {
+                b.bound = boundOver(i0, j0, i1, j1);
+            }
             if (b.bound) continue;
             for (int q = 0; q < 4; ++q) {
                 const int qi = i0 + (q % 2) * kHalf, qj = j0 + (q / 2) * kHalf;
