@@ -275,9 +275,8 @@ bool CurvedEarthFilter::blockHidden(int i0, int j0, int i1, int j1, double slope
 double CurvedEarthFilter::steepestLine(int i0, int i1, int j, double targetHeight) const {
     // The largest rise |rise| / d², d the distance from A: the steepest slope's sign
     // and square (monotone in it), a division per target where the slope took a root
-    // too. The root's and the division's rounding (parts in 10^16) are covered by a
-    // part in 10^12.
-    // A run of kRun samples at a time, with kRun independent maxima.
+    // too, kRun samples at a time with kRun independent maxima. The root's and the
+    // division's rounding (parts in 10^16) are covered by a part in 10^12.
     constexpr int kRun = 16;
     const double dy = double(j) - _gridA.y, dy2 = dy * dy, base = targetHeight - _zA;
     std::array<double, kRun> keys;

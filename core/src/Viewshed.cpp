@@ -186,20 +186,18 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
         return n * kBlock >= win.i0 && (n + 1) * kBlock <= win.i1 && m * kBlock >= win.j0 &&
                (m + 1) * kBlock <= win.j1;
     };
-    // Each block's least and greatest target height over its samples in the window
-    // (NaN: none), then each corner's lines.
+    // Each corner-sharing block's least and greatest target height (NaN: none), then
+    // each corner's lines.
     std::vector<glm::dvec2> blockHeights;
     std::vector<CurvedEarthFilter::CornerLines> cornerLines;
     const std::size_t cornersX = std::size_t(blocksX) + 1;
     if (byBlocks) {
-        const CurvedEarthFilter::Window win = filter->window();
         blockHeights.assign(std::size_t(blocksX) * std::size_t(blocksY), glm::dvec2(kNaN));
         tbb::parallel_for(0, blocksY, [&](int m) {
-            const int j0 = std::max(m * kBlock, win.j0),
-                      j1 = std::min({m * kBlock + kBlock - 1, win.j1, h - 1});
+            const int j0 = m * kBlock, j1 = std::min(j0 + kBlock - 1, h - 1);
             for (int n = 0; n < blocksX; ++n) {
-                const int i0 = std::max(n * kBlock, win.i0),
-                          i1 = std::min({n * kBlock + kBlock - 1, win.i1, w - 1});
+                if (!sharesCorners(n, m)) continue;
+                const int i0 = n * kBlock, i1 = std::min(i0 + kBlock - 1, w - 1);
                 const MinMax z = sampleRange(hf, i0, j0, i1, j1);
                 if (!z.empty())
                     blockHeights[std::size_t(m) * std::size_t(blocksX) + std::size_t(n)] =
@@ -236,15 +234,10 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
             i0 = std::max(i0, win.i0), i1 = std::min({i1, win.i1, w - 1});
             bj0 = std::max(bj0, win.j0), bj1 = std::min(bj1, win.j1);
             if (i0 >= i1 || bj0 >= bj1) return std::nullopt;  // per target
-            double zLo = std::numeric_limits<double>::infinity(), zHi = -zLo;
-            for (int j = bj0; j <= bj1; ++j)
-                for (int i = i0; i <= i1; ++i) {
-                    const double z = double(hf.at(i, j));
-                    if (!std::isnan(z)) zLo = std::min(zLo, z), zHi = std::max(zHi, z);
-                }
-            if (!(zLo <= zHi)) return std::nullopt;
-            return filter->blockBound(i0, bj0, i1, bj1, zLo + request.targetHeightMeters,
-                                      zHi + request.targetHeightMeters);
+            const MinMax z = sampleRange(hf, i0, bj0, i1, bj1);
+            if (z.empty()) return std::nullopt;
+            return filter->blockBound(i0, bj0, i1, bj1, double(z.min) + request.targetHeightMeters,
+                                      double(z.max) + request.targetHeightMeters);
         };
         for (std::size_t n = 0; n < blocks.size(); ++n) {
             Block& b = blocks[n];
