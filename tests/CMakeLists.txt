@@ -18,7 +18,9 @@ endif()
 # The viewer's script parser is app code with no dependencies of its own.
 list(APPEND TERRACAST_TEST_SOURCES ${PROJECT_SOURCE_DIR}/app/viewer/ViewerScript.cpp)
 add_executable(terracast_tests main.cpp ${TERRACAST_TEST_SOURCES})
-target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# core/src too: a few tests check core's internal headers (TestCurvedEarthFilter).
+target_include_directories(terracast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                                   ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(terracast_tests PRIVATE terracast_core terracast_io terracast_frames terracast_bench Catch2::Catch2
   GDAL::GDAL OpenImageIO::OpenImageIO GeographicLib::GeographicLib nlohmann_json::nlohmann_json TBB::tbb)
 if(TARGET terracast_gpu)
