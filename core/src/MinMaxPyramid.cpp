@@ -6,6 +6,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <terracast/core/Check.h>
 #include <terracast/core/LargeBuffer.h>
 
@@ -40,15 +44,28 @@ PyramidLayout PyramidLayout::make(int width, int height, int tileLog2) {
 }
 
 MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1) {
-    // Each row a tile's run at a time (contiguous samples); NaN fails both
-    // comparisons, so holes are left out.
+    // Each row a tile's run at a time (contiguous samples), four lanes at a time
+    // where SSE2 is there (every x86-64): min and max return their second operand,
+    // the running value, where the sample is NaN, as the comparisons below leave it,
+    // so holes are left out.
     MinMax box = kEmpty;
+#if defined(__SSE2__)
+    __m128 lo = _mm_set1_ps(kEmpty.min), hi = _mm_set1_ps(kEmpty.max);
+#endif
     for (int j = j0; j <= j1; ++j) {
         const float* row = heights.data() + heights.rowOffset(j);
         for (int i = i0; i <= i1;) {
             const int stop = std::min(i1 + 1, (i | HeightField::kTileMask) + 1);
             const float* run = row + heights.columnOffset(i);
-            for (int k = 0; k < stop - i; ++k) {
+            int k = 0;
+#if defined(__SSE2__)
+            for (; k + 4 <= stop - i; k += 4) {
+                const __m128 h = _mm_loadu_ps(run + k);
+                lo = _mm_min_ps(h, lo);
+                hi = _mm_max_ps(h, hi);
+            }
+#endif
+            for (; k < stop - i; ++k) {
                 const float h = run[k];
                 box.min = h < box.min ? h : box.min;
                 box.max = h > box.max ? h : box.max;
@@ -56,6 +73,12 @@ MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1) {
             i = stop;
         }
     }
+#if defined(__SSE2__)
+    alignas(16) float los[4], his[4];
+    _mm_store_ps(los, lo);
+    _mm_store_ps(his, hi);
+    for (int q = 0; q < 4; ++q) box = merge(box, {los[q], his[q]});
+#endif
     return box;
 }
 
