@@ -211,7 +211,8 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
                              -std::numeric_limits<double>::infinity());
                 for (int m = b - 1; m <= b; ++m)
                     for (int n = a - 1; n <= a; ++n)
-                        if (n >= 0 && m >= 0 && n < blocksX && m < blocksY && sharesCorners(n, m)) {
+                        if (n >= 0 && m >= 0 && n < blocksX && m < blocksY) {
+                            // NaN for a block that takes its own bound, or has no target.
                             const glm::dvec2 zn =
                                 blockHeights[std::size_t(m) * std::size_t(blocksX) +
                                              std::size_t(n)];
