@@ -93,11 +93,9 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
                             float tStart = 0.0f;
                             if (!startOf(options, p, tStart, s)) continue;
                             const glm::dvec2 point = pointOf(x, y);
-                            const PathHit hit =
-                                rays.cast(cell, point.x, point.y, double(tStart), options.traversal,
-                                          s.traversal, useStart ? options.startLevel : -1);
-                            out.hits[p] = hit.hit;
-                            out.hitRays[p] = {hit.ray, hit.rayT};
+                            rays.cast(cell, point.x, point.y, double(tStart), options.traversal,
+                                      s.traversal, PathHitOut(out.hits[p], out.hitRays[p]),
+                                      useStart ? options.startLevel : -1);
                         }
                 });
 }
@@ -116,10 +114,6 @@ std::uint32_t hash32(std::uint32_t v) {
 double unitFrom(std::uint32_t v) { return double(v >> 8) * (1.0 / double(1U << 24)); }
 
 }  // namespace
-
-glm::dvec3 HitRay::gridPoint() const {
-    return glm::dvec3(ray.origin) + double(t) * glm::dvec3(ray.dir);
-}
 
 HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     CastStats* stats) {

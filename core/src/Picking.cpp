@@ -93,8 +93,7 @@ std::optional<SurfacePoint> pickImagePoint(const Terrain& terrain, const World& 
         PrimaryEarthRays::Cell cell(rays, PrimaryEarthRays::cellOf(px),
                                     PrimaryEarthRays::cellOf(py));
         const PathHit hit = rays.cast(cell, px, py, 0.0, traversal, stats);
-        const HitRay hitRay{hit.ray, hit.rayT};
-        return surfacePoint(terrain, world, camera, px, py, hit.hit, &hitRay);
+        return surfacePoint(terrain, world, camera, px, py, hit.hit, &hit.on);
     }
     // The arithmetic of Camera::primaryRay, so pixel centres match castFrame.
     const WorldRay ray{camera.position, glm::normalize(camera.dirThrough(px, py))};

@@ -165,8 +165,8 @@ bool PrimaryEarthRays::Segments::segment(int k, GridRay& out) const {
     return true;
 }
 
-PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, Traversal traversal,
-                               TraversalStats& stats, int startLevel) const {
+bool PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, Traversal traversal,
+                            TraversalStats& stats, PathHitOut out, int startLevel) const {
     const Segments segments(*this, cell, px, py);
     const KnotSchedule& schedule = cell.schedule();
     const double dirLength = segments.dirLength();
@@ -180,14 +180,15 @@ PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, 
         cell.lastSegment = first;
         const double zFirst = schedule.depth(first + 1);
         ++stats.rays;
-        if (_path.empty) return {};
+        if (_path.empty) return false;
         GridRay seg;
         bool walked = false;
         if (segments.segment(first, seg)) {
             bool leaving = false, above = false;
-            const PathHit near = _path.segment(seg, first, schedule, dirLength, zStart, zFirst,
-                                               traversal, stats, startLevel, leaving, &above);
-            if (near.hit.valid() || leaving) return near;
+            if (_path.segment(seg, first, schedule, dirLength, zStart, zFirst, traversal, stats,
+                              startLevel, leaving, out, &above))
+                return true;
+            if (leaving) return false;
             walked = !above;
         }
         --stats.rays;  // the same ray, continued
@@ -196,15 +197,15 @@ PathHit PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, 
         // (Segments::extendEnd). The knot after the segment walked is checked with it
         // (castPath's `before`).
         return _path.cast(segments, schedule, dirLength, zFirst, schedule.depth(first + 2),
-                          traversal, stats, -1, first + 1, walked ? &seg : nullptr, true);
+                          traversal, stats, out, -1, first + 1, walked ? &seg : nullptr, true);
     }
     double zIn = 0, zOut = 0;
     if (!_bounds.clip(segments.ray(), schedule, zIn, zOut)) {
         ++stats.rays;
-        return {};
+        return false;
     }
     return _path.cast(segments, schedule, dirLength, std::max(zStart, zIn), zOut, traversal, stats,
-                      startLevel);
+                      out, startLevel);
 }
 
 bool PrimaryEarthRays::Segments::extendEnd(double& zEnd) const {

@@ -446,11 +446,14 @@ PathWalk PathWalk::of(const Terrain& terrain) {
     return w;
 }
 
-PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
-                          double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
-                          int startLevel, bool& leaving, bool* above) const {
+glm::dvec3 HitRay::gridPoint() const {
+    return glm::dvec3(ray.origin) + double(t) * glm::dvec3(ray.dir);
+}
+
+bool PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
+                       double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+                       int startLevel, bool& leaving, PathHitOut out, bool* above) const {
     ++stats.segments;
-    PathHit out;
     const double z0 = schedule.depth(k), z1 = schedule.depth(k + 1);
     const double length = z1 - z0;
     const float t0 = float(std::max(zStart - z0, 0.0));
@@ -473,11 +476,9 @@ PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedul
                     : 0;
     }
     auto found = [&](const GridRay& ray, const Hit& hit) {
-        out.hit = hit;
-        out.hit.t = float((z0 + double(hit.t)) * dirLength);
-        out.hit.segment = k;
-        out.ray = ray;
-        out.rayT = hit.t;
+        out.hit = {float((z0 + double(hit.t)) * dirLength), hit.i, hit.j, hit.triangle, k};
+        out.on = {ray, hit.t};
+        return true;
     };
     if (period <= 0.0) {
         // Most segments of a ray from the camera pass far above the terrain beneath
@@ -488,12 +489,11 @@ PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedul
             const float zA = seg.origin.z + t0 * seg.dir.z, zB = seg.origin.z + t1 * seg.dir.z;
             if (aboveFootprint(seg, t0, t1, double(std::min(zA, zB)), 0.0, 0.0)) {
                 if (above) *above = true;
-                return out;
+                return false;
             }
         }
         const Hit hit = walk(*terrain, seg, traversal, t0, t1, stats, level);
-        if (hit.valid()) found(seg, hit);
-        return out;
+        return hit.valid() && found(seg, hit);
     }
     // Copy n of a wrapping grid holds x in [n·P, (n + 1)·P]; walk the copies the
     // segment crosses in the order it meets them.
@@ -501,22 +501,20 @@ PathHit PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedul
     const double xb = double(seg.origin.x) + double(t1) * double(seg.dir.x);
     const int nLo = int(std::floor(std::min(xa, xb) / period));
     const int nHi = int(std::floor(std::max(xa, xb) / period));
-    if (nHi - nLo > 3) return out;  // a segment this long in i is not a ray of this grid
+    if (nHi - nLo > 3) return false;  // a segment this long in i is not a ray of this grid
     for (int c = 0; c <= nHi - nLo; ++c) {
         const int n = seg.dir.x >= 0.0f ? nLo + c : nHi - c;
         GridRay copy = seg;
         copy.origin.x = float(double(seg.origin.x) - double(n) * period);
         const Hit hit = walk(*terrain, copy, traversal, t0, t1, stats, level);
-        if (hit.valid()) {
-            found(copy, hit);
-            return out;
-        }
+        if (hit.valid()) return found(copy, hit);
     }
-    return out;
+    return false;
 }
 
-PathHit PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
-                                 const KnotSchedule& schedule, double dirLength) const {
+bool PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
+                              const KnotSchedule& schedule, double dirLength,
+                              PathHitOut out) const {
     const HeightField& hf = terrain->heights;
     // Where a point of the grid lies: its cell and triangle (in the copy of a wrapping
     // grid that holds it) and the surface's height there; none over a hole or off it.
@@ -534,19 +532,18 @@ PathHit PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int 
         const int triangle = u >= v ? 0 : 1;
         return Under{p.x, p.y, trianglePlane(hf, i, j, triangle).heightAt(u, v), i, j, triangle};
     };
-    PathHit out;
     const glm::dvec3 start(seg.origin);
     const auto here = under(start);
-    if (!here || !(start.z <= here->ground)) return out;
+    if (!here || !(start.z <= here->ground)) return false;
     const double length = schedule.depth(k) - schedule.depth(k - 1);
     const glm::dvec3 end = glm::dvec3(before.origin) + length * glm::dvec3(before.dir);
     const auto there = under(end);
-    if (!there || !(end.z > there->ground)) return out;
+    if (!there || !(end.z > there->ground)) return false;
     out.hit = {float(schedule.depth(k) * dirLength), here->i, here->j, here->triangle, k};
-    out.ray = seg;
-    out.ray.origin.x = float(here->x);
-    out.rayT = 0.0f;
-    return out;
+    GridRay at = seg;
+    at.origin.x = float(here->x);
+    out.on = {at, 0.0f};
+    return true;
 }
 
 bool PathWalk::aboveFootprint(const GridRay& seg, float t0, float t1, double low,
@@ -579,17 +576,19 @@ bool PathWalk::aboveFootprint(const GridRay& seg, float t0, float t1, double low
 PathHit castPath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& schedule,
                  double dirLength, double zStart, double zEnd, Traversal traversal,
                  TraversalStats& stats, int startLevel, int firstSegment, const GridRay* before) {
-    return PathWalk::of(terrain).cast(segments, schedule, dirLength, zStart, zEnd, traversal, stats,
-                                      startLevel, firstSegment, before);
+    PathHit hit;
+    PathWalk::of(terrain).cast(segments, schedule, dirLength, zStart, zEnd, traversal, stats,
+                               PathHitOut(hit), startLevel, firstSegment, before);
+    return hit;
 }
 
-PathHit PathWalk::cast(const RaySegments& segments, const KnotSchedule& schedule, double dirLength,
-                       double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
-                       int startLevel, int firstSegment, const GridRay* before,
-                       bool openEnd) const {
+bool PathWalk::cast(const RaySegments& segments, const KnotSchedule& schedule, double dirLength,
+                    double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+                    PathHitOut out, int startLevel, int firstSegment, const GridRay* before,
+                    bool openEnd) const {
     ++stats.rays;
-    if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return {};
-    if (empty) return {};
+    if (!(zStart <= zEnd) || !std::isfinite(zEnd)) return false;
+    if (empty) return false;
     const int first = firstSegment >= 0 ? firstSegment : schedule.segmentOf(std::max(zStart, 0.0));
     int retry16 = 0, retry4 = 0;
     GridRay previous;  // the last segment walked, number `walked`, not above its footprint
@@ -638,20 +637,17 @@ PathHit PathWalk::cast(const RaySegments& segments, const KnotSchedule& schedule
             const GridRay* last = walked == k - 1 ? &previous : nullptr;
             GridRay fetched;  // a walk that starts at knot k itself, without `before`
             if (!last && k == first && !before && segments.segment(k - 1, fetched)) last = &fetched;
-            if (last)
-                if (const PathHit knot = crossingAtKnot(*last, seg, k, schedule, dirLength);
-                    knot.hit.valid())
-                    return knot;
+            if (last && crossingAtKnot(*last, seg, k, schedule, dirLength, out)) return true;
         }
         bool leaving = false, above = false;
-        const PathHit hit = segment(seg, k, schedule, dirLength, zStart, zEnd, traversal, stats,
-                                    k == first ? startLevel : -1, leaving, &above);
-        if (hit.hit.valid()) return hit;
+        if (segment(seg, k, schedule, dirLength, zStart, zEnd, traversal, stats,
+                    k == first ? startLevel : -1, leaving, out, &above))
+            return true;
         if (leaving) break;
         previous = seg;
         walked = above ? -1 : k;
     }
-    return {};
+    return false;
 }
 
 Hit castBruteForce(const HeightField& hf, const GridRay& ray) {

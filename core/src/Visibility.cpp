@@ -253,7 +253,7 @@ std::optional<SightObstruction> SightLine::crossing(TraversalStats& stats,
         SightObstruction o;
         o.distanceMeters = double(hit.hit.t);
         o.fraction = o.distanceMeters / _curve.dirLength;
-        o.grid = glm::dvec3(hit.ray.origin) + double(hit.rayT) * glm::dvec3(hit.ray.dir);
+        o.grid = hit.on.gridPoint();
         return o;
     }
     // Over the span the horizon has clear the line is above the surface by a

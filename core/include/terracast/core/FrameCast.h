@@ -14,13 +14,6 @@
 
 namespace terracast {
 
-/// Where on its ray a round-Earth hit lies: the segment (PathHit::ray) and the t on it.
-struct HitRay {
-    GridRay ray;
-    float t = 0;
-    glm::dvec3 gridPoint() const;
-};
-
 /// Per-pixel results of casting a frame's primary rays.
 struct HitBuffer {
     int width = 0;

@@ -146,9 +146,17 @@ class PrimaryEarthRays {
 
     /// Casts the ray through (px, py) from `tStart` world metres along it (a GPU start
     /// distance; 0: from the camera), or its entry into the terrain's bounds if
-    /// later, with `traversal` (castPath). `cell` holds (px, py).
+    /// later, with `traversal` (castPath). `cell` holds (px, py). True and the hit
+    /// written to `out` on a hit (nothing written on a miss).
+    bool cast(Cell& cell, double px, double py, double tStart, Traversal traversal,
+              TraversalStats& stats, PathHitOut out, int startLevel = -1) const;
+    /// The same, returning the hit (one ray: a pick).
     PathHit cast(Cell& cell, double px, double py, double tStart, Traversal traversal,
-                 TraversalStats& stats, int startLevel = -1) const;
+                 TraversalStats& stats, int startLevel = -1) const {
+        PathHit hit;
+        cast(cell, px, py, tStart, traversal, stats, PathHitOut(hit), startLevel);
+        return hit;
+    }
 
   private:
     const Terrain& _terrain;

@@ -109,11 +109,31 @@ class RaySegments {
     }
 };
 
-/// A hit of castPath with the segment it lies on.
+/// Where on its ray a round-Earth hit lies: the segment's grid ray (on a wrapping
+/// grid, the copy hit) and the hit's t along it.
+struct HitRay {
+    GridRay ray;
+    float t = 0;
+    /// The hit's grid point, origin + t · dir in double.
+    glm::dvec3 gridPoint() const;
+};
+
+/// A hit of castPath with where on its segment it lies.
 struct PathHit {
-    Hit hit;         ///< t: world metres along the ray (depth × dirLength)
-    GridRay ray;     ///< the segment's grid ray (on a wrapping grid, the copy hit)
-    float rayT = 0;  ///< the hit's t along `ray`
+    Hit hit;  ///< t: world metres along the ray (depth × dirLength)
+    HitRay on;
+};
+
+/// Where a round-Earth walk writes the hit it finds (nothing on a miss): a PathHit,
+/// or a frame's two hit buffers. A frame's rays write their hits once, where they
+/// are kept: a 48-byte result returned through three calls was read back while its
+/// stores were in flight (a failed store-to-load forward per copy), which cost a
+/// fifth of what the round Earth's primary rays cost beyond the flat Earth's.
+struct PathHitOut {
+    Hit& hit;
+    HitRay& on;
+    explicit PathHitOut(PathHit& h) : hit(h.hit), on(h.on) {}
+    PathHitOut(Hit& h, HitRay& o) : hit(h), on(o) {}
 };
 
 /// One segment of a round-Earth ray walked as castPath walks it (for callers that
@@ -141,22 +161,23 @@ struct PathWalk {
     /// surface, `seg`, segment k, starts a hair below) and neither walk sees it
     /// (the ray would tunnel through). Else an invalid hit. (A ray that is under the
     /// surface at both sides of the knot came there through a hole or the grid's
-    /// side, not by a crossing.)
-    PathHit crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
-                           const KnotSchedule& schedule, double dirLength) const;
+    /// side, not by a crossing.) True and the hit written to `out` when it does.
+    bool crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
+                        const KnotSchedule& schedule, double dirLength, PathHitOut out) const;
     /// Segment k of a ray (`seg`, see RaySegments) over depths [zStart, zEnd];
     /// `startLevel` -1: a pyramid level fit for the segment's length. `leaving`: the
     /// ray ends above the highest sample and rising (no later segment can hit).
     /// `above` (optional): set when the segment passed above every box of its
     /// footprint (so its far knot is above the surface: no crossingAtKnot there).
-    PathHit segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
-                    double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
-                    int startLevel, bool& leaving, bool* above = nullptr) const;
-    /// castPath with this walk's constants.
-    PathHit cast(const RaySegments& segments, const KnotSchedule& schedule, double dirLength,
+    /// True and the hit written to `out` on a hit.
+    bool segment(const GridRay& seg, int k, const KnotSchedule& schedule, double dirLength,
                  double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
-                 int startLevel = -1, int firstSegment = -1, const GridRay* before = nullptr,
-                 bool openEnd = false) const;
+                 int startLevel, bool& leaving, PathHitOut out, bool* above = nullptr) const;
+    /// castPath with this walk's constants, writing its hit to `out`: true on a hit.
+    bool cast(const RaySegments& segments, const KnotSchedule& schedule, double dirLength,
+              double zStart, double zEnd, Traversal traversal, TraversalStats& stats,
+              PathHitOut out, int startLevel = -1, int firstSegment = -1,
+              const GridRay* before = nullptr, bool openEnd = false) const;
 };
 
 /// First hit of a round-Earth ray at a depth in [zStart, zEnd], walking its
