@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include <terracast/core/Check.h>
+#include <terracast/core/LargeBuffer.h>
 #include <terracast/core/PrimaryEarthRays.h>
 
 namespace terracast {
@@ -80,7 +81,7 @@ template <typename PointOf>
 void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     PointOf&& pointOf, HitBuffer& out, CastStats& total) {
     const PrimaryEarthRays rays(terrain, camera);
-    out.hitRays.assign(out.hits.size(), HitRay{});
+    out.hitRays = largeBuffer(out.hits.size(), HitRay{});
     const bool useStart = !options.startDistance.empty();
     constexpr int kStep = PrimaryEarthRays::kStep;
     forEachTile(camera.width, camera.height, kStep, total,
@@ -122,7 +123,9 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     HitBuffer out;
     out.width = camera.width;
     out.height = camera.height;
-    out.hits.assign(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
+    // Prepared buffers (largeBuffer): a frame's 40 MB of fresh pages, faulted in one
+    // at a time by the thread filling them, cost `render` more than its rays.
+    out.hits = largeBuffer(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
     const bool useStart = !options.startDistance.empty();
     if (useStart) TERRACAST_CHECK_EQ(options.startDistance.size(), out.hits.size());
 
@@ -177,7 +180,7 @@ HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, i
     HitBuffer out;
     out.width = camera.width;
     out.height = camera.height;
-    out.hits.assign(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
+    out.hits = largeBuffer(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
     CastOptions options;
     options.traversal = traversal;
     auto pointOf = [&](int x, int y) { return subpixelPoint(x, y, k, samples); };
