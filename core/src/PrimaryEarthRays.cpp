@@ -197,7 +197,7 @@ bool PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, Tra
         // (Segments::extendEnd). The knot after the segment walked is checked with it
         // (castPath's `before`).
         return _path.cast(segments, schedule, dirLength, zFirst, schedule.depth(first + 2),
-                          traversal, stats, out, -1, first + 1, walked ? &seg : nullptr, true);
+                          traversal, stats, out, startLevel, first + 1, walked ? &seg : nullptr, true);
     }
     double zIn = 0, zOut = 0;
     if (!_bounds.clip(segments.ray(), schedule, zIn, zOut)) {
