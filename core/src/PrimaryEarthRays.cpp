@@ -194,10 +194,12 @@ bool PrimaryEarthRays::cast(Cell& cell, double px, double py, double tStart, Tra
         --stats.rays;  // the same ray, continued
         // Most rays that pass over the terrain of the segment they start in hit in
         // the next: it is walked before the terrain's bounds are clipped
-        // (Segments::extendEnd). The knot after the segment walked is checked with it
+        // (Segments::extendEnd), from the start's pyramid level (the ray is still close
+        // to the terrain). The knot after the segment walked is checked with it
         // (castPath's `before`).
         return _path.cast(segments, schedule, dirLength, zFirst, schedule.depth(first + 2),
-                          traversal, stats, out, startLevel, first + 1, walked ? &seg : nullptr, true);
+                          traversal, stats, out, startLevel, first + 1, walked ? &seg : nullptr,
+                          true);
     }
     double zIn = 0, zOut = 0;
     if (!_bounds.clip(segments.ray(), schedule, zIn, zOut)) {
