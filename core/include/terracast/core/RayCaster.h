@@ -159,9 +159,9 @@ struct PathWalk {
     /// they are rounded to float apart, so a crossing within that rounding of a knot
     /// can fall between two of them (`before`, segment k − 1, ends a hair above the
     /// surface, `seg`, segment k, starts a hair below) and neither walk sees it
-    /// (the ray would tunnel through). Else an invalid hit. (A ray that is under the
-    /// surface at both sides of the knot came there through a hole or the grid's
-    /// side, not by a crossing.) True and the hit written to `out` when it does.
+    /// (the ray would tunnel through): then true, and the hit written to `out`. (A
+    /// ray that is under the surface at both sides of the knot came there through a
+    /// hole or the grid's side, not by a crossing.)
     bool crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
                         const KnotSchedule& schedule, double dirLength, PathHitOut out) const;
     /// Segment k of a ray (`seg`, see RaySegments) over depths [zStart, zEnd];
