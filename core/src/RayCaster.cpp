@@ -527,10 +527,12 @@ bool PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
         if (!(p.x >= 0.0 && p.y >= 0.0 && p.x < double(hf.cellsX()) && p.y < double(hf.cellsY())))
             return std::nullopt;
         const int i = int(p.x), j = int(p.y);
-        if (cornersOf(hf, i, j).hole()) return std::nullopt;
+        const CellCorners c = cornersOf(hf, i, j);  // read once, for the hole and the plane
+        if (c.hole()) return std::nullopt;
         const double u = p.x - i, v = p.y - j;
         const int triangle = u >= v ? 0 : 1;
-        return Under{p.x, p.y, trianglePlane(hf, i, j, triangle).heightAt(u, v), i, j, triangle};
+        const double ground = trianglePlane(c.h00, c.h10, c.h01, c.h11, triangle).heightAt(u, v);
+        return Under{p.x, p.y, ground, i, j, triangle};
     };
     const glm::dvec3 start(seg.origin);
     const auto here = under(start);

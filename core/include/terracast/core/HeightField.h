@@ -86,12 +86,16 @@ struct TrianglePlane {
     double h00, a, b;
     double heightAt(double u, double v) const { return h00 + a * u + b * v; }
 };
-/// @attention 0 <= i < cellsX(), 0 <= j < cellsY(), triangle 0 or 1.
-inline TrianglePlane trianglePlane(const HeightField& hf, int i, int j, int triangle) {
-    const double h00 = hf.at(i, j), h10 = hf.at(i + 1, j);
-    const double h01 = hf.at(i, j + 1), h11 = hf.at(i + 1, j + 1);
+/// The plane of `triangle` (0 or 1) of a cell whose samples are h00 at (i, j), h10
+/// at (i + 1, j), h01 at (i, j + 1) and h11 at (i + 1, j + 1).
+inline TrianglePlane trianglePlane(double h00, double h10, double h01, double h11, int triangle) {
     if (triangle == 0) return {h00, h10 - h00, h11 - h10};
     return {h00, h11 - h01, h01 - h00};
+}
+/// @attention 0 <= i < cellsX(), 0 <= j < cellsY(), triangle 0 or 1.
+inline TrianglePlane trianglePlane(const HeightField& hf, int i, int j, int triangle) {
+    return trianglePlane(hf.at(i, j), hf.at(i + 1, j), hf.at(i, j + 1), hf.at(i + 1, j + 1),
+                         triangle);
 }
 
 /// Height of the terrain surface (DESIGN.md: two triangles per cell along the diagonal
