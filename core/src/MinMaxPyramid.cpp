@@ -54,24 +54,22 @@ MinMax sampleRange(const HeightField& heights, int i0, int j0, int i1, int j1) {
 #endif
     for (int j = j0; j <= j1; ++j) {
         const float* row = heights.data() + heights.rowOffset(j);
-        for (int i = i0; i <= i1;) {
-            const int stop = std::min(i1 + 1, (i | HeightField::kTileMask) + 1);
+        HeightField::forEachTileRun(i0, i1 + 1, [&](int i, int n) {
             const float* run = row + heights.columnOffset(i);
             int k = 0;
 #if defined(__SSE2__)
-            for (; k + 4 <= stop - i; k += 4) {
+            for (; k + 4 <= n; k += 4) {
                 const __m128 h = _mm_loadu_ps(run + k);
                 lo = _mm_min_ps(h, lo);
                 hi = _mm_max_ps(h, hi);
             }
 #endif
-            for (; k < stop - i; ++k) {
+            for (; k < n; ++k) {
                 const float h = run[k];
                 box.min = h < box.min ? h : box.min;
                 box.max = h > box.max ? h : box.max;
             }
-            i = stop;
-        }
+        });
     }
 #if defined(__SSE2__)
     alignas(16) float los[4], his[4];

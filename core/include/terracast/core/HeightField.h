@@ -47,15 +47,23 @@ class HeightField {
                (std::size_t(j & kTileMask) << kTileLog2);
     }
     const float* data() const { return _samples; }
+    /// Columns [i0, end) of a row cut where tiles meet: run(i, n) for each run of n
+    /// columns from i, contiguous in the tiled layout.
+    template <class Run>
+    static void forEachTileRun(int i0, int end, Run&& run) {
+        for (int i = i0; i < end;) {
+            const int stop = std::min(end, (i | kTileMask) + 1);
+            run(i, stop - i);
+            i = stop;
+        }
+    }
     /// Samples i0 … i0 + count − 1 of row j into `out`, a tile's run at a time.
     /// @attention the samples lie in the grid.
     void copyRow(int j, int i0, int count, float* out) const {
         const float* row = _samples + rowOffset(j);
-        for (int i = i0, end = i0 + count; i < end;) {
-            const int stop = std::min(end, (i | kTileMask) + 1);
-            std::copy(row + columnOffset(i), row + columnOffset(i) + (stop - i), out + (i - i0));
-            i = stop;
-        }
+        forEachTileRun(i0, i0 + count, [&](int i, int n) {
+            std::copy_n(row + columnOffset(i), n, out + (i - i0));
+        });
     }
 
     static int tilesAcross(int samples) { return (samples + kTileMask) >> kTileLog2; }
@@ -121,12 +129,10 @@ class HeightGrid {
     /// Samples i0 … i0 + rowSamples.size() − 1 of row j, a tile's run at a time.
     void setRow(int j, int i0, std::span<const float> rowSamples) {
         const int tilesX = HeightField::tilesAcross(_width);
-        for (int i = i0, end = i0 + int(rowSamples.size()); i < end;) {
-            const int stop = std::min(end, (i | HeightField::kTileMask) + 1);
-            std::copy(rowSamples.begin() + (i - i0), rowSamples.begin() + (stop - i0),
-                      _samples.begin() + std::ptrdiff_t(HeightField::tiledIndex(i, j, tilesX)));
-            i = stop;
-        }
+        HeightField::forEachTileRun(i0, i0 + int(rowSamples.size()), [&](int i, int n) {
+            std::copy_n(rowSamples.begin() + (i - i0), n,
+                        _samples.begin() + std::ptrdiff_t(HeightField::tiledIndex(i, j, tilesX)));
+        });
     }
     HeightField view() const { return HeightField(_width, _height, _samples.data()); }
     int width() const { return _width; }
