@@ -90,11 +90,8 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(int i0, in
                                                                       int j1, double zLo,
                                                                       double zHi) const {
     std::array<CornerLines, 4> lines;
-    for (int c = 0; c < 4; ++c) {
+    for (int c = 0; c < 4; ++c)
         lines[std::size_t(c)] = cornerLines(c % 2 ? i1 : i0, c / 2 ? j1 : j0, zLo, zHi);
-        if (!std::isfinite(lines[std::size_t(c)].e[0] + lines[std::size_t(c)].e[1]))
-            return std::nullopt;
-    }
     return blockBound(i0, j0, i1, j1, {&lines[0], &lines[1], &lines[2], &lines[3]});
 }
 
