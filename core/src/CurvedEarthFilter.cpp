@@ -1,6 +1,8 @@
 // The round Earth viewshed's filter (CurvedEarthFilter.h).
 #include "CurvedEarthFilter.h"
 
+#include <terracast/core/LargeBuffer.h>
+
 namespace terracast::detail {
 
 CurvedEarthFilter::Window CurvedEarthFilter::windowOf(const Terrain& terrain, glm::dvec2 observer,
@@ -315,31 +317,42 @@ glm::dvec2 CurvedEarthFilter::steepest(const Get& get, int w, int rows) {
 void CurvedEarthFilter::fillHoles(std::vector<float>& h, int w, int rows) {
     const glm::dvec2 s = steepest(  // over the true neighbours
         [&](int i, int j) { return h[std::size_t(j) * std::size_t(w) + std::size_t(i)]; }, w, rows);
-    std::vector<std::uint8_t> hole(h.size());
-    for (std::size_t p = 0; p < h.size(); ++p) {
-        hole[p] = std::isnan(h[p]);
-        if (hole[p]) h[p] = -std::numeric_limits<float>::infinity();
+    // The holes as runs of samples along rows, in row-major order: the sweeps visit
+    // only them (a DEM's holes are a small part of it).
+    struct Run {
+        int j, i0, i1;  ///< samples [i0, i1] of row j
+    };
+    std::vector<Run> runs;
+    for (int j = 0; j < rows; ++j) {
+        const float* row = h.data() + std::size_t(j) * std::size_t(w);
+        for (int i = 0; i < w; ++i) {
+            if (!std::isnan(row[i])) continue;
+            const int i0 = i;
+            while (i + 1 < w && std::isnan(row[i + 1])) ++i;
+            runs.push_back({j, i0, i});
+        }
     }
+    for (const Run& r : runs)
+        std::fill_n(h.begin() + std::ptrdiff_t(r.j) * w + r.i0, r.i1 - r.i0 + 1,
+                    -std::numeric_limits<float>::infinity());
     auto relax = [&](std::size_t p, std::size_t from, double step) {
         h[p] = std::max(h[p], float(double(h[from]) - step));
     };
     // A pair of sweeps fills every hole sample with a monotone path to the border;
     // a winding hole takes more.
-    for (bool unfilled = true; unfilled;) {
-        for (int j = 0; j < rows; ++j)
-            for (int i = 0; i < w; ++i) {
-                const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
-                if (!hole[p]) continue;
+    for (bool unfilled = !runs.empty(); unfilled;) {
+        for (const Run& r : runs)
+            for (int i = r.i0; i <= r.i1; ++i) {
+                const std::size_t p = std::size_t(r.j) * std::size_t(w) + std::size_t(i);
                 if (i > 0) relax(p, p - 1, s.x);
-                if (j > 0) relax(p, p - std::size_t(w), s.y);
+                if (r.j > 0) relax(p, p - std::size_t(w), s.y);
             }
         unfilled = false;
-        for (int j = rows - 1; j >= 0; --j)
-            for (int i = w - 1; i >= 0; --i) {
-                const std::size_t p = std::size_t(j) * std::size_t(w) + std::size_t(i);
-                if (!hole[p]) continue;
+        for (auto r = runs.rbegin(); r != runs.rend(); ++r)
+            for (int i = r->i1; i >= r->i0; --i) {
+                const std::size_t p = std::size_t(r->j) * std::size_t(w) + std::size_t(i);
                 if (i + 1 < w) relax(p, p + 1, s.x);
-                if (j + 1 < rows) relax(p, p + std::size_t(w), s.y);
+                if (r->j + 1 < rows) relax(p, p + std::size_t(w), s.y);
                 unfilled = unfilled || std::isinf(h[p]);
             }
     }
@@ -350,7 +363,7 @@ HeightGrid CurvedEarthFilter::correctedHeights(const HeightField& hf) {
     const int w = _window.i1 - i0 + 1, rows = _window.j1 - j0 + 1;
     std::vector<float> filled;
     if (_holes.holeSamples() > 0) {
-        filled.resize(std::size_t(w) * std::size_t(rows));
+        filled = largeBuffer(std::size_t(w) * std::size_t(rows), 0.0f);
         for (int j = 0; j < rows; ++j)
             hf.copyRow(j0 + j, i0, w, filled.data() + std::size_t(j) * std::size_t(w));
         fillHoles(filled, w, rows);
