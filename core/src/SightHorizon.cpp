@@ -2,7 +2,7 @@
 #include <terracast/core/SightHorizon.h>
 
 #include <algorithm>
-#include <atomic>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -16,17 +16,12 @@ namespace terracast {
 namespace {
 // f(t) = a t − c t², t ∈ [0, 1]: a monotone stand-in for atan(t) · 4 / π.
 constexpr double kA = 1.2732, kC = kA - 1.0;
+/// The z of the cross product of a and b (as 3-vectors in the plane).
+double cross(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
+
 double octantOf(double t) { return t * (kA - kC * t); }
 double octantInverse(double f) {
     return (kA - std::sqrt(std::max(kA * kA - 4.0 * kC * f, 0.0))) / (2.0 * kC);
-}
-
-/// Raise `bound` to `value` (several threads may raise the same one).
-void raise(float& bound, float value) {
-    std::atomic_ref<float> ref(bound);
-    float seen = ref.load(std::memory_order_relaxed);
-    while (value > seen && !ref.compare_exchange_weak(seen, value, std::memory_order_relaxed)) {
-    }
 }
 
 }  // namespace
@@ -134,42 +129,59 @@ SightHorizon::SightHorizon(const HeightField& heights, glm::dvec2 eye, double zE
     //
     // Tile by tile (a tile's cells meet a compact set of wedges and rings, so the
     // bounds they raise stay in cache); tiles beyond the reach are skipped whole.
+    //
+    // In four rounds, one per parity of the tile's column and row, so that no two
+    // tiles raising bounds at once share one and a plain maximum will do (an atomic
+    // one, a locked compare-and-swap per raise, took a third of the build). A cell
+    // raises only the bins whose rings meet its distances from the eye and whose
+    // wedges meet its corners' pseudo-angles: bins that lie within a few cells of
+    // it, since a bin is one ring deep and under 2 cells wide (kLevel0, kSectors0),
+    // and the cells within kNear of the eye (that raise _near) lie within kNear of
+    // it. Tiles of one round are a tile (kTile = 32 cells) apart or more.
     constexpr int kTile = 32;
+    static_assert(kTile > 2 * kNear + 8, "tiles of a round must not share a bin");
     const int tilesX = (heights.cellsX() + kTile - 1) / kTile;
     const int tilesY = (heights.cellsY() + kTile - 1) / kTile;
     auto distanceTo = [&](double i0, double j0, double i1, double j1) {
         return glm::length(glm::dvec2(std::max({i0 - eye.x, 0.0, eye.x - i1}),
                                       std::max({j0 - eye.y, 0.0, eye.y - j1})));
     };
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, tilesX * tilesY), [&](const tbb::blocked_range<int>& ts) {
-            std::vector<Corner> samples(std::size_t(kTile + 1) * std::size_t(kTile + 1));
-            for (int tile = ts.begin(); tile < ts.end(); ++tile) {
-                const int i0 = (tile % tilesX) * kTile, j0 = (tile / tilesX) * kTile;
-                const int i1 = std::min(i0 + kTile, heights.cellsX());
-                const int j1 = std::min(j0 + kTile, heights.cellsY());
-                if (!(distanceTo(i0, j0, i1, j1) < reachCells)) continue;
-                const int across = i1 - i0 + 1;
-                for (int j = j0; j <= j1; ++j)
-                    for (int i = i0; i <= i1; ++i) {
-                        const glm::dvec2 d = glm::dvec2(i, j) - eye;
-                        Corner& s = samples[std::size_t((j - j0) * across + (i - i0))];
-                        s.h = heights.at(i, j);
-                        s.phi = d.x == 0.0 && d.y == 0.0 ? 0.0 : pseudoAngle(d);
-                        s.rho = glm::length(d);
-                        s.g = (double(s.h) - zEye + kMargin) / s.rho;  // ±inf at the eye
-                    }
-                for (int j = j0; j < j1; ++j)
-                    for (int i = i0; i < i1; ++i) {
-                        const Corner* top = &samples[std::size_t((j - j0) * across + (i - i0))];
-                        const Corner* c[4] = {top, top + 1, top + across, top + across + 1};
-                        if (std::isnan(c[0]->h + c[1]->h + c[2]->h + c[3]->h)) continue;  // a hole
-                        const double rhoMin = distanceTo(i, j, i + 1, j + 1);
-                        if (!(rhoMin < reachCells)) continue;
-                        insert(c, rhoMin);
-                    }
-            }
-        });
+    const int roundX = (tilesX + 1) / 2, roundY = (tilesY + 1) / 2;
+    for (int round = 0; round < 4; ++round) {
+        tbb::parallel_for(
+            tbb::blocked_range<int>(0, roundX * roundY), [&](const tbb::blocked_range<int>& ts) {
+                std::vector<Corner> samples(std::size_t(kTile + 1) * std::size_t(kTile + 1));
+                for (int k = ts.begin(); k < ts.end(); ++k) {
+                    const int tx = 2 * (k % roundX) + round % 2, ty = 2 * (k / roundX) + round / 2;
+                    if (tx >= tilesX || ty >= tilesY) continue;
+                    const int i0 = tx * kTile, j0 = ty * kTile;
+                    const int i1 = std::min(i0 + kTile, heights.cellsX());
+                    const int j1 = std::min(j0 + kTile, heights.cellsY());
+                    if (!(distanceTo(i0, j0, i1, j1) < reachCells)) continue;
+                    const int across = i1 - i0 + 1;
+                    for (int j = j0; j <= j1; ++j)
+                        for (int i = i0; i <= i1; ++i) {
+                            const glm::dvec2 d = glm::dvec2(i, j) - eye;
+                            Corner& s = samples[std::size_t((j - j0) * across + (i - i0))];
+                            s.h = heights.at(i, j);
+                            s.phi = d.x == 0.0 && d.y == 0.0 ? 0.0 : pseudoAngle(d);
+                            s.d = d;
+                            s.rho = glm::length(d);
+                            s.g = (double(s.h) - zEye + kMargin) / s.rho;  // ±inf at the eye
+                        }
+                    for (int j = j0; j < j1; ++j)
+                        for (int i = i0; i < i1; ++i) {
+                            const Corner* top = &samples[std::size_t((j - j0) * across + (i - i0))];
+                            const Corner* c[4] = {top, top + 1, top + across, top + across + 1};
+                            if (std::isnan(c[0]->h + c[1]->h + c[2]->h + c[3]->h))
+                                continue;  // a hole
+                            const double rhoMin = distanceTo(i, j, i + 1, j + 1);
+                            if (!(rhoMin < reachCells)) continue;
+                            insert(c, rhoMin);
+                        }
+                }
+            });
+    }
     // Running maxima outwards, each wedge starting from the one of the level below
     // that holds it (its sector halved).
     std::vector<float> carry(std::size_t(sectorsOf(0)), none), next;
@@ -215,6 +227,53 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
         }
         lo -= 1e-9, hi += 1e-9;
     }
+    // Near the eye, where ρ → 0, the highest corner over the least distance bounds
+    // g loosely (without limit in a cell that touches the eye and rises above it,
+    // which stops every line's span at kNear). There the cell's two planes bound
+    // it: over a triangle h(p) = h0 + G · p (p from the eye, h0 the plane's height
+    // at the eye), so g(p) = c / ρ + G · û with c = h0 − zEye + kMargin and û the
+    // direction of p. Over a bin, c / ρ is largest at the bin's (and triangle's)
+    // farthest point when c ≤ 0, else at its nearest; G · û over the bin's
+    // directions, an arc under half a turn, at one of its ends or, where G points
+    // into it, |G|.
+    struct Plane {
+        double c, rhoMax;
+        glm::dvec2 g;
+    };
+    std::array<Plane, 2> planes{};
+    const bool nearEye = rhoMin < kNear;
+    if (nearEye) {
+        const double h00 = c[0]->h, h10 = c[1]->h, h01 = c[2]->h, h11 = c[3]->h;
+        const glm::dvec2 g0(h10 - h00, h11 - h10), g1(h11 - h01, h01 - h00);  // trianglePlane
+        const glm::dvec2 o = c[0]->d;
+        planes[0] = {h00 - glm::dot(g0, o) - _zEye + kMargin,
+                     std::max({c[0]->rho, c[1]->rho, c[3]->rho}), g0};
+        planes[1] = {h00 - glm::dot(g1, o) - _zEye + kMargin,
+                     std::max({c[0]->rho, c[2]->rho, c[3]->rho}), g1};
+    }
+    // The planes' bound over the points of the cell at pseudo-angles [a0, a1]
+    // (unwrapped, as lo and hi) and distances [rLo, rHi).
+    auto byPlanes = [&](double a0, double a1, double rLo, double rHi) {
+        auto unit = [](double phi) {
+            return glm::normalize(directionOfPseudoAngle(phi < 0.0    ? phi + 8.0
+                                                         : phi >= 8.0 ? phi - 8.0
+                                                                      : phi));
+        };
+        const glm::dvec2 u0 = unit(a0), u1 = unit(a1);
+        double bound = -std::numeric_limits<double>::infinity();
+        for (const Plane& pl : planes) {
+            const double byDistance = pl.c <= 0.0 ? pl.c / std::min(rHi, pl.rhoMax) : pl.c / rLo;
+            const double length = glm::length(pl.g);
+            const bool into = cross(u0, pl.g) >= 0.0 && cross(pl.g, u1) >= 0.0;
+            const double byDirection =
+                into ? length : std::max(glm::dot(pl.g, u0), glm::dot(pl.g, u1));
+            // For the ends' directions (directionOfPseudoAngle's rounding) and the
+            // terms' own.
+            const double slack = 1e-9 * (std::abs(byDistance) + length + std::abs(pl.c));
+            bound = std::max(bound, byDistance + byDirection + slack);
+        }
+        return bound;
+    };
     for (int level = 0; level < _levels; ++level) {
         const int start = ringStart(level), rings = ringsOf(level);
         if (rhoMax < start) break;
@@ -232,11 +291,17 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
         for (int s = s0; s <= s1; ++s) {
             const int sector = s & (sectors - 1);  // a power of two
             float* bounds = _bounds.data() + firstOf(level, sector);
+            // The sector's arc within the cell's.
+            const double a0 = all ? 8.0 * s / sectors : std::max(lo, 8.0 * s / sectors);
+            const double a1 = all ? 8.0 * (s + 1) / sectors : std::min(hi, 8.0 * (s + 1) / sectors);
             for (int r = r0, end = std::min(r1, countOf(level, sector) - 1); r <= end; ++r) {
-                const float bound =
-                    num < 0.0 ? byCorners : up(num / std::max(double(start + r), rhoMin));
-                raise(level == 0 && start + r < kNear ? _near[std::size_t(sector)] : bounds[r],
-                      bound);
+                float bound = num < 0.0 ? byCorners : up(num / std::max(double(start + r), rhoMin));
+                if (nearEye)
+                    bound = std::min(bound, up(byPlanes(a0, a1, std::max(double(start + r), rhoMin),
+                                                        double(start + r + 1))));
+                float& to =
+                    level == 0 && start + r < kNear ? _near[std::size_t(sector)] : bounds[r];
+                to = std::max(to, bound);
             }
         }
     }

@@ -81,7 +81,11 @@ TEST_CASE("SightHorizon: every span it gives is clear of the surface, on rough t
         int eyes = 0;
         std::size_t spans = 0, queries = 0, clearLines = 0, clearLinesSpanned = 0;
         while (eyes < 6) {
-            const glm::dvec2 eye(ui(rng), uj(rng));
+            glm::dvec2 eye(ui(rng), uj(rng));
+            // Every third eye on a sample, every third on a cell's edge: the cells
+            // that touch the eye bound all the wedges around it.
+            if (eyes % 3 == 0) eye = glm::round(eye);
+            if (eyes % 3 == 1) eye.x = std::round(eye.x);
             const auto ground = surfaceHeight(hf, eye.x, eye.y);
             if (!ground) continue;
             ++eyes;
@@ -149,14 +153,34 @@ TEST_CASE(
     const double zEye = 100.0 - 3.0 * eye.x + 1.0;
     const SightHorizon horizon(hf, eye, zEye, std::size_t(1) << 22);
     const auto span = horizon.clearSpan({1.0, 0.0}, -2.9, 150.0);
-    // A cell's bound takes its highest corner at its nearest distance: the first
-    // cells, half a cell nearer than the line's point, do not pass (the near rings
-    // are walked).
-    CHECK(span.from == SightHorizon::kNear);
+    // Near the eye the cells' planes bound the surface (a cell's highest corner at
+    // its nearest distance would not pass the first cells, half a cell nearer than
+    // the line's point): the line is clear from the eye on.
+    CHECK(span.from == 0.0);
     CHECK(span.to == 150.0);
     // Steeper than the plane: blocked within the first cells past kNear.
     const auto steep = horizon.clearSpan({1.0, 0.0}, -3.5, 150.0);
     CHECK(steep.to < 10.0);
     // Westwards the plane rises: nothing past the near rings.
     CHECK(horizon.clearSpan({-1.0, 0.0}, 0.0, 9.0).to <= SightHorizon::kNear);
+
+    // The eye on a sample, 1 m above it: the four cells around it rise above the eye
+    // to the west. Eastwards a line falling at 2.9 per cell is clear from the eye
+    // on; one falling at 3.05 per cell, under the plane past 20 cells, is not clear
+    // of the near rings (their planes) nor much beyond.
+    const glm::dvec2 onSample(10.0, 40.0);
+    const double zOn = 100.0 - 3.0 * onSample.x + 1.0;
+    const SightHorizon fromSample(hf, onSample, zOn, std::size_t(1) << 22);
+    for (const double dy : {-0.3, 0.0, 0.2}) {
+        const glm::dvec2 dir(1.0, dy);
+        const double perCell = 1.0 / glm::length(dir);  // eastwards per cell along the line
+        const auto clear = fromSample.clearSpan(dir, -2.9 * perCell, 150.0);
+        CHECK(clear.from == 0.0);
+        CHECK(clear.to > 100.0);
+        CHECK(clearanceOver(hf, onSample, zOn, dir, -2.9 * perCell, clear.from, clear.to) > 0.0);
+        const auto under = fromSample.clearSpan(dir, -3.05 * perCell, 150.0);
+        CHECK(under.to < 30.0);
+        CHECK(clearanceOver(hf, onSample, zOn, dir, -3.05 * perCell, under.from, under.to) > 0.0);
+    }
+    CHECK(fromSample.clearSpan({-1.0, 0.0}, 2.0, 9.0).from == SightHorizon::kNear);
 }

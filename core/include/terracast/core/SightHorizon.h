@@ -76,10 +76,11 @@ class SightHorizon {
     double reach() const { return double(ringStart(_levels)); }
 
   private:
-    /// A sample seen from the eye: its height, pseudo-angle, distance and slope
-    /// bound g = (h − zEye + kMargin) / ρ.
+    /// A sample seen from the eye: its height, offset from the eye (cells),
+    /// pseudo-angle, distance and slope bound g = (h − zEye + kMargin) / ρ.
     struct Corner {
         float h;
+        glm::dvec2 d;
         double phi, rho, g;
     };
     /// Raises the bound of every (wedge, ring) that the cell with corners `c` (all
