@@ -119,8 +119,11 @@ Result<std::shared_ptr<GdalGeoReference>> GdalGeoReference::create(const std::st
     // WGS84 itself needs no transformation (and round-trips exactly without one).
     const char* const sameOptions[] = {"IGNORE_DATA_AXIS_TO_SRS_AXIS_MAPPING=YES", nullptr};
     if (!crs->IsSame(wgs84.get(), sameOptions)) {
-        geo->_toCrs.reset(OGRCreateCoordinateTransformation(wgs84.get(), crs.get()));
+        // The way back is the same operation inverted (one search of PROJ's
+        // database for the operations between the two, 8 ms on Mt Hood's NAD83 /
+        // UTM; the inverse of it takes 0.1 ms where a second search took 4).
         geo->_fromCrs.reset(OGRCreateCoordinateTransformation(crs.get(), wgs84.get()));
+        if (geo->_fromCrs) geo->_toCrs.reset(geo->_fromCrs->GetInverse());
         if (!geo->_toCrs || !geo->_fromCrs)
             return R::failure(name + ": no transformation between its CRS and WGS84" +
                               errors.detail());
