@@ -16,9 +16,6 @@ namespace terracast {
 namespace {
 // f(t) = a t − c t², t ∈ [0, 1]: a monotone stand-in for atan(t) · 4 / π.
 constexpr double kA = 1.2732, kC = kA - 1.0;
-/// The z of the cross product of a and b (as 3-vectors in the plane).
-double cross(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
-
 double octantOf(double t) { return t * (kA - kC * t); }
 double octantInverse(double f) {
     return (kA - std::sqrt(std::max(kA * kA - 4.0 * kC * f, 0.0))) / (2.0 * kC);
@@ -237,7 +234,7 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
     // directions, an arc under half a turn, at one of its ends or, where G points
     // into it, |G|.
     struct Plane {
-        double c, rhoMax;
+        double c, rhoMax, length;
         glm::dvec2 g;
     };
     std::array<Plane, 2> planes{};
@@ -247,30 +244,40 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
         const glm::dvec2 g0(h10 - h00, h11 - h10), g1(h11 - h01, h01 - h00);  // trianglePlane
         const glm::dvec2 o = c[0]->d;
         planes[0] = {h00 - glm::dot(g0, o) - _zEye + kMargin,
-                     std::max({c[0]->rho, c[1]->rho, c[3]->rho}), g0};
+                     std::max({c[0]->rho, c[1]->rho, c[3]->rho}), glm::length(g0), g0};
         planes[1] = {h00 - glm::dot(g1, o) - _zEye + kMargin,
-                     std::max({c[0]->rho, c[2]->rho, c[3]->rho}), g1};
+                     std::max({c[0]->rho, c[2]->rho, c[3]->rho}), glm::length(g1), g1};
     }
-    // The planes' bound over the points of the cell at pseudo-angles [a0, a1]
-    // (unwrapped, as lo and hi) and distances [rLo, rHi).
-    auto byPlanes = [&](double a0, double a1, double rLo, double rHi) {
+    // G · û's largest value over the cell's directions at pseudo-angles [a0, a1]
+    // (unwrapped, as lo and hi), per plane.
+    auto towards = [&](double a0, double a1) {
         auto unit = [](double phi) {
             return glm::normalize(directionOfPseudoAngle(phi < 0.0    ? phi + 8.0
                                                          : phi >= 8.0 ? phi - 8.0
                                                                       : phi));
         };
         const glm::dvec2 u0 = unit(a0), u1 = unit(a1);
+        std::array<double, 2> most{};
+        for (std::size_t p = 0; p < planes.size(); ++p) {
+            const glm::dvec2 g = planes[p].g;
+            // G between u0 and u1, counter-clockwise: the signs of u0 × G and G × u1.
+            const bool into = glm::determinant(glm::dmat2(u0, g)) >= 0.0 &&
+                              glm::determinant(glm::dmat2(g, u1)) >= 0.0;
+            most[p] = into ? planes[p].length : std::max(glm::dot(g, u0), glm::dot(g, u1));
+        }
+        return most;
+    };
+    // The planes' bound over those directions (`most`, from towards()) and the
+    // distances [rLo, rHi).
+    auto byPlanes = [&](const std::array<double, 2>& most, double rLo, double rHi) {
         double bound = -std::numeric_limits<double>::infinity();
-        for (const Plane& pl : planes) {
+        for (std::size_t p = 0; p < planes.size(); ++p) {
+            const Plane& pl = planes[p];
             const double byDistance = pl.c <= 0.0 ? pl.c / std::min(rHi, pl.rhoMax) : pl.c / rLo;
-            const double length = glm::length(pl.g);
-            const bool into = cross(u0, pl.g) >= 0.0 && cross(pl.g, u1) >= 0.0;
-            const double byDirection =
-                into ? length : std::max(glm::dot(pl.g, u0), glm::dot(pl.g, u1));
             // For the ends' directions (directionOfPseudoAngle's rounding) and the
             // terms' own.
-            const double slack = 1e-9 * (std::abs(byDistance) + length + std::abs(pl.c));
-            bound = std::max(bound, byDistance + byDirection + slack);
+            const double slack = 1e-9 * (std::abs(byDistance) + pl.length + std::abs(pl.c));
+            bound = std::max(bound, byDistance + most[p] + slack);
         }
         return bound;
     };
@@ -291,13 +298,15 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
         for (int s = s0; s <= s1; ++s) {
             const int sector = s & (sectors - 1);  // a power of two
             float* bounds = _bounds.data() + firstOf(level, sector);
-            // The sector's arc within the cell's.
-            const double a0 = all ? 8.0 * s / sectors : std::max(lo, 8.0 * s / sectors);
-            const double a1 = all ? 8.0 * (s + 1) / sectors : std::min(hi, 8.0 * (s + 1) / sectors);
+            std::array<double, 2> most{};
+            if (nearEye) {  // over the sector's arc within the cell's
+                const double a0 = 8.0 * s / sectors, a1 = 8.0 * (s + 1) / sectors;
+                most = all ? towards(a0, a1) : towards(std::max(lo, a0), std::min(hi, a1));
+            }
             for (int r = r0, end = std::min(r1, countOf(level, sector) - 1); r <= end; ++r) {
                 float bound = num < 0.0 ? byCorners : up(num / std::max(double(start + r), rhoMin));
                 if (nearEye)
-                    bound = std::min(bound, up(byPlanes(a0, a1, std::max(double(start + r), rhoMin),
+                    bound = std::min(bound, up(byPlanes(most, std::max(double(start + r), rhoMin),
                                                         double(start + r + 1))));
                 float& to =
                     level == 0 && start + r < kNear ? _near[std::size_t(sector)] : bounds[r];
