@@ -11,9 +11,10 @@
 namespace terracast {
 
 namespace detail {
-/// Asks for huge pages over the 2 MiB-aligned interior of [data, data + bytes),
-/// then has the kernel fault that interior in, in parallel pieces; hints only
-/// (nothing happens where the kernel does not offer them).
+/// Asks for huge pages over the 2 MiB-aligned interior of [data, data + bytes)
+/// (4 MiB or more), then has the kernel fault the range's pages in (64 KiB or
+/// more), in parallel pieces; hints only (nothing happens where the kernel does not
+/// offer them).
 void prepareLargeBuffer(void* data, std::size_t bytes);
 }  // namespace detail
 
