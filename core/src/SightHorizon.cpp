@@ -295,6 +295,12 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
             s1 = int(hi * scale + sectors) - sectors;
             if (s1 - s0 >= sectors) s0 = 0, s1 = sectors - 1;
         }
+        // The corners' bound per ring, the same in every sector: a cell is under 1.5
+        // cells across, so it meets at most three rings.
+        std::array<float, 3> byRing{};
+        for (int r = r0; r <= r1; ++r)
+            byRing[std::size_t(r - r0)] =
+                num < 0.0 ? byCorners : up(num / std::max(double(start + r), rhoMin));
         for (int s = s0; s <= s1; ++s) {
             const int sector = s & (sectors - 1);  // a power of two
             float* bounds = _bounds.data() + firstOf(level, sector);
@@ -304,7 +310,7 @@ void SightHorizon::insert(const Corner* const (&c)[4], double rhoMin) {
                 most = all ? towards(a0, a1) : towards(std::max(lo, a0), std::min(hi, a1));
             }
             for (int r = r0, end = std::min(r1, countOf(level, sector) - 1); r <= end; ++r) {
-                float bound = num < 0.0 ? byCorners : up(num / std::max(double(start + r), rhoMin));
+                float bound = byRing[std::size_t(r - r0)];
                 if (nearEye)
                     bound = std::min(bound, up(byPlanes(most, std::max(double(start + r), rhoMin),
                                                         double(start + r + 1))));
