@@ -1,6 +1,8 @@
 // terracast bench: fixed cameras × every traversal mode, one table (DESIGN.md,
 // "Performance is measured, not asserted"); the harness is bench/BenchRun.h.
+#include <algorithm>
 #include <cstdio>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <tuple>
@@ -21,6 +23,7 @@ struct BenchOptions {
     std::string size = "1280x720";
     int frames = 5;
     std::string modes = "grid,pyramid,raster,raster+pyramid";
+    std::string cameras = "overview,oblique,nadir";
     std::string boxes = "auto";
     double exaggeration = 1.0;
     std::string peers = "embree-grid,embree-triangles";
@@ -48,6 +51,14 @@ void run(const BenchOptions& o) {
     std::tie(setup.width, setup.height) = view.imageSize();
     setup.frames = o.frames;
     for (const std::string& m : splitList(o.modes)) setup.modes.push_back(parseMode(m));
+    for (const std::string& c : splitList(o.cameras)) {
+        if (std::none_of(std::begin(bench::kBenchCameraNames), std::end(bench::kBenchCameraNames),
+                         [&](const char* name) { return c == name; }))
+            throw UserError{"--cameras: no camera '" + c + "' (overview, oblique, nadir)"};
+        setup.cameras.push_back(c);
+    }
+    if (setup.cameras.empty())
+        throw UserError{"--cameras: give one or more of overview, oblique, nadir"};
     const gpu::BoxChoice boxes = parseBoxes(o.boxes);
     std::vector<EarthModel> earths;
     for (const std::string& e : splitList(o.earth)) {
@@ -106,6 +117,8 @@ void addBenchCommand(CLI::App& app) {
     cmd->add_option("--frames", o->frames, "frames per camera and mode (median)")
         ->capture_default_str();
     cmd->add_option("--modes", o->modes, "comma-separated traversal modes")->capture_default_str();
+    cmd->add_option("--cameras", o->cameras, "comma-separated cameras to time")
+        ->capture_default_str();
     cmd->add_option("--boxes", o->boxes, "GPU pass: pyramid level of the boxes, or auto")
         ->capture_default_str();
     cmd->add_option("--exaggeration", o->exaggeration, "vertical exaggeration")

@@ -48,6 +48,10 @@ Result<ModelRun> runModel(const BenchSetup& o, const BenchModel& model, std::vec
     auto cameras = benchCameras({terrain, *model.world, model.minHeight, model.maxHeight}, w, h);
     if (!cameras) return R::failure(cameras.error());
     run.cameras = std::move(cameras).value();
+    if (!o.cameras.empty())
+        std::erase_if(run.cameras, [&](const NamedCamera& c) {
+            return std::find(o.cameras.begin(), o.cameras.end(), c.name) == o.cameras.end();
+        });
     auto& reference = run.reference;
     auto& pairedStart = run.pairedStart;
     pairedStart.resize(run.cameras.size());

@@ -31,6 +31,8 @@ struct NamedCamera {
 /// the horizon) and "nadir" (straight down over the centre, about 200 cells across
 /// the image height). Fails when a camera cannot be placed (placeCamera).
 Result<std::vector<NamedCamera>> benchCameras(const PlacementSite& site, int width, int height);
+/// The names benchCameras gives, in its order.
+inline constexpr const char* kBenchCameraNames[] = {"overview", "oblique", "nadir"};
 
 /// One Earth model of the dataset: its terrain and world frame.
 struct BenchModel {
@@ -47,6 +49,8 @@ struct BenchSetup {
     int height = 720;
     int frames = 5;  ///< timed frames per camera and mode (after one warm-up frame)
     std::vector<TraversalMode> modes;
+    /// The cameras to time (names of benchCameras); empty: all of them.
+    std::vector<std::string> cameras;
     /// The frame loop of a mode (the GPU pass for the raster modes); a loop that
     /// falls back to another mode (no GL) is skipped: its row would repeat another.
     std::function<FrameLoop(const Terrain&, TraversalMode)> openLoop;
