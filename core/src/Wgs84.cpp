@@ -20,19 +20,14 @@ glm::dvec3 lonLatHeightFromEcef(glm::dvec3 x) {
 }
 
 NormalHeight normalHeightFromEcef(glm::dvec3 x) {
-    constexpr double a2 = kSemiMajorMeters * kSemiMajorMeters;
-    constexpr double b2 = kSemiMinorMeters * kSemiMinorMeters;
-    auto gradientNormal = [&](glm::dvec3 p) {
-        return glm::normalize(glm::dvec3(p.x / a2, p.y / a2, p.z / b2));
-    };
-    glm::dvec3 n = gradientNormal(x);
+    constexpr double a = kSemiMajorMeters, a2 = a * a, b2 = kSemiMinorMeters * kSemiMinorMeters;
+    glm::dvec3 n = glm::normalize(glm::dvec3(x.x / a2, x.y / a2, x.z / b2));
     double h = glm::dot(x - ellipsoidPointFromNormal(n), n);
     if (std::abs(h) < 2e4) {  // NaN (x at the centre) too goes the long way
-        for (int k = 0; k < 3; ++k) {
-            n = gradientNormal(x - h * n);
-            h = glm::dot(x - ellipsoidPointFromNormal(n), n);
-        }
-        return {n, h};
+        const double lambdaH = a * std::sqrt(1.0 - kEccentricitySquared * n.z * n.z) * h;
+        n = glm::normalize(
+            glm::dvec3(x.x / (a2 + lambdaH), x.y / (a2 + lambdaH), x.z / (b2 + lambdaH)));
+        return {n, glm::dot(x - ellipsoidPointFromNormal(n), n)};
     }
     const glm::dvec3 llh = lonLatHeightFromEcef(x);
     return {normalAt(llh.x, llh.y), llh.z};

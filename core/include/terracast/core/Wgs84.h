@@ -30,11 +30,14 @@ struct NormalHeight {
     double heightMeters = 0;
 };
 /// The same inverse as lonLatHeightFromEcef, as a normal, for the hot loops (sight
-/// lines, ray knots): within 20 km of the ellipsoid by three fixed-point steps on the
-/// foot point (n ← the ellipsoid's normal at x − h n, each shrinking the error by
-/// |h| / ρ ≤ 0.0032, ρ the least radius of curvature, from the gradient normal at x,
-/// within e² |h| / a ≤ 1e-5 rad: under 1e-12 rad after three; tested against
-/// GeographicLib), elsewhere GeographicLib's closed form.
+/// lines, ray knots). Within 20 km of the ellipsoid it is one step of the foot point's
+/// own equation: the foot p = x − h n has normal n = λ ∇(p), ∇(p) = (px/a², py/a²,
+/// pz/b²) and λ = a²/N = a √(1 − e² nz²), so n ∝ (x/(a² + λh), y/(a² + λh),
+/// z/(b² + λh)) exactly. λ and h are taken from the gradient normal at x (within
+/// e² |h| / 2a ≤ 1.1e-5 rad; h = (x − E(n))·n is stationary in n, so within 0.4 mm);
+/// their errors tilt the normal by under e² (|h| e² δ + δh) / a ≈ 4e-13 rad (2.6 µm),
+/// tested against GeographicLib. (A fixed-point iteration n ← ∇ at x − h n needs three
+/// steps for the same, at 2.6 times the cost.) Elsewhere GeographicLib's closed form.
 NormalHeight normalHeightFromEcef(glm::dvec3 ecef);
 
 /// The local frame at a place: unit east, north and up (the ellipsoid normal) in
