@@ -434,7 +434,7 @@ Hit CurvedEarthFilter::crossing(glm::dvec2 grid, double zB, double side, double 
             if (ground && q.z <= *ground && before > *ground) {
                 const int i = std::min(int(q.x), _flat.heights.cellsX() - 1),
                           j = std::min(int(q.y), _flat.heights.cellsY() - 1);
-                return {float(p.t0), i, j, 0, -1};
+                return {float(p.t0), i, j, 0};
             }
         }
         const Hit hit =

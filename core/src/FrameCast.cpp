@@ -123,7 +123,7 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     HitBuffer out;
     out.width = camera.width;
     out.height = camera.height;
-    // Prepared buffers (largeBuffer): fresh hit buffers (18 MB at 1280 × 720, 44 MB
+    // Prepared buffers (largeBuffer): fresh hit buffers (15 MB at 1280 × 720, 44 MB
     // with the round Earth's HitRays), faulted in a page at a time by the one thread
     // filling them, cost a one-frame render as much as its rays.
     out.hits = largeBuffer(std::size_t(camera.width) * std::size_t(camera.height), Hit{});

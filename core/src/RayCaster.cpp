@@ -476,8 +476,8 @@ bool PathWalk::segment(const GridRay& seg, int k, const KnotSchedule& schedule, 
                     : 0;
     }
     auto found = [&](const GridRay& ray, const Hit& hit) {
-        out.hit = {float((z0 + double(hit.t)) * dirLength), hit.i, hit.j, hit.triangle, k};
-        out.on = {ray, hit.t};
+        out.hit = {float((z0 + double(hit.t)) * dirLength), hit.i, hit.j, hit.triangle};
+        out.on = {ray, hit.t, k};
         return true;
     };
     if (period <= 0.0) {
@@ -541,10 +541,10 @@ bool PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
     const glm::dvec3 end = glm::dvec3(before.origin) + length * glm::dvec3(before.dir);
     const auto there = under(end);
     if (!there || !(end.z > there->ground)) return false;
-    out.hit = {float(schedule.depth(k) * dirLength), here->i, here->j, here->triangle, k};
+    out.hit = {float(schedule.depth(k) * dirLength), here->i, here->j, here->triangle};
     GridRay at = seg;
     at.origin.x = float(here->x);
-    out.on = {at, 0.0f};
+    out.on = {at, 0.0f, k};
     return true;
 }
 

@@ -33,7 +33,9 @@ inline void requireSameHits(const HitBuffer& a, const HitBuffer& b) {
         REQUIRE(a.hits[p].i == b.hits[p].i);
         REQUIRE(a.hits[p].j == b.hits[p].j);
         REQUIRE(a.hits[p].triangle == b.hits[p].triangle);
-        REQUIRE(a.hits[p].segment == b.hits[p].segment);
+        REQUIRE(a.hitRays.empty() == b.hitRays.empty());
+        if (!a.hitRays.empty() && a.hits[p].valid())
+            REQUIRE(a.hitRays[p].segment == b.hitRays[p].segment);
     }
 }
 

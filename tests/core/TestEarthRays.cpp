@@ -8,8 +8,8 @@
 #include <catch2/catch.hpp>
 
 #include <terracast/core/EarthRays.h>
-#include <terracast/core/PrimaryEarthRays.h>
 #include <terracast/core/FrameCast.h>
+#include <terracast/core/PrimaryEarthRays.h>
 #include <terracast/core/Wgs84.h>
 
 #include "TerrainFixtures.h"
@@ -84,8 +84,8 @@ class BentGeography final : public GridGeography {
 TEST_CASE("Globe: ecefRow is ecefAt, row by row, on lon/lat grids and lattice grids", "[round]") {
     const LonLatGridGeography lonLat({-30.0, 0.25, 60.0, -0.25}, 300);
     const BentGeography bent;
-    for (const GridGeography* geography : {static_cast<const GridGeography*>(&lonLat),
-                                           static_cast<const GridGeography*>(&bent)}) {
+    for (const GridGeography* geography :
+         {static_cast<const GridGeography*>(&lonLat), static_cast<const GridGeography*>(&bent)}) {
         const auto globe = Globe::create(*geography, 300, 240);
         INFO((geography == &lonLat ? "lon/lat grid" : "lattice grid"));
         std::vector<glm::dvec3> row(300);
@@ -158,8 +158,12 @@ namespace {
 /// The first hit along a round-Earth ray by brute force: for each segment in
 /// order, every cell's triangles against the segment's grid ray over its depth
 /// range (and every copy of a wrapping grid).
-Hit bruteForcePath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& s,
-                   double zStart, double zEnd, double dirLength) {
+struct BruteHit {
+    Hit hit;
+    int segment = -1;
+};
+BruteHit bruteForcePath(const Terrain& terrain, const RaySegments& segments, const KnotSchedule& s,
+                        double zStart, double zEnd, double dirLength) {
     const double period = terrain.globe->columnsPerTurn();
     for (int k = s.segmentOf(zStart); s.depth(k) <= zEnd; ++k) {
         GridRay seg;
@@ -179,8 +183,7 @@ Hit bruteForcePath(const Terrain& terrain, const RaySegments& segments, const Kn
         }
         if (best.valid()) {
             best.t = float((s.depth(k) + double(best.t)) * dirLength);
-            best.segment = k;
-            return best;
+            return {best, k};
         }
     }
     return {};
@@ -225,28 +228,28 @@ TEST_CASE("castPath: grid and pyramid walks equal brute force over each segment'
                         rays.cast(cell, x + 0.5, y + 0.5, 0.0, Traversal::Pyramid, stats);
                     const PrimaryEarthRays::Segments segs(rays, cell, x + 0.5, y + 0.5);
                     double zIn = 0, zOut = 0;
-                    Hit brute;
+                    BruteHit brute;
                     if (rays.bounds().clip(segs.ray(), cell.schedule(), zIn, zOut))
                         brute = bruteForcePath(terrain, segs, cell.schedule(), zIn, zOut,
                                                segs.ray().dirLength);
                     INFO("camera " << k << " pixel " << x << "," << y);
-                    REQUIRE(g.hit.valid() == brute.valid());
-                    REQUIRE(p.hit.valid() == brute.valid());
-                    if (!brute.valid()) continue;
+                    REQUIRE(g.hit.valid() == brute.hit.valid());
+                    REQUIRE(p.hit.valid() == brute.hit.valid());
+                    if (!brute.hit.valid()) continue;
                     ++hits;
-                    REQUIRE(g.hit.segment == brute.segment);
-                    REQUIRE(p.hit.segment == brute.segment);
-                    REQUIRE(g.hit.i == brute.i);
-                    REQUIRE(g.hit.j == brute.j);
-                    REQUIRE(g.hit.triangle == brute.triangle);
-                    REQUIRE(g.hit.t == Approx(brute.t).epsilon(1e-6));
+                    REQUIRE(g.on.segment == brute.segment);
+                    REQUIRE(p.on.segment == brute.segment);
+                    REQUIRE(g.hit.i == brute.hit.i);
+                    REQUIRE(g.hit.j == brute.hit.j);
+                    REQUIRE(g.hit.triangle == brute.hit.triangle);
+                    REQUIRE(g.hit.t == Approx(brute.hit.t).epsilon(1e-6));
                     REQUIRE(p.hit.t == g.hit.t);
                     // Starting from any depth up to the hit gives the same hit.
                     const double tStart = u(rng) * double(g.hit.t);
                     const PathHit late =
                         rays.cast(cell, x + 0.5, y + 0.5, tStart, Traversal::Pyramid, stats, 0);
                     REQUIRE(late.hit.t == g.hit.t);
-                    REQUIRE(late.hit.segment == g.hit.segment);
+                    REQUIRE(late.on.segment == g.on.segment);
                 }
         }
         REQUIRE(hits > 150);
@@ -301,7 +304,7 @@ TEST_CASE("castPath: a crossing between two segments at their knot is a hit ther
         const PathHit hit = castPath(terrain, cracked, schedule, dirLength, 0.0, schedule.depth(2),
                                      traversal, stats);
         REQUIRE(hit.hit.valid());
-        REQUIRE(hit.hit.segment == 1);
+        REQUIRE(hit.on.segment == 1);
         REQUIRE(hit.hit.t == float(schedule.depth(1) * dirLength));
         REQUIRE(hit.hit.i == 20);
         REQUIRE(hit.hit.j == 15);

@@ -13,9 +13,15 @@
 
 namespace terracast::test {
 
-inline bool sameHit(const Hit& a, const Hit& b) {
-    return std::memcmp(&a.t, &b.t, sizeof(float)) == 0 && a.i == b.i && a.j == b.j &&
-           a.triangle == b.triangle && a.segment == b.segment;
+/// Pixel p of the two frames: the same triangle at the same distance (and, on the
+/// round Earth, on the same segment of the curved ray).
+inline bool sameHit(const HitBuffer& a, const HitBuffer& b, std::size_t p) {
+    const Hit &ha = a.hits[p], &hb = b.hits[p];
+    if (!(std::memcmp(&ha.t, &hb.t, sizeof(float)) == 0 && ha.i == hb.i && ha.j == hb.j &&
+          ha.triangle == hb.triangle))
+        return false;
+    if (a.hitRays.empty() != b.hitRays.empty()) return false;
+    return a.hitRays.empty() || !ha.valid() || a.hitRays[p].segment == b.hitRays[p].segment;
 }
 
 /// Totals over cameras, so the test can also show the starts are useful.
@@ -64,7 +70,7 @@ inline std::string checkCamera(const Terrain& terrain, gpu::DistancePass& pass, 
                 tally.sumStart += start;
                 tally.sumHit += r.t;
             }
-            if (!sameHit(r, fast.hits[p])) return "hit differs with start points at " + where.str();
+            if (!sameHit(ref, fast, p)) return "hit differs with start points at " + where.str();
         }
     return {};
 }

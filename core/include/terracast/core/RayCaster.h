@@ -48,9 +48,13 @@ struct Hit {
     int i = -1;                                        ///< cell column
     int j = -1;                                        ///< cell row
     int triangle = -1;  ///< 0: u >= v half (samples 00,10,11); 1: u < v half (00,11,01)
-    int segment = -1;   ///< round Earth: the ray's segment holding the hit (castPath)
     bool valid() const { return triangle >= 0; }
 };
+// Sixteen bytes, so that a walk returns it in two registers: as a 20-byte struct (it
+// held the round Earth's segment, now HitRay::segment) it went through memory, and
+// its reader stalled on the walk's just-written stores (3–7 % of the round Earth's
+// cast, BENCHMARKS.md).
+static_assert(sizeof(Hit) == 16);
 
 /// Work counters of a traversal, summed over rays.
 struct TraversalStats {
@@ -114,6 +118,7 @@ class RaySegments {
 struct HitRay {
     GridRay ray;
     float t = 0;
+    int segment = -1;  ///< the ray's segment holding the hit (castPath)
     /// The hit's grid point, origin + t · dir in double.
     glm::dvec3 gridPoint() const;
 };
