@@ -75,6 +75,17 @@ bool startOf(const CastOptions& options, std::size_t p, float& tStart, CastStats
     return true;
 }
 
+/// Asks for the start distances of tile [x0, x1) × [y0, y1) ahead of its rays. Its rows
+/// lie a frame's row apart, each on a cache line or two the hardware prefetcher does
+/// not foresee (on the round Earth the first load of each was a fifth of a tile's
+/// work beyond its rays).
+void prefetchRows(std::span<const float> start, int width, int x0, int y0, int x1, int y1) {
+    constexpr int kLine = 64 / sizeof(float);
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; x += kLine)
+            __builtin_prefetch(&start[std::size_t(y) * std::size_t(width) + std::size_t(x)]);
+}
+
 /// Casts the round Earth's ray through image-plane point pointOf(x, y) of every pixel
 /// (within the pixel, so in its lattice cell).
 template <typename PointOf>
@@ -87,6 +98,7 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     forEachTile(camera.width, camera.height, kStep, total,
                 [&](int x0, int y0, int x1, int y1, CastStats& s) {
                     PrimaryEarthRays::Cell cell(rays, x0 / kStep, y0 / kStep);
+                    if (useStart) prefetchRows(options.startDistance, camera.width, x0, y0, x1, y1);
                     for (int y = y0; y < y1; ++y)
                         for (int x = x0; x < x1; ++x) {
                             const std::size_t p =
@@ -137,16 +149,22 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
             [](int x, int y) { return glm::dvec2(double(x) + 0.5, double(y) + 0.5); }, out, total);
     } else {
         const PrimaryGridRays rays(camera, terrain.frame);
-        forEachPixelTiled(
-            camera.width, camera.height, std::max(1, options.tileSize), total,
-            [&](int x, int y, CastStats& s) {
-                const std::size_t p = std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
-                float tStart = 0.0f;
-                if (!startOf(options, p, tStart, s)) return;
-                const GridRay ray = rays(x, y);
-                out.hits[p] = castRay(terrain, ray, options.traversal, tStart, s.traversal,
-                                      useStart ? options.startLevel : -1);
-            });
+        forEachTile(camera.width, camera.height, std::max(1, options.tileSize), total,
+                    [&](int x0, int y0, int x1, int y1, CastStats& s) {
+                        if (useStart)
+                            prefetchRows(options.startDistance, camera.width, x0, y0, x1, y1);
+                        for (int y = y0; y < y1; ++y)
+                            for (int x = x0; x < x1; ++x) {
+                                const std::size_t p =
+                                    std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
+                                float tStart = 0.0f;
+                                if (!startOf(options, p, tStart, s)) continue;
+                                const GridRay ray = rays(x, y);
+                                out.hits[p] =
+                                    castRay(terrain, ray, options.traversal, tStart, s.traversal,
+                                            useStart ? options.startLevel : -1);
+                            }
+                    });
     }
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
