@@ -6,6 +6,7 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <terracast/core/Check.h>
 #include <terracast/core/LargeBuffer.h>
@@ -92,7 +93,7 @@ template <typename PointOf>
 void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     PointOf&& pointOf, HitBuffer& out, CastStats& total) {
     const PrimaryEarthRays rays(terrain, camera);
-    out.hitRays = largeBuffer(out.hits.size(), HitRay{});
+    TERRACAST_CHECK_EQ(out.hitRays.size(), out.hits.size());
     const bool useStart = !options.startDistance.empty();
     constexpr int kStep = PrimaryEarthRays::kStep;
     forEachTile(camera.width, camera.height, kStep, total,
@@ -111,6 +112,22 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
                                       useStart ? options.startLevel : -1);
                         }
                 });
+}
+
+/// A frame's hit buffers, `width` × `height` misses: the round Earth's two filled side
+/// by side (one thread each: 15 and 29 MB at 1280 × 720, 1.2 ms for the HitRays alone).
+/// Prepared buffers (largeBuffer): fresh ones, faulted in a page at a time by the one
+/// thread filling them, cost a one-frame render as much as its rays.
+void makeHitBuffers(HitBuffer& out, int width, int height, bool round) {
+    out.width = width;
+    out.height = height;
+    const std::size_t n = std::size_t(width) * std::size_t(height);
+    if (!round) {
+        out.hits = largeBuffer(n, Hit{});
+        return;
+    }
+    tbb::parallel_invoke([&] { out.hits = largeBuffer(n, Hit{}); },
+                         [&] { out.hitRays = largeBuffer(n, HitRay{}); });
 }
 
 /// A 32-bit integer hash (the "lowbias32" finaliser of Wellons' hash prospector).
@@ -133,12 +150,7 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     const auto start = std::chrono::steady_clock::now();
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
     HitBuffer out;
-    out.width = camera.width;
-    out.height = camera.height;
-    // Prepared buffers (largeBuffer): fresh hit buffers (15 MB at 1280 × 720, 44 MB
-    // with the round Earth's HitRays), faulted in a page at a time by the one thread
-    // filling them, cost a one-frame render as much as its rays.
-    out.hits = largeBuffer(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
+    makeHitBuffers(out, camera.width, camera.height, terrain.round());
     const bool useStart = !options.startDistance.empty();
     if (useStart) TERRACAST_CHECK_EQ(options.startDistance.size(), out.hits.size());
 
@@ -197,9 +209,7 @@ HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, i
     TERRACAST_CHECK(validSampleCount(samples) && k >= 0 && k < samples);
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
     HitBuffer out;
-    out.width = camera.width;
-    out.height = camera.height;
-    out.hits = largeBuffer(std::size_t(camera.width) * std::size_t(camera.height), Hit{});
+    makeHitBuffers(out, camera.width, camera.height, terrain.round());
     CastOptions options;
     options.traversal = traversal;
     auto pointOf = [&](int x, int y) { return subpixelPoint(x, y, k, samples); };
