@@ -52,16 +52,6 @@ void forEachTile(int width, int height, int tileSize, CastStats& total, F&& perT
     }
 }
 
-/// Runs `perPixel(x, y, stats)` over screen tiles, dynamically scheduled.
-template <typename F>
-void forEachPixelTiled(int width, int height, int tileSize, CastStats& total, F&& perPixel) {
-    forEachTile(width, height, tileSize, total,
-                [&](int x0, int y0, int x1, int y1, CastStats& stats) {
-                    for (int y = y0; y < y1; ++y)
-                        for (int x = x0; x < x1; ++x) perPixel(x, y, stats);
-                });
-}
-
 /// The start distance of pixel p, or false for a pixel the buffer marks as sky.
 bool startOf(const CastOptions& options, std::size_t p, float& tStart, CastStats& s) {
     tStart = 0.0f;
@@ -87,6 +77,27 @@ void prefetchRows(std::span<const float> start, int width, int x0, int y0, int x
             __builtin_prefetch(&start[std::size_t(y) * std::size_t(width) + std::size_t(x)]);
 }
 
+/// Runs `perRay(x, y, p, tStart, tile, stats)` for every pixel of the camera's image
+/// that has a ray to cast (startOf: not marked as sky), over screen tiles dynamically
+/// scheduled; `tileState(x0, y0)` makes what the rays of the tile at (x0, y0) share.
+template <typename TileState, typename PerRay>
+void forEachRay(const Camera& camera, int tileSize, const CastOptions& options, CastStats& total,
+                TileState&& tileState, PerRay&& perRay) {
+    const bool useStart = !options.startDistance.empty();
+    forEachTile(camera.width, camera.height, tileSize, total,
+                [&](int x0, int y0, int x1, int y1, CastStats& s) {
+                    auto tile = tileState(x0, y0);
+                    if (useStart) prefetchRows(options.startDistance, camera.width, x0, y0, x1, y1);
+                    for (int y = y0; y < y1; ++y)
+                        for (int x = x0; x < x1; ++x) {
+                            const std::size_t p =
+                                std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
+                            float tStart = 0.0f;
+                            if (startOf(options, p, tStart, s)) perRay(x, y, p, tStart, tile, s);
+                        }
+                });
+}
+
 /// Casts the round Earth's ray through image-plane point pointOf(x, y) of every pixel
 /// (within the pixel, so in its lattice cell).
 template <typename PointOf>
@@ -96,22 +107,14 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     TERRACAST_CHECK_EQ(out.hitRays.size(), out.hits.size());
     const bool useStart = !options.startDistance.empty();
     constexpr int kStep = PrimaryEarthRays::kStep;
-    forEachTile(camera.width, camera.height, kStep, total,
-                [&](int x0, int y0, int x1, int y1, CastStats& s) {
-                    PrimaryEarthRays::Cell cell(rays, x0 / kStep, y0 / kStep);
-                    if (useStart) prefetchRows(options.startDistance, camera.width, x0, y0, x1, y1);
-                    for (int y = y0; y < y1; ++y)
-                        for (int x = x0; x < x1; ++x) {
-                            const std::size_t p =
-                                std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
-                            float tStart = 0.0f;
-                            if (!startOf(options, p, tStart, s)) continue;
-                            const glm::dvec2 point = pointOf(x, y);
-                            rays.cast(cell, point.x, point.y, double(tStart), options.traversal,
-                                      s.traversal, PathHitOut(out.hits[p], out.hitRays[p]),
-                                      useStart ? options.startLevel : -1);
-                        }
-                });
+    forEachRay(
+        camera, kStep, options, total,
+        [&](int x0, int y0) { return PrimaryEarthRays::Cell(rays, x0 / kStep, y0 / kStep); },
+        [&](int x, int y, std::size_t p, float tStart, PrimaryEarthRays::Cell& cell, CastStats& s) {
+            const glm::dvec2 point = pointOf(x, y);
+            rays.cast(cell, point.x, point.y, double(tStart), options.traversal, s.traversal,
+                      PathHitOut(out.hits[p], out.hitRays[p]), useStart ? options.startLevel : -1);
+        });
 }
 
 /// A frame's hit buffers, `width` × `height` misses: the round Earth's two filled side
@@ -161,22 +164,12 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
             [](int x, int y) { return glm::dvec2(double(x) + 0.5, double(y) + 0.5); }, out, total);
     } else {
         const PrimaryGridRays rays(camera, terrain.frame);
-        forEachTile(camera.width, camera.height, std::max(1, options.tileSize), total,
-                    [&](int x0, int y0, int x1, int y1, CastStats& s) {
-                        if (useStart)
-                            prefetchRows(options.startDistance, camera.width, x0, y0, x1, y1);
-                        for (int y = y0; y < y1; ++y)
-                            for (int x = x0; x < x1; ++x) {
-                                const std::size_t p =
-                                    std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
-                                float tStart = 0.0f;
-                                if (!startOf(options, p, tStart, s)) continue;
-                                const GridRay ray = rays(x, y);
-                                out.hits[p] =
-                                    castRay(terrain, ray, options.traversal, tStart, s.traversal,
-                                            useStart ? options.startLevel : -1);
-                            }
-                    });
+        forEachRay(
+            camera, std::max(1, options.tileSize), options, total, [](int, int) { return 0; },
+            [&](int x, int y, std::size_t p, float tStart, int, CastStats& s) {
+                out.hits[p] = castRay(terrain, rays(x, y), options.traversal, tStart, s.traversal,
+                                      useStart ? options.startLevel : -1);
+            });
     }
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -218,13 +211,14 @@ HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, i
         castRoundFrame(terrain, camera, options, pointOf, out, total);
     } else {
         const double tanY = camera.tanHalfFovY(), tanX = tanY * camera.aspect();
-        forEachPixelTiled(
-            camera.width, camera.height, options.tileSize, total, [&](int x, int y, CastStats& s) {
-                const glm::dvec2 p = pointOf(x, y);
+        forEachRay(
+            camera, options.tileSize, options, total, [](int, int) { return 0; },
+            [&](int x, int y, std::size_t p, float, int, CastStats& s) {
+                const glm::dvec2 q = pointOf(x, y);
                 const WorldRay ray{camera.position,
-                                   glm::normalize(camera.dirThrough(p.x, p.y, tanX, tanY))};
-                out.hits[std::size_t(y) * std::size_t(camera.width) + std::size_t(x)] = castRay(
-                    terrain, gridRayFromWorld(terrain.frame, ray), traversal, 0.0f, s.traversal);
+                                   glm::normalize(camera.dirThrough(q.x, q.y, tanX, tanY))};
+                out.hits[p] = castRay(terrain, gridRayFromWorld(terrain.frame, ray), traversal,
+                                      0.0f, s.traversal);
             });
     }
     total.castMs =

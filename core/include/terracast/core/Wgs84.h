@@ -33,11 +33,12 @@ struct NormalHeight {
 /// lines, ray knots). Within 20 km of the ellipsoid it is one step of the foot point's
 /// own equation: the foot p = x − h n has normal n = λ ∇(p), ∇(p) = (px/a², py/a²,
 /// pz/b²) and λ = a²/N = a √(1 − e² nz²), so n ∝ (x/(a² + λh), y/(a² + λh),
-/// z/(b² + λh)) exactly. λ and h are taken from the gradient normal at x (within
-/// e² |h| / 2a ≤ 1.1e-5 rad; h = (x − E(n))·n is stationary in n, so within 0.4 mm);
-/// their errors tilt the normal by under e² (|h| e² δ + δh) / a ≈ 4e-13 rad (2.6 µm),
-/// tested against GeographicLib. (A fixed-point iteration n ← ∇ at x − h n needs three
-/// steps for the same, at 2.6 times the cost.) Elsewhere GeographicLib's closed form.
+/// z/(b² + λh)) exactly. λ and h are taken from the gradient normal at x, which is
+/// within δ = e² |h| / 2a ≤ 1.1e-5 rad (h = (x − E(n))·n is stationary in n, so it is
+/// within δh = 0.4 mm); their errors tilt the normal by under e² (|h| e² δ + δh) / a
+/// ≈ 4e-13 rad (2.6 µm; 5.6e-13 measured against GeographicLib, and tested). (A fixed-point
+/// iteration n ← ∇ at x − h n needs three steps for the same, at 2.6 times the cost.) Elsewhere
+/// GeographicLib's closed form.
 NormalHeight normalHeightFromEcef(glm::dvec3 ecef);
 
 /// The local frame at a place: unit east, north and up (the ellipsoid normal) in
