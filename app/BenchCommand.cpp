@@ -18,12 +18,22 @@ namespace terracast::app {
 
 namespace {
 
+/// bench::kBenchCameraNames joined by `separator`.
+std::string cameraNames(const char* separator) {
+    std::string names;
+    for (const char* name : bench::kBenchCameraNames) {
+        if (!names.empty()) names += separator;
+        names += name;
+    }
+    return names;
+}
+
 struct BenchOptions {
     DatasetOptions dataset;
     std::string size = "1280x720";
     int frames = 5;
     std::string modes = "grid,pyramid,raster,raster+pyramid";
-    std::string cameras = "overview,oblique,nadir";
+    std::string cameras = cameraNames(",");
     std::string boxes = "auto";
     double exaggeration = 1.0;
     std::string peers = "embree-grid,embree-triangles";
@@ -54,11 +64,11 @@ void run(const BenchOptions& o) {
     for (const std::string& c : splitList(o.cameras)) {
         if (std::none_of(std::begin(bench::kBenchCameraNames), std::end(bench::kBenchCameraNames),
                          [&](const char* name) { return c == name; }))
-            throw UserError{"--cameras: no camera '" + c + "' (overview, oblique, nadir)"};
+            throw UserError{"--cameras: no camera '" + c + "' (" + cameraNames(", ") + ")"};
         setup.cameras.push_back(c);
     }
     if (setup.cameras.empty())
-        throw UserError{"--cameras: give one or more of overview, oblique, nadir"};
+        throw UserError{"--cameras: give one or more of " + cameraNames(", ")};
     const gpu::BoxChoice boxes = parseBoxes(o.boxes);
     std::vector<EarthModel> earths;
     for (const std::string& e : splitList(o.earth)) {
