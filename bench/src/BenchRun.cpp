@@ -119,9 +119,11 @@ Result<ModelRun> runModel(const BenchSetup& o, const BenchModel& model, std::vec
                 alone.traversal = cpuWalk(loop.mode());
                 alone.startDistance = lastStart;
                 std::vector<double> ms;
-                for (int k = 0; k < o.frames; ++k) {
+                HitBuffer hits;  // kept from cast to cast, as the frame loop keeps its own
+                for (int k = 0; k <= o.frames; ++k) {  // the first makes the buffers
                     CastStats stats;
-                    castFrame(terrain, cam.camera, alone, &stats);
+                    castFrame(terrain, cam.camera, alone, hits, &stats);
+                    if (k == 0) continue;
                     ms.push_back(stats.castMs);
                 }
                 r.castAloneMs = median(ms);
@@ -189,16 +191,16 @@ void runPeers(const BenchSetup& o, const std::vector<Peer>& peers, const ModelRu
                 std::vector<float> distances;
                 CastOptions paired;
                 paired.startDistance = run.pairedStart[c];
+                HitBuffer hits;
                 for (int k = 0; k <= o.frames; ++k) {  // frame 0 warms up
                     const auto start = SteadyClock::now();
                     distances = scene.value()->castFrame(cameras[c].camera, q);
                     const double t = msSince(start);
-                    if (k == 0) continue;
-                    ms.push_back(t);
+                    if (k > 0) ms.push_back(t);
                     if (run.pairedStart[c].empty()) continue;
                     CastStats stats;
-                    castFrame(terrain, cameras[c].camera, paired, &stats);
-                    ratios.push_back(t / stats.castMs);
+                    castFrame(terrain, cameras[c].camera, paired, hits, &stats);
+                    if (k > 0) ratios.push_back(t / stats.castMs);
                 }
                 BenchRow r;
                 r.earth = "flat";

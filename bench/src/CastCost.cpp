@@ -54,9 +54,10 @@ int main(int argc, char** argv) {
     if (raster) options.startDistance = dump->startDistance;
     std::vector<double> ms;
     CastStats stats;
-    for (int k = 0; k < frames; ++k) {
-        castFrame(terrain, camera, options, &stats);
-        ms.push_back(stats.castMs);
+    HitBuffer hits;                      // kept from cast to cast, as the frame loop keeps its own
+    for (int k = 0; k <= frames; ++k) {  // the first makes the buffers
+        castFrame(terrain, camera, options, hits, &stats);
+        if (k > 0) ms.push_back(stats.castMs);
     }
     std::sort(ms.begin(), ms.end());
     const TraversalStats& t = stats.traversal;

@@ -78,11 +78,12 @@ void prefetchRows(std::span<const float> start, int width, int x0, int y0, int x
 }
 
 /// Runs `perRay(x, y, p, tStart, tile, stats)` for every pixel of the camera's image
-/// that has a ray to cast (startOf: not marked as sky), over screen tiles dynamically
-/// scheduled; `tileState(x0, y0)` makes what the rays of the tile at (x0, y0) share.
-template <typename TileState, typename PerRay>
+/// that has a ray to cast (startOf), and `sky(p)` for every other one (marked as sky),
+/// over screen tiles dynamically scheduled; `tileState(x0, y0)` makes what the rays
+/// of the tile at (x0, y0) share.
+template <typename TileState, typename PerRay, typename Sky>
 void forEachRay(const Camera& camera, int tileSize, const CastOptions& options, CastStats& total,
-                TileState&& tileState, PerRay&& perRay) {
+                TileState&& tileState, PerRay&& perRay, Sky&& sky) {
     const bool useStart = !options.startDistance.empty();
     forEachTile(camera.width, camera.height, tileSize, total,
                 [&](int x0, int y0, int x1, int y1, CastStats& s) {
@@ -93,13 +94,17 @@ void forEachRay(const Camera& camera, int tileSize, const CastOptions& options, 
                             const std::size_t p =
                                 std::size_t(y) * std::size_t(camera.width) + std::size_t(x);
                             float tStart = 0.0f;
-                            if (startOf(options, p, tStart, s)) perRay(x, y, p, tStart, tile, s);
+                            if (startOf(options, p, tStart, s))
+                                perRay(x, y, p, tStart, tile, s);
+                            else
+                                sky(p);
                         }
                 });
 }
 
 /// Casts the round Earth's ray through image-plane point pointOf(x, y) of every pixel
-/// (within the pixel, so in its lattice cell).
+/// (within the pixel, so in its lattice cell), writing every pixel's hit (a miss's
+/// HitRay is left as it was: nothing reads it).
 template <typename PointOf>
 void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     PointOf&& pointOf, HitBuffer& out, CastStats& total) {
@@ -112,25 +117,34 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
         [&](int x0, int y0) { return PrimaryEarthRays::Cell(rays, x0 / kStep, y0 / kStep); },
         [&](int x, int y, std::size_t p, float tStart, PrimaryEarthRays::Cell& cell, CastStats& s) {
             const glm::dvec2 point = pointOf(x, y);
-            rays.cast(cell, point.x, point.y, double(tStart), options.traversal, s.traversal,
-                      PathHitOut(out.hits[p], out.hitRays[p]), useStart ? options.startLevel : -1);
-        });
+            if (!rays.cast(cell, point.x, point.y, double(tStart), options.traversal, s.traversal,
+                           PathHitOut(out.hits[p], out.hitRays[p]),
+                           useStart ? options.startLevel : -1))
+                out.hits[p] = Hit{};
+        },
+        [&](std::size_t p) { out.hits[p] = Hit{}; });
 }
 
-/// A frame's hit buffers, `width` × `height` misses: the round Earth's two filled side
-/// by side (one thread each: 15 and 29 MB at 1280 × 720, 1.2 ms for the HitRays alone).
-/// Prepared buffers (largeBuffer): fresh ones, faulted in a page at a time by the one
-/// thread filling them, cost a one-frame render as much as its rays.
-void makeHitBuffers(HitBuffer& out, int width, int height, bool round) {
+template <class T>
+void keepOrMake(std::vector<T>& buffer, std::size_t n) {
+    if (buffer.size() != n) buffer = largeBuffer(n, T{});
+}
+
+/// Makes `out` a frame's hit buffers, `width` × `height`, for a cast that writes every
+/// pixel's hit: a buffer of that size already there is kept as it is. A new one is a
+/// prepared buffer (largeBuffer): fresh pages, faulted in one at a time by the thread
+/// writing them, cost a one-frame render as much as its rays. The round Earth's two
+/// are made side by side (one thread each: 15 and 29 MB at 1280 × 720).
+void prepareHitBuffers(HitBuffer& out, int width, int height, bool round) {
     out.width = width;
     out.height = height;
     const std::size_t n = std::size_t(width) * std::size_t(height);
     if (!round) {
-        out.hits = largeBuffer(n, Hit{});
+        keepOrMake(out.hits, n);
+        out.hitRays = {};
         return;
     }
-    tbb::parallel_invoke([&] { out.hits = largeBuffer(n, Hit{}); },
-                         [&] { out.hitRays = largeBuffer(n, HitRay{}); });
+    tbb::parallel_invoke([&] { keepOrMake(out.hits, n); }, [&] { keepOrMake(out.hitRays, n); });
 }
 
 /// A 32-bit integer hash (the "lowbias32" finaliser of Wellons' hash prospector).
@@ -150,10 +164,16 @@ double unitFrom(std::uint32_t v) { return double(v >> 8) * (1.0 / double(1U << 2
 
 HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     CastStats* stats) {
+    HitBuffer out;
+    castFrame(terrain, camera, options, out, stats);
+    return out;
+}
+
+void castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
+               HitBuffer& out, CastStats* stats) {
     const auto start = std::chrono::steady_clock::now();
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
-    HitBuffer out;
-    makeHitBuffers(out, camera.width, camera.height, terrain.round());
+    prepareHitBuffers(out, camera.width, camera.height, terrain.round());
     const bool useStart = !options.startDistance.empty();
     if (useStart) TERRACAST_CHECK_EQ(options.startDistance.size(), out.hits.size());
 
@@ -169,12 +189,12 @@ HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOpti
             [&](int x, int y, std::size_t p, float tStart, int, CastStats& s) {
                 out.hits[p] = castRay(terrain, rays(x, y), options.traversal, tStart, s.traversal,
                                       useStart ? options.startLevel : -1);
-            });
+            },
+            [&](std::size_t p) { out.hits[p] = Hit{}; });
     }
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (stats) *stats = total;
-    return out;
 }
 
 bool validSampleCount(int samples) {
@@ -202,7 +222,7 @@ HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, i
     TERRACAST_CHECK(validSampleCount(samples) && k >= 0 && k < samples);
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
     HitBuffer out;
-    makeHitBuffers(out, camera.width, camera.height, terrain.round());
+    prepareHitBuffers(out, camera.width, camera.height, terrain.round());
     CastOptions options;
     options.traversal = traversal;
     auto pointOf = [&](int x, int y) { return subpixelPoint(x, y, k, samples); };
@@ -219,7 +239,8 @@ HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, i
                                    glm::normalize(camera.dirThrough(q.x, q.y, tanX, tanY))};
                 out.hits[p] = castRay(terrain, gridRayFromWorld(terrain.frame, ray), traversal,
                                       0.0f, s.traversal);
-            });
+            },
+            [&](std::size_t p) { out.hits[p] = Hit{}; });
     }
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

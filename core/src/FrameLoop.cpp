@@ -86,13 +86,13 @@ Status FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
     };
     std::optional<Camera> current = next(true);
     request(0, current);
+    HitBuffer hits;  // every frame's, its buffers kept from frame to frame
     for (std::size_t k = 0; current; ++k) {
         const auto frameStart = SteadyClock::now();
         // Frame k+1's start distances are requested before frame k is cast.
         std::optional<Camera> following = next(false);
         request(k + 1, following);
         FrameStats stats;
-        HitBuffer hits;
         std::vector<float> startDistance;
         if (_source) {
             const auto waitStart = SteadyClock::now();
@@ -106,10 +106,10 @@ Status FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
             startDistance = std::move(frame->distance);
             options.startDistance = startDistance;
             stats.startDistance = startDistance;
-            hits = castFrame(*_terrain, *current, options, &stats.cast);
+            castFrame(*_terrain, *current, options, hits, &stats.cast);
             options.startDistance = {};
         } else {
-            hits = castFrame(*_terrain, *current, options, &stats.cast);
+            castFrame(*_terrain, *current, options, hits, &stats.cast);
         }
         stats.castMs = stats.cast.castMs;
         stats.frameMs = msSince(frameStart);

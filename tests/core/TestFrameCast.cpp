@@ -7,9 +7,11 @@
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/FrameCast.h>
+#include <terracast/core/GeoReference.h>
 #include <terracast/core/RayCaster.h>
 #include <terracast/core/World.h>
 
+#include "core/CoreTestSupport.h"
 #include "core/TerrainFixtures.h"
 
 using namespace terracast;
@@ -83,6 +85,48 @@ TEST_CASE("castFrame: a start distance of +inf is sky, cast no further", "[frame
     const HitBuffer hits = castFrame(terrain, camera, options, &stats);
     for (const Hit& h : hits.hits) REQUIRE_FALSE(h.valid());
     CHECK(stats.skyPixelsSkipped == 16u * 12u);
+}
+
+TEST_CASE("castFrame: into a buffer kept from another frame, every pixel is a fresh cast's",
+          "[framecast][round]") {
+    const auto owned = test::makeRandomTerrain(96, 80, 11, 0.03);
+    const auto round = test::makeRoundTerrain(96, 80, 11, 0.03, 7.0, 46.0, 0.001);
+    const PlainGeoReference geo;
+    for (const bool isRound : {false, true}) {
+        INFO((isRound ? "round" : "flat"));
+        const Terrain terrain = isRound ? round->terrain(1.0, 0.0) : owned.terrain();
+        const World world = isRound ? round->world(terrain) : World::flat(geo, terrain.frame);
+        // Frame A looks down onto the terrain; frame B, the same size, from beside it
+        // towards the horizon, with half its pixels' starts +inf (sky): A's hits lie
+        // under B's misses, where the kept buffer must not show them.
+        const glm::dvec3 centre = world.lonLatHeightFromWorld(world.worldFromGrid(
+            {0.5 * terrain.heights.cellsX(), 0.5 * terrain.heights.cellsY(), 0.0}));
+        const double top = terrain.pyramid.root().max;
+        const Camera a = cameraFromPose(
+            world, GeodeticPose{centre.y, centre.x, top + 3000.0, 0.0, -89.0, 0.0}, 50.0, 48, 40);
+        const Camera b = cameraFromPose(
+            world, GeodeticPose{centre.y, centre.x, top + 50.0, 30.0, -4.0, 0.0}, 50.0, 48, 40);
+        const HitBuffer freshB = castFrame(terrain, b, CastOptions{});
+        std::vector<float> start = freshB.distance();
+        for (std::size_t p = 0; p < start.size(); p += 2)
+            start[p] = std::numeric_limits<float>::infinity();
+        CastOptions withStart;
+        withStart.startDistance = start;
+        const HitBuffer freshStarted = castFrame(terrain, b, withStart);
+
+        HitBuffer kept;
+        castFrame(terrain, a, CastOptions{}, kept);
+        const std::vector<Hit> hitsOfA = kept.hits;
+        castFrame(terrain, b, CastOptions{}, kept);
+        test::requireSameHits(kept, freshB);
+        std::size_t underMisses = 0;
+        for (std::size_t p = 0; p < hitsOfA.size(); ++p)
+            underMisses += hitsOfA[p].valid() && !freshStarted.hits[p].valid();
+        castFrame(terrain, a, CastOptions{}, kept);
+        castFrame(terrain, b, withStart, kept);
+        test::requireSameHits(kept, freshStarted);
+        REQUIRE(underMisses > hitsOfA.size() / 4);
+    }
 }
 
 TEST_CASE("castOrtho: straight-down rays hit every sample that lies on the surface",

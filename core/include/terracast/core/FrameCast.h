@@ -18,8 +18,10 @@ namespace terracast {
 struct HitBuffer {
     int width = 0;
     int height = 0;
-    std::vector<Hit> hits;                ///< row-major, row 0 at the top
-    std::vector<HitRay> hitRays;          ///< round Earth: per pixel (empty on a flat Earth)
+    std::vector<Hit> hits;  ///< row-major, row 0 at the top
+    /// Round Earth: per pixel, the ray of the hit where hits[p] is valid (unspecified
+    /// elsewhere); empty on a flat Earth.
+    std::vector<HitRay> hitRays;
     std::vector<float> distance() const;  ///< t per pixel, +inf for sky
 };
 
@@ -48,6 +50,12 @@ struct CastStats {
 /// round Earth (terrain.globe) the rays are PrimaryEarthRays' curves.
 HitBuffer castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
                     CastStats* stats = nullptr);
+
+/// The same into `out`, whose buffers are kept where they already have the frame's
+/// size (a frame loop's steady state: a fresh 44 MB buffer of the round Earth at
+/// 1280 × 720 costs its page faults and fill every frame).
+void castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& options,
+               HitBuffer& out, CastStats* stats = nullptr);
 
 /// The most sub-pixel samples per pixel castFrameSample takes (8 × 8).
 constexpr int kMaxSamples = 64;
