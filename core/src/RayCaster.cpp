@@ -535,6 +535,16 @@ bool PathWalk::crossingAtKnot(const GridRay& before, const GridRay& seg, int k,
         return Under{p.x, p.y, ground, i, j, triangle};
     };
     const glm::dvec3 start(seg.origin);
+    // Most knots lie far above the ground: the level-0 box over the knot's cell says
+    // so from the pyramid, in cache, where the cell's samples were a cache miss (a
+    // plane's height inside its triangle is within rounding of its highest corner).
+    if (const double x = period > 0.0 ? start.x - std::floor(start.x / period) * period : start.x;
+        x >= 0.0 && start.y >= 0.0 && x < double(hf.cellsX()) && start.y < double(hf.cellsY())) {
+        const MinMaxPyramid& pyr = terrain->pyramid;
+        const int shift = pyr.tileLog2();
+        const double highest = double(pyr.node(0, int(x) >> shift, int(start.y) >> shift).max);
+        if (start.z > highest + 1e-6 * (1.0 + std::abs(highest))) return false;
+    }
     const auto here = under(start);
     if (!here || !(start.z <= here->ground)) return false;
     const double length = schedule.depth(k) - schedule.depth(k - 1);
