@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
 
 #include <terracast/core/Check.h>
 #include <terracast/core/EarthRays.h>
@@ -33,6 +32,15 @@ struct NodeInfo {
     bool fullscreen = false;
     double pixels = 0;  // projected size heuristic (Auto)
     BoxInstance instance{};
+};
+
+/// The same for the round Earth (its box an oriented one).
+struct RoundNodeInfo {
+    int level = 0, x = 0, y = 0;
+    bool drawable = false;
+    bool fullscreen = false;
+    double pixels = 0;
+    ObbInstance instance{};
 };
 
 glm::dvec3 worldOffset(const View& v, glm::dvec3 gridOffset) {
@@ -135,45 +143,69 @@ void forEachChild(const Terrain& terrain, int level, int x, int y, F&& f) {
 /// drawable and how big it looks (Info: level, drawable, pixels); `emit` takes the
 /// nodes drawn. Fixed: every drawable node at the level; Auto: the largest
 /// projected node refined first until all are small enough or the budget is spent.
-template <typename Describe, typename Emit>
-void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe, Emit&& emit) {
-    using Info = decltype(describe(0, 0, 0));
+/// A node the refinement may split, by its projected size: the queue orders these
+/// pairs, the nodes (up to 100 bytes) stay put.
+struct Open {
+    double pixels;
+    std::size_t index;
+    bool operator<(const Open& o) const { return pixels < o.pixels; }
+};
+
+/// A refinement's work lists for nodes of type Info.
+template <typename Info>
+struct NodeLists {
+    std::vector<Info> nodes, children;
+    std::vector<Open> open;  ///< a max-heap (std::push_heap)
+};
+
+}  // namespace
+
+struct CutScratch::Lists {
+    NodeLists<NodeInfo> flat;
+    NodeLists<RoundNodeInfo> round;
+};
+
+CutScratch::CutScratch() : _lists(std::make_unique<Lists>()) {}
+CutScratch::~CutScratch() = default;
+CutScratch::CutScratch(CutScratch&&) noexcept = default;
+CutScratch& CutScratch::operator=(CutScratch&&) noexcept = default;
+
+namespace {
+
+template <typename Describe, typename Emit, typename Info>
+void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe, Emit&& emit,
+                 NodeLists<Info>& lists) {
     const int top = terrain.pyramid.topLevel();
     const int finest = std::clamp(cut.finestLevel, -terrain.pyramid.tileLog2(), 0);
     const Info rootInfo = describe(top, 0, 0);
     if (!rootInfo.drawable) return;
+    std::vector<Info>& nodes = lists.nodes;
+    nodes.assign(1, rootInfo);
     if (cut.mode == BoxCut::Mode::Fixed) {
         const int target = std::clamp(cut.level, -terrain.pyramid.tileLog2(), top);
-        std::vector<Info> stack{rootInfo};
-        while (!stack.empty()) {
-            const Info n = stack.back();
-            stack.pop_back();
+        while (!nodes.empty()) {  // a stack
+            const Info n = nodes.back();
+            nodes.pop_back();
             if (n.level == target) {
                 emit(n);
                 continue;
             }
             forEachChild(terrain, n.level, n.x, n.y, [&](int l, int cx, int cy) {
                 Info c = describe(l, cx, cy);
-                if (c.drawable) stack.push_back(c);
+                if (c.drawable) nodes.push_back(c);
             });
         }
         return;
     }
-    // The queue orders (size, index) pairs; the nodes (up to 100 bytes) stay put.
-    struct Open {
-        double pixels;
-        std::size_t index;
-        bool operator<(const Open& o) const { return pixels < o.pixels; }
-    };
-    std::vector<Info> nodes{rootInfo};
-    std::priority_queue<Open> open;
-    open.push({rootInfo.pixels, 0});
+    std::vector<Open>& open = lists.open;
+    open.assign(1, Open{rootInfo.pixels, 0});
     std::size_t done = 0;
     const std::size_t budget = std::size_t(std::max(1, cut.maxBoxes));
-    std::vector<Info> children;
+    std::vector<Info>& children = lists.children;
     while (!open.empty()) {
-        const Info n = nodes[open.top().index];
-        open.pop();
+        std::pop_heap(open.begin(), open.end());
+        const Info n = nodes[open.back().index];
+        open.pop_back();
         if (n.level <= finest || !(n.pixels > cut.targetPixels)) {
             emit(n);
             ++done;
@@ -190,7 +222,8 @@ void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe,
             continue;
         }
         for (const Info& c : children) {
-            open.push({c.pixels, nodes.size()});
+            open.push_back({c.pixels, nodes.size()});
+            std::push_heap(open.begin(), open.end());
             nodes.push_back(c);
         }
     }
@@ -199,6 +232,14 @@ void selectNodes(const Terrain& terrain, const BoxCut& cut, Describe&& describe,
 }  // namespace
 
 CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut) {
+    CutFrame out;
+    CutScratch scratch;
+    buildCut(terrain, camera, cut, out, scratch);
+    return out;
+}
+
+void buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut, CutFrame& out,
+              CutScratch& scratch) {
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
     TERRACAST_CHECK(camera.fovYDeg > 0 && camera.fovYDeg < 180);
     TERRACAST_CHECK(terrain.frame.exaggeration > 0);
@@ -229,7 +270,8 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
             (glm::abs(v.camGrid) + glm::dvec3(double(v.cellsX), double(v.cellsY), zExtent)) +
         glm::dvec3(1e-6);
 
-    CutFrame out;
+    out.rasterBoxes.clear();
+    out.fullscreenBoxes.clear();
     const glm::dvec2 cell = glm::floor(glm::dvec2(v.camGrid.x, v.camGrid.y));
     out.cameraCell = glm::vec2(cell);
     out.cameraFrac =
@@ -248,9 +290,9 @@ CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cu
             (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
             out.levelsUsedMin = std::min(out.levelsUsedMin, n.level);
             out.levelsUsedMax = std::max(out.levelsUsedMax, n.level);
-        });
+        },
+        scratch.lists().flat);
     if (out.boxCount() == 0) out.levelsUsedMin = out.levelsUsedMax = 0;
-    return out;
 }
 
 }  // namespace terracast::gpu
@@ -270,14 +312,6 @@ struct RoundView {
     double maxDirLength = 1;
     double mapError = 0;
     KnotSchedule schedule;
-};
-
-struct RoundNodeInfo {
-    int level = 0, x = 0, y = 0;
-    bool drawable = false;
-    bool fullscreen = false;
-    double pixels = 0;
-    ObbInstance instance{};
 };
 
 /// The bend of a level refracted ray at distance t (EarthRays.h's arc); steeper rays
@@ -395,6 +429,14 @@ const RoundBoxCache::Node& RoundBoxCache::node(const Terrain& terrain, int level
 
 RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,
                             RoundBoxCache* cache) {
+    RoundCutFrame out;
+    CutScratch scratch;
+    buildRoundCut(terrain, camera, cut, cache, out, scratch);
+    return out;
+}
+
+void buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,
+                   RoundBoxCache* cache, RoundCutFrame& out, CutScratch& scratch) {
     TERRACAST_CHECK(terrain.globe != nullptr);
     TERRACAST_CHECK(camera.width > 0 && camera.height > 0);
     TERRACAST_CHECK(camera.fovYDeg > 0 && camera.fovYDeg < 180);
@@ -411,7 +453,8 @@ RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const 
     v.mapError = terrain.globe->mapErrorMeters();
     v.schedule = KnotSchedule::make(*terrain.globe, v.maxDirLength);
 
-    RoundCutFrame out;
+    out.rasterBoxes.clear();
+    out.fullscreenBoxes.clear();
     out.viewFromWorld = glm::mat3(v.viewFromWorld);
     out.levelsUsedMin = std::numeric_limits<int>::max();
     out.levelsUsedMax = std::numeric_limits<int>::min();
@@ -425,9 +468,9 @@ RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const 
             (n.fullscreen ? out.fullscreenBoxes : out.rasterBoxes).push_back(n.instance);
             out.levelsUsedMin = std::min(out.levelsUsedMin, n.level);
             out.levelsUsedMax = std::max(out.levelsUsedMax, n.level);
-        });
+        },
+        scratch.lists().round);
     if (out.boxCount() == 0) out.levelsUsedMin = out.levelsUsedMax = 0;
-    return out;
 }
 
 }  // namespace terracast::gpu

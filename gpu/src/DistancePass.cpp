@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <optional>
 #include <string>
 #include <thread>
 
@@ -79,6 +78,10 @@ struct DistancePass::Impl {
     Terrain terrain;
     BoxCut cut;
     RoundBoxCache roundBoxes;  // the round Earth's node boxes, from frame to frame
+    // The cut's lists and boxes, their storage kept from frame to frame.
+    CutScratch cutScratch;
+    CutFrame flatCut;
+    RoundCutFrame roundCut;
     std::thread::id thread = std::this_thread::get_id();
     GLuint program = 0, vao = 0, instances = 0, fbo = 0, colour = 0;
     GLsizeiptr instanceBytes = 0;
@@ -313,28 +316,27 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     // The thread's CPU time, not the wall's: on a machine whose cores the cast
     // shares, the wall time would count the cast's time slices.
     const double cpu0 = threadCpuMs();
-    std::optional<CutFrame> flatCut;
-    std::optional<RoundCutFrame> roundCut;
+    const bool round = m.terrain.round();
     std::size_t n = 0, fullscreenCount = 0;
     int levelMin = 0, levelMax = 0;
-    if (m.terrain.round()) {
-        roundCut = buildRoundCut(m.terrain, camera, m.cut, &m.roundBoxes);
-        n = roundCut->boxCount();
-        fullscreenCount = roundCut->fullscreenBoxes.size();
-        levelMin = roundCut->levelsUsedMin;
-        levelMax = roundCut->levelsUsedMax;
+    if (round) {
+        buildRoundCut(m.terrain, camera, m.cut, &m.roundBoxes, m.roundCut, m.cutScratch);
+        n = m.roundCut.boxCount();
+        fullscreenCount = m.roundCut.fullscreenBoxes.size();
+        levelMin = m.roundCut.levelsUsedMin;
+        levelMax = m.roundCut.levelsUsedMax;
     } else {
-        flatCut = buildCut(m.terrain, camera, m.cut);
-        n = flatCut->boxCount();
-        fullscreenCount = flatCut->fullscreenBoxes.size();
-        levelMin = flatCut->levelsUsedMin;
-        levelMax = flatCut->levelsUsedMax;
+        buildCut(m.terrain, camera, m.cut, m.flatCut, m.cutScratch);
+        n = m.flatCut.boxCount();
+        fullscreenCount = m.flatCut.fullscreenBoxes.size();
+        levelMin = m.flatCut.levelsUsedMin;
+        levelMax = m.flatCut.levelsUsedMax;
     }
     if (auto st = m.resize(camera.width, camera.height); !st) return st;
-    if (flatCut)
-        m.upload(flatCut->rasterBoxes, flatCut->fullscreenBoxes);
+    if (round)
+        m.upload(m.roundCut.rasterBoxes, m.roundCut.fullscreenBoxes);
     else
-        m.upload(roundCut->rasterBoxes, roundCut->fullscreenBoxes);
+        m.upload(m.flatCut.rasterBoxes, m.flatCut.fullscreenBoxes);
     const double cutMs = threadCpuMs() - cpu0;
 
     Impl::Slot& slot = m.ring[std::size_t((m.head + m.count) % kRingSize)];
@@ -361,10 +363,10 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     glBlendEquation(GL_MIN);
     glBlendFunc(GL_ONE, GL_ONE);
     const double tanY = camera.tanHalfFovY();
-    if (flatCut)
-        m.drawFlat(*flatCut, camera, tanY);
+    if (!round)
+        m.drawFlat(m.flatCut, camera, tanY);
     else
-        m.drawRound(*roundCut, camera, tanY);
+        m.drawRound(m.roundCut, camera, tanY);
     glDisable(GL_BLEND);
     glQueryCounter(slot.query[1], GL_TIMESTAMP);
 

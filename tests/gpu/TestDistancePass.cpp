@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include <catch2/catch.hpp>
 
@@ -364,6 +365,34 @@ TEST_CASE("BoxCut: fixed levels, the auto budget, and boxes around the camera", 
     const glm::dvec3 high = terrain.frame.worldFromGrid({128.5, 128.5, root.max + 100.0});
     const CutFrame none = buildCut(terrain, lookCamera(high, {0, 0, 1}, 45, 64, 48), autoCut);
     CHECK(none.boxCount() == 0);
+
+    // Lists and boxes kept from the cut before, as DistancePass keeps them, change no
+    // box: cuts of several sizes and modes in turn, the last an empty one.
+    CutFrame kept;
+    CutScratch scratch;
+    BoxCut small300;
+    small300.maxBoxes = 300;
+    const std::pair<Camera, BoxCut> turns[] = {
+        {over, BoxCut{}},
+        {over, small300},
+        {over, BoxCut{BoxCut::Mode::Fixed, -1, 0, 0}},
+        {lookCamera(inside, {1, 0, 0}, 45, 64, 48),
+         BoxCut{BoxCut::Mode::Fixed, terrain.pyramid.topLevel(), 0, 0}},
+        {over, BoxCut{}},
+        {lookCamera(high, {0, 0, 1}, 45, 64, 48), BoxCut{}}};
+    auto same = [](const std::vector<BoxInstance>& a, const std::vector<BoxInstance>& b) {
+        return a.size() == b.size() &&
+               (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(BoxInstance)) == 0);
+    };
+    for (const auto& [camera, boxCut] : turns) {
+        buildCut(terrain, camera, boxCut, kept, scratch);
+        const CutFrame fresh = buildCut(terrain, camera, boxCut);
+        REQUIRE(same(kept.rasterBoxes, fresh.rasterBoxes));
+        REQUIRE(same(kept.fullscreenBoxes, fresh.fullscreenBoxes));
+        CHECK(kept.levelsUsedMin == fresh.levelsUsedMin);
+        CHECK(kept.levelsUsedMax == fresh.levelsUsedMax);
+    }
+    CHECK(kept.boxCount() == 0);
 }
 
 namespace {

@@ -237,7 +237,8 @@ TEST_CASE(
     CHECK(tally.hitPixels > tally.pixels / 5);
 }
 
-TEST_CASE("BoxCut: on the round Earth, the node box cache changes no box", "[round][realdata]") {
+TEST_CASE("BoxCut: on the round Earth, the node box cache and kept lists change no box",
+          "[round][realdata]") {
     const auto ds = openReal("hgt/alps/N45E006.hgt");
     if (!ds) return;
     const Terrain terrain = ds->terrain(1.0, EarthModel{true, 0.13});
@@ -245,6 +246,9 @@ TEST_CASE("BoxCut: on the round Earth, the node box cache changes no box", "[rou
     const World world = ds->world(terrain);
     RoundCameraMaker maker{*ds, terrain, world, std::mt19937(7u)};
     RoundBoxCache cache;  // warm from the second camera on: nodes shared between views
+    // The lists and boxes kept from the camera before, as DistancePass keeps them.
+    RoundCutFrame kept;
+    CutScratch scratch;
     auto same = [](const std::vector<ObbInstance>& a, const std::vector<ObbInstance>& b) {
         return a.size() == b.size() &&
                (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(ObbInstance)) == 0);
@@ -264,6 +268,11 @@ TEST_CASE("BoxCut: on the round Earth, the node box cache changes no box", "[rou
         REQUIRE(same(fresh.fullscreenBoxes, cached.fullscreenBoxes));
         CHECK(fresh.levelsUsedMin == cached.levelsUsedMin);
         CHECK(fresh.levelsUsedMax == cached.levelsUsedMax);
+        buildRoundCut(terrain, cam, cut, &cache, kept, scratch);
+        REQUIRE(same(fresh.rasterBoxes, kept.rasterBoxes));
+        REQUIRE(same(fresh.fullscreenBoxes, kept.fullscreenBoxes));
+        CHECK(fresh.levelsUsedMin == kept.levelsUsedMin);
+        CHECK(fresh.levelsUsedMax == kept.levelsUsedMax);
         boxes += fresh.boxCount();
     }
     CHECK(boxes > 1000);

@@ -25,6 +25,7 @@
 // analytic entry distance (0 inside the box) whatever the near plane would clip.
 
 #include <cstdint>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -80,11 +81,30 @@ struct CutFrame {
     std::size_t boxCount() const { return rasterBoxes.size() + fullscreenBoxes.size(); }
 };
 
+/// The work lists of a cut's refinement, kept from frame to frame by a pass that cuts
+/// every frame: a 33 k-box view's lists and boxes are megabytes, whose pages fresh
+/// ones fault in every frame (a fifth of the round cut's CPU time).
+class CutScratch {
+  public:
+    CutScratch();
+    ~CutScratch();
+    CutScratch(CutScratch&&) noexcept;
+    CutScratch& operator=(CutScratch&&) noexcept;
+    struct Lists;  ///< BoxCut.cpp's
+    Lists& lists() { return *_lists; }
+
+  private:
+    std::unique_ptr<Lists> _lists;
+};
+
 /// Selects the cut for `camera` (frustum-culled, empty nodes skipped) and fills
 /// the per-box data. Pure CPU; the GPU pass uploads the result.
 /// @attention camera.width, height > 0, 0 < fovYDeg < 180, frame.exaggeration > 0,
 /// a flat terrain (terrain.globe null).
 CutFrame buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut);
+/// The same into `out` (its box vectors' storage kept) with `scratch`'s lists.
+void buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut, CutFrame& out,
+              CutScratch& scratch);
 
 // ---- The round Earth ---------------------------------------------------------
 //
@@ -127,8 +147,8 @@ struct RoundCutFrame {
 /// frame. A node's earthBox (a lattice of geodetic conversions, about a
 /// microsecond) depends on the terrain alone, and one frame's cut shares most of
 /// its nodes with the last: without it the cut of a 33 k-box view took 40–70 ms
-/// of CPU a frame (`terracast bench`'s cut ms). For one terrain (a DistancePass's own), one thread; bounded:
-/// emptied when it outgrows kMaxNodes.
+/// of CPU a frame (`terracast bench`'s cut ms). For one terrain (a DistancePass's own), one thread;
+/// bounded: emptied when it outgrows kMaxNodes.
 class RoundBoxCache {
   public:
     static constexpr std::size_t kMaxNodes = std::size_t(1) << 18;  ///< about 40 MiB
@@ -150,5 +170,8 @@ class RoundBoxCache {
 /// frames of the same terrain; the cut is the same with or without it.
 RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,
                             RoundBoxCache* cache = nullptr);
+/// The same into `out` (its box vectors' storage kept) with `scratch`'s lists.
+void buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,
+                   RoundBoxCache* cache, RoundCutFrame& out, CutScratch& scratch);
 
 }  // namespace terracast::gpu
