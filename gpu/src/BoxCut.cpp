@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <terracast/core/Check.h>
 #include <terracast/core/EarthRays.h>
@@ -421,10 +422,39 @@ const RoundBoxCache::Node& RoundBoxCache::node(const Terrain& terrain, int level
     TERRACAST_DCHECK(level > -64 && level < 64 && x >= 0 && y >= 0 && x < (1 << 28) &&
                      y < (1 << 28));
     const std::uint64_t key =
-        std::uint64_t(level + 64) << 56 | std::uint64_t(y) << 28 | std::uint64_t(x);
-    if (auto it = _nodes.find(key); it != _nodes.end()) return it->second;
-    if (_nodes.size() >= kMaxNodes) _nodes.clear();
-    return _nodes.emplace(key, nodeBox(terrain, level, x, y)).first->second;
+        std::uint64_t(level + 64) << 56 | std::uint64_t(y) << 28 | std::uint64_t(x);  // not 0
+    auto slotOf = [&](std::uint64_t k) {  // Fibonacci hashing, then the first free or equal
+        const std::size_t mask = (std::size_t(1) << _log2Slots) - 1;
+        std::size_t slot = std::size_t((k * 0x9E3779B97F4A7C15ULL) >> (64 - _log2Slots));
+        while (_keys[slot] != 0 && _keys[slot] != k) slot = (slot + 1) & mask;
+        return slot;
+    };
+    if (_log2Slots > 0)
+        if (const std::size_t slot = slotOf(key); _keys[slot] == key)
+            return _nodes[_slotNode[slot]];
+    if (_nodes.size() >= kMaxNodes) {
+        _nodes.clear();
+        std::fill(_keys.begin(), _keys.end(), 0);
+    }
+    if (_nodes.capacity() < kMaxNodes) _nodes.reserve(kMaxNodes);  // nodes stay in place
+    if (2 * (_nodes.size() + 1) > _keys.size()) {  // grow the table, at most half full
+        const std::vector<std::uint64_t> keys = std::exchange(_keys, {});
+        const std::vector<std::uint32_t> slotNode = std::exchange(_slotNode, {});
+        _log2Slots = std::max(12, _log2Slots + 1);
+        _keys.assign(std::size_t(1) << _log2Slots, 0);
+        _slotNode.assign(_keys.size(), 0);
+        for (std::size_t old = 0; old < keys.size(); ++old) {
+            if (keys[old] == 0) continue;
+            const std::size_t slot = slotOf(keys[old]);
+            _keys[slot] = keys[old];
+            _slotNode[slot] = slotNode[old];
+        }
+    }
+    const std::size_t slot = slotOf(key);
+    _keys[slot] = key;
+    _slotNode[slot] = std::uint32_t(_nodes.size());
+    _nodes.push_back(nodeBox(terrain, level, x, y));
+    return _nodes.back();
 }
 
 RoundCutFrame buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut,

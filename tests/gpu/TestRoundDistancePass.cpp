@@ -276,6 +276,38 @@ TEST_CASE("BoxCut: on the round Earth, the node box cache and kept lists change 
         boxes += fresh.boxCount();
     }
     CHECK(boxes > 1000);
-    CHECK(cache.size() > 0);
+    CHECK(cache.size() > 2048);  // its table grew past the first 4096 slots
     CHECK(cache.size() <= RoundBoxCache::kMaxNodes);
+}
+
+TEST_CASE("RoundBoxCache: a full cache starts again, and gives the same nodes",
+          "[round][realdata]") {
+    const auto ds = openReal("hgt/alps/N45E006.hgt");
+    if (!ds) return;
+    const Terrain terrain = ds->terrain(1.0, EarthModel{true, 0.13});
+    REQUIRE(terrain.round());
+    // The finest squares: one node per cell, more than the cache holds.
+    const int level = -terrain.pyramid.tileLog2(), side = terrain.heights.cellsX();
+    const std::size_t count = RoundBoxCache::kMaxNodes + 1000;
+    REQUIRE(std::size_t(side) * std::size_t(terrain.heights.cellsY()) > count);
+    auto same = [](const RoundBoxCache::Node& a, const RoundBoxCache::Node& b) {
+        return a.range.min == b.range.min && a.range.max == b.range.max &&
+               a.box.centre == b.box.centre && a.box.axes == b.box.axes &&
+               a.box.halfExtent == b.box.halfExtent;
+    };
+    RoundBoxCache cache;
+    for (std::size_t n = 0; n < count; ++n) {
+        const int x = int(n % std::size_t(side)), y = int(n / std::size_t(side));
+        const RoundBoxCache::Node& node = cache.node(terrain, level, x, y);
+        // Every 997th node against a cache of its own, and again: found, not remade.
+        if (n % 997 == 0) {
+            RoundBoxCache fresh;
+            REQUIRE(same(node, fresh.node(terrain, level, x, y)));
+            REQUIRE(&cache.node(terrain, level, x, y) == &node);
+            REQUIRE(cache.size() <= RoundBoxCache::kMaxNodes);
+        }
+    }
+    CHECK(cache.size() == count - RoundBoxCache::kMaxNodes);  // emptied once, when full
+    RoundBoxCache fresh;
+    CHECK(same(cache.node(terrain, level, 5, 7), fresh.node(terrain, level, 5, 7)));
 }

@@ -26,7 +26,6 @@
 
 #include <cstdint>
 #include <memory>
-#include <unordered_map>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -162,7 +161,15 @@ class RoundBoxCache {
     std::size_t size() const { return _nodes.size(); }
 
   private:
-    std::unordered_map<std::uint64_t, Node> _nodes;
+    /// A table of the nodes' keys (0: an empty slot), at most half full, probed
+    /// linearly from a key's hash, beside each its node's index in _nodes (kept in
+    /// place: reserved for kMaxNodes): a lookup reads a slot or two and the node,
+    /// where std::unordered_map's took a division and a chain of pointers (a quarter
+    /// of the cut's CPU time on a 45 k-box view).
+    std::vector<std::uint64_t> _keys;
+    std::vector<std::uint32_t> _slotNode;
+    std::vector<Node> _nodes;
+    int _log2Slots = 0;
 };
 
 /// The cut of a round-Earth terrain (terrain.globe set) for `camera` (ECEF).
