@@ -78,12 +78,12 @@ void prefetchRows(std::span<const float> start, int width, int x0, int y0, int x
 }
 
 /// Runs `perRay(x, y, p, tStart, tile, stats)` for every pixel of the camera's image
-/// that has a ray to cast (startOf), and `sky(p)` for every other one (marked as sky),
-/// over screen tiles dynamically scheduled; `tileState(x0, y0)` makes what the rays
-/// of the tile at (x0, y0) share.
-template <typename TileState, typename PerRay, typename Sky>
+/// that has a ray to cast (startOf), over screen tiles dynamically scheduled, and makes
+/// every other one (marked as sky) a miss in `hits`; `tileState(x0, y0)` makes what the
+/// rays of the tile at (x0, y0) share.
+template <typename TileState, typename PerRay>
 void forEachRay(const Camera& camera, int tileSize, const CastOptions& options, CastStats& total,
-                TileState&& tileState, PerRay&& perRay, Sky&& sky) {
+                std::span<Hit> hits, TileState&& tileState, PerRay&& perRay) {
     const bool useStart = !options.startDistance.empty();
     forEachTile(camera.width, camera.height, tileSize, total,
                 [&](int x0, int y0, int x1, int y1, CastStats& s) {
@@ -97,7 +97,7 @@ void forEachRay(const Camera& camera, int tileSize, const CastOptions& options, 
                             if (startOf(options, p, tStart, s))
                                 perRay(x, y, p, tStart, tile, s);
                             else
-                                sky(p);
+                                hits[p] = Hit{};
                         }
                 });
 }
@@ -113,7 +113,7 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
     const bool useStart = !options.startDistance.empty();
     constexpr int kStep = PrimaryEarthRays::kStep;
     forEachRay(
-        camera, kStep, options, total,
+        camera, kStep, options, total, out.hits,
         [&](int x0, int y0) { return PrimaryEarthRays::Cell(rays, x0 / kStep, y0 / kStep); },
         [&](int x, int y, std::size_t p, float tStart, PrimaryEarthRays::Cell& cell, CastStats& s) {
             const glm::dvec2 point = pointOf(x, y);
@@ -121,8 +121,7 @@ void castRoundFrame(const Terrain& terrain, const Camera& camera, const CastOpti
                            PathHitOut(out.hits[p], out.hitRays[p]),
                            useStart ? options.startLevel : -1))
                 out.hits[p] = Hit{};
-        },
-        [&](std::size_t p) { out.hits[p] = Hit{}; });
+        });
 }
 
 template <class T>
@@ -185,12 +184,12 @@ void castFrame(const Terrain& terrain, const Camera& camera, const CastOptions& 
     } else {
         const PrimaryGridRays rays(camera, terrain.frame);
         forEachRay(
-            camera, std::max(1, options.tileSize), options, total, [](int, int) { return 0; },
+            camera, std::max(1, options.tileSize), options, total, out.hits,
+            [](int, int) { return 0; },
             [&](int x, int y, std::size_t p, float tStart, int, CastStats& s) {
                 out.hits[p] = castRay(terrain, rays(x, y), options.traversal, tStart, s.traversal,
                                       useStart ? options.startLevel : -1);
-            },
-            [&](std::size_t p) { out.hits[p] = Hit{}; });
+            });
     }
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -232,15 +231,14 @@ HitBuffer castFrameSample(const Terrain& terrain, const Camera& camera, int k, i
     } else {
         const double tanY = camera.tanHalfFovY(), tanX = tanY * camera.aspect();
         forEachRay(
-            camera, options.tileSize, options, total, [](int, int) { return 0; },
+            camera, options.tileSize, options, total, out.hits, [](int, int) { return 0; },
             [&](int x, int y, std::size_t p, float, int, CastStats& s) {
                 const glm::dvec2 q = pointOf(x, y);
                 const WorldRay ray{camera.position,
                                    glm::normalize(camera.dirThrough(q.x, q.y, tanX, tanY))};
                 out.hits[p] = castRay(terrain, gridRayFromWorld(terrain.frame, ray), traversal,
                                       0.0f, s.traversal);
-            },
-            [&](std::size_t p) { out.hits[p] = Hit{}; });
+            });
     }
     total.castMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

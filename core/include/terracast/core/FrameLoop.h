@@ -97,8 +97,9 @@ class FrameLoop {
         std::function<void(std::size_t index, const Camera&, const HitBuffer&, const FrameStats&)>;
     /// Casts every camera in order and hands each frame to `consume` (on this
     /// thread). The HitBuffer is the loop's own, valid during the call: the next
-    /// frame is cast into the same buffers (a consumer that keeps a frame copies it). Fails when the source fails ("GPU start-point pass failed: ...");
-    /// what `consume` throws passes through.
+    /// frame is cast into the same buffers (a consumer that keeps a frame copies it).
+    /// Fails when the source fails ("GPU start-point pass failed: ..."); what
+    /// `consume` throws passes through.
     Status run(const std::vector<Camera>& cameras, const Consumer& consume);
 
     /// The interactive form of run (the viewer): `next(wait)` gives the camera to cast

@@ -146,8 +146,8 @@ struct RoundCutFrame {
 /// frame. A node's earthBox (a lattice of geodetic conversions, about a
 /// microsecond) depends on the terrain alone, and one frame's cut shares most of
 /// its nodes with the last: without it the cut of a 33 k-box view took 40–70 ms
-/// of CPU a frame (`terracast bench`'s cut ms). For one terrain (a DistancePass's own), one thread;
-/// bounded: emptied when it outgrows kMaxNodes.
+/// of CPU a frame (`terracast bench`'s cut ms). For one terrain (a DistancePass's
+/// own), one thread; bounded: emptied when it outgrows kMaxNodes.
 class RoundBoxCache {
   public:
     static constexpr std::size_t kMaxNodes = std::size_t(1) << 18;  ///< about 40 MiB
