@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <terracast/core/Check.h>
 #include <terracast/core/Globe.h>
@@ -10,6 +11,9 @@
 namespace terracast {
 
 namespace {
+/// A bilinear blend this many tolerances off is not tried as a biquadratic (compute).
+constexpr double kHopelessBilinear = 256.0;
+
 bool finite(glm::dvec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 GridRay segmentRay(glm::dvec3 a, glm::dvec3 b, double length) {
@@ -40,19 +44,38 @@ CurvedRay PrimaryEarthRays::ray(double px, double py) const {
 }
 
 PrimaryEarthRays::Cell::Cell(const PrimaryEarthRays& rays, int cellX, int cellY)
-    : _rays(rays), _cx(cellX), _cy(cellY) {
-    const double s = kStep;
+    : Cell(rays, double(cellX) * kStep, double(cellY) * kStep, kStep, KnotSchedule{}) {
     double longest = 1.0;
-    for (int c = 0; c < 4; ++c) {
-        _corners[c] = rays.ray(s * double(cellX + (c & 1)), s * double(cellY + (c >> 1)));
-        longest = std::max(longest, _corners[c].dirLength);
-    }
-    _centre = rays.ray(s * (double(cellX) + 0.5), s * (double(cellY) + 0.5));
-    _edges[0] = rays.ray(s * (double(cellX) + 0.5), s * double(cellY));
-    _edges[1] = rays.ray(s * (double(cellX) + 0.5), s * double(cellY + 1));
-    _edges[2] = rays.ray(s * double(cellX), s * (double(cellY) + 0.5));
-    _edges[3] = rays.ray(s * double(cellX + 1), s * (double(cellY) + 0.5));
+    for (const CurvedRay& corner : _corners) longest = std::max(longest, corner.dirLength);
     _schedule = KnotSchedule::make(*rays._terrain.globe, longest);
+}
+
+PrimaryEarthRays::Cell::Cell(const PrimaryEarthRays& rays, double x0, double y0, double size,
+                             const KnotSchedule& schedule)
+    : _rays(rays), _x0(x0), _y0(y0), _size(size), _invSize(1.0 / size), _schedule(schedule) {
+    auto rayAt = [&](double u, double v) { return rays.ray(x0 + size * u, y0 + size * v); };
+    for (int c = 0; c < 4; ++c) _corners[c] = rayAt(double(c & 1), double(c >> 1));
+    _centre = rayAt(0.5, 0.5);
+    _edges[0] = rayAt(0.5, 0.0);
+    _edges[1] = rayAt(0.5, 1.0);
+    _edges[2] = rayAt(0.0, 0.5);
+    _edges[3] = rayAt(1.0, 0.5);
+    for (int q = 0; q < 4; ++q) {
+        const glm::dvec2 at = cubicCheckPoint(q);
+        _checks[q] = rayAt(at.x, at.y);
+    }
+}
+
+PrimaryEarthRays::Cell* PrimaryEarthRays::Cell::subCell(double px, double py) {
+    if (!(_size > kSubStep)) return nullptr;
+    constexpr int n = kStep / kSubStep;
+    const int sx = std::clamp(int((px - _x0) * (1.0 / kSubStep)), 0, n - 1);
+    const int sy = std::clamp(int((py - _y0) * (1.0 / kSubStep)), 0, n - 1);
+    std::unique_ptr<Cell>& sub = _subCells[n * sy + sx];
+    if (!sub)
+        sub.reset(new Cell(_rays, _x0 + double(kSubStep * sx), _y0 + double(kSubStep * sy),
+                           kSubStep, _schedule));
+    return sub.get();
 }
 
 PrimaryEarthRays::Cell::Knot PrimaryEarthRays::Cell::compute(int k) const {
@@ -60,29 +83,48 @@ PrimaryEarthRays::Cell::Knot PrimaryEarthRays::Cell::compute(int k) const {
     const double z = _schedule.depth(k);
     Knot knot;
     knot.computed = true;
-    for (int c = 0; c < 4; ++c) knot.corner[c] = gridPointOf(terrain, _corners[c], z, _rays._nearI);
-    const glm::dvec3 exact = gridPointOf(terrain, _centre, z, _rays._nearI);
+    Blend& b = knot.blend;
+    for (int c = 0; c < 4; ++c) b.corner[c] = gridPointOf(terrain, _corners[c], z, _rays._nearI);
     const Globe& globe = *terrain.globe;
     const double zx = terrain.frame.exaggeration;
     const double tolerance = 0.02 + 4e-6 * z * _centre.dirLength;
-    // The blend's error at the centre, in world metres.
-    auto fits = [&](const Knot& candidate) {
-        const glm::dvec3 blend = candidate.at(0.5, 0.5, 1.0, 1.0);
-        if (!finite(blend) || !finite(exact)) return false;
-        const double err = glm::length(globe.ecefAt(glm::dvec2(blend), blend.z * zx) -
-                                       globe.ecefAt(glm::dvec2(exact), exact.z * zx));
-        return err <= tolerance;
+    // The blend's error at cell position `uv`, whose exact knot is `exact`, in world
+    // metres (+inf where either is not finite).
+    auto errorAt = [&](glm::dvec2 uv, glm::dvec3 exact) {
+        const glm::dvec3 blend =
+            b.at(uv.x, uv.y, 4.0 * uv.x * (1.0 - uv.x), 4.0 * uv.y * (1.0 - uv.y));
+        if (!finite(blend) || !finite(exact)) return std::numeric_limits<double>::infinity();
+        return glm::length(globe.ecefAt(glm::dvec2(blend), blend.z * zx) -
+                           globe.ecefAt(glm::dvec2(exact), exact.z * zx));
     };
-    if (fits(knot)) return knot;
+    // The bilinear blend errs most at the centre when the map is close to quadratic
+    // there (its error u(1 − u) + v(1 − v) times the second derivatives).
+    const glm::dvec3 centre = gridPointOf(terrain, _centre, z, _rays._nearI);
+    const double bilinearError = errorAt({0.5, 0.5}, centre);
+    if (bilinearError <= tolerance) return knot;
     // Far away the map's curvature across the cell (the Earth's drop, the meridians'
-    // convergence) outgrows the tolerance: add the quadratic terms, measured at the
-    // edge midpoints, and check again.
+    // convergence) outgrows the tolerance: make the blend the biquadratic through the
+    // edge midpoints and the centre too, and check it where the cubic terms it leaves
+    // are largest (cubicCheckPoint). From space, where a cell spans hundreds of
+    // kilometres, those fail, and the cell's sub-cells blend the knot (Segments::knotAt).
+    // They always did where the bilinear blend was 256 tolerances off or more (the
+    // bench's views of the globe; under 32 they never did): such a knot is left to the
+    // sub-cells at once.
+    knot.exact = !(bilinearError < kHopelessBilinear * tolerance);
+    if (knot.exact) return knot;
     glm::dvec3 edge[4];
     for (int e = 0; e < 4; ++e) edge[e] = gridPointOf(terrain, _edges[e], z, _rays._nearI);
-    const glm::dvec3* c = knot.corner;
-    knot.bulgeU = 0.5 * ((edge[0] - 0.5 * (c[0] + c[1])) + (edge[1] - 0.5 * (c[2] + c[3])));
-    knot.bulgeV = 0.5 * ((edge[2] - 0.5 * (c[0] + c[2])) + (edge[3] - 0.5 * (c[1] + c[3])));
-    knot.exact = !(finite(knot.bulgeU) && finite(knot.bulgeV) && fits(knot));
+    const glm::dvec3* c = b.corner;
+    b.bulgeU = edge[0] - 0.5 * (c[0] + c[1]);
+    b.bulgeUGrowth = (edge[1] - 0.5 * (c[2] + c[3])) - b.bulgeU;
+    b.bulgeV = edge[2] - 0.5 * (c[0] + c[2]);
+    b.bulgeVGrowth = (edge[3] - 0.5 * (c[1] + c[3])) - b.bulgeV;
+    b.centre = centre - b.at(0.5, 0.5, 1.0, 1.0);
+    knot.exact = !(finite(b.bulgeU) && finite(b.bulgeUGrowth) && finite(b.bulgeV) &&
+                   finite(b.bulgeVGrowth) && finite(b.centre));
+    for (int q = 0; q < 4 && !knot.exact; ++q)
+        knot.exact = !(errorAt(cubicCheckPoint(q),
+                               gridPointOf(terrain, _checks[q], z, _rays._nearI)) <= tolerance);
     return knot;
 }
 
@@ -119,22 +161,25 @@ const PrimaryEarthRays::Cell::Segment& PrimaryEarthRays::Cell::segmentSlow(int k
     sg.computed = true;
     sg.exact = a.exact || b.exact;
     const double inv = 1.0 / (_schedule.depth(k + 1) - _schedule.depth(k));
-    for (int c = 0; c < 4; ++c) {
-        sg.origin[c] = a.corner[c];
-        sg.dir[c] = (b.corner[c] - a.corner[c]) * inv;
-    }
-    sg.originU = a.bulgeU;
-    sg.originV = a.bulgeV;
-    sg.dirU = (b.bulgeU - a.bulgeU) * inv;
-    sg.dirV = (b.bulgeV - a.bulgeV) * inv;
+    const Blend &from = a.blend, &to = b.blend;
+    sg.origin = from;
+    Blend& d = sg.dir;
+    for (int c = 0; c < 4; ++c) d.corner[c] = (to.corner[c] - from.corner[c]) * inv;
+    d.bulgeU = (to.bulgeU - from.bulgeU) * inv;
+    d.bulgeUGrowth = (to.bulgeUGrowth - from.bulgeUGrowth) * inv;
+    d.bulgeV = (to.bulgeV - from.bulgeV) * inv;
+    d.bulgeVGrowth = (to.bulgeVGrowth - from.bulgeVGrowth) * inv;
+    d.centre = (to.centre - from.centre) * inv;
     return sg;
 }
 
 PrimaryEarthRays::Segments::Segments(const PrimaryEarthRays& rays, Cell& cell, double px, double py)
     : _rays(rays),
       _cell(cell),
-      _wx(px * (1.0 / kStep) - double(cell.cellX())),
-      _wy(py * (1.0 / kStep) - double(cell.cellY())),
+      _px(px),
+      _py(py),
+      _wx(cell.weights(px, py).x),
+      _wy(cell.weights(px, py).y),
       _qx(4.0 * _wx * (1.0 - _wx)),
       _qy(4.0 * _wy * (1.0 - _wy)),
       _dir(rays.dirThrough(px, py)),
@@ -145,11 +190,19 @@ const CurvedRay& PrimaryEarthRays::Segments::ray() const {
     return *_ray;
 }
 
-glm::dvec3 PrimaryEarthRays::Segments::knotAt(int k) const {
+glm::dvec3 PrimaryEarthRays::Segments::knotAt(int k, bool* blended) const {
+    if (blended) *blended = true;
     const Cell::Knot& knot = _cell.knot(k);
-    if (knot.exact)
-        return gridPointOf(_rays._terrain, ray(), _cell.schedule().depth(k), _rays._nearI);
-    return knot.at(_wx, _wy, _qx, _qy);
+    if (!knot.exact) return knot.blend.at(_wx, _wy, _qx, _qy);
+    if (Cell* sub = _cell.subCell(_px, _py)) {
+        const Cell::Knot& fine = sub->knot(k);
+        if (!fine.exact) {
+            const glm::dvec2 w = sub->weights(_px, _py);
+            return fine.blend.at(w.x, w.y, 4.0 * w.x * (1.0 - w.x), 4.0 * w.y * (1.0 - w.y));
+        }
+    }
+    if (blended) *blended = false;
+    return gridPointOf(_rays._terrain, ray(), _cell.schedule().depth(k), _rays._nearI);
 }
 
 bool PrimaryEarthRays::Segments::segment(int k, GridRay& out) const {

@@ -7,6 +7,7 @@
 #include <GeographicLib/Geocentric.hpp>
 #include <catch2/catch.hpp>
 
+#include <terracast/core/Camera.h>
 #include <terracast/core/EarthRays.h>
 #include <terracast/core/FrameCast.h>
 #include <terracast/core/PrimaryEarthRays.h>
@@ -150,6 +151,73 @@ TEST_CASE(
         }
         INFO("largest difference " << worst << " m²");
         CHECK(worst < c.tolerance);
+    }
+}
+
+TEST_CASE(
+    "PrimaryEarthRays: every blended knot a walk can use lies within 1.5 tolerances of the "
+    "exact one, from space too",
+    "[round]") {
+    // The GPU pass pads its boxes by 1.5 times the knots' tolerance, 2 cm + 4e-6 t
+    // (BoxCut.cpp): a blend further off can start a ray past its hit. From space a
+    // lattice cell spans hundreds of kilometres; a quadratic blend checked at its
+    // centre alone was 25 tolerances off between (the bench's views of the globe).
+    const auto r = test::makeRoundTerrain(361, 181, 11u, 0.0, -180.0, 90.0, 1.0);
+    const Terrain terrain = r->terrain(1.0, 0.13);
+    const World world = r->world(terrain);
+    const Globe& globe = *terrain.globe;
+    const MinMax root = terrain.pyramid.root();
+    struct View {
+        GeodeticPose pose;
+        double fov;
+    };
+    const View views[] = {{{0.0, 0.0, 12.05e6, 0.0, -90.0, 0.0}, 45.0},
+                          {{0.0, 0.0, 26.87e6, 0.0, -90.0, 0.0}, 45.0},
+                          {{40.0, 20.0, 3e6, 30.0, -40.0, 0.0}, 60.0},
+                          {{-70.0, 170.0, 400e3, 200.0, -10.0, 0.0}, 90.0}};
+    constexpr int kStride = 5;  // pixels
+    for (const View& v : views) {
+        const Camera cam = cameraFromPose(world, v.pose, v.fov, 1280, 720);
+        const PrimaryEarthRays rays(terrain, cam);
+        const double nearI = globe.gridFromEcef(cam.position).x;
+        const int step = PrimaryEarthRays::kStep;
+        std::size_t checked = 0, exact = 0;
+        double worst = 0;
+        for (int cy = 0; cy * step < cam.height; ++cy)
+            for (int cx = 0; cx * step < cam.width; ++cx) {
+                PrimaryEarthRays::Cell cell(rays, cx, cy);
+                const KnotSchedule& s = cell.schedule();
+                for (int y = cy * step; y < std::min(cam.height, (cy + 1) * step); y += kStride)
+                    for (int x = cx * step; x < std::min(cam.width, (cx + 1) * step);
+                         x += kStride) {
+                        const CurvedRay ray = rays.ray(x + 0.5, y + 0.5);
+                        const PrimaryEarthRays::Segments segments(rays, cell, x + 0.5, y + 0.5);
+                        double zIn = 0, zOut = 0;
+                        if (!rays.bounds().clip(ray, s, zIn, zOut)) continue;
+                        for (int k = s.segmentOf(zIn); s.depth(k) <= zOut; ++k) {
+                            const glm::dvec3 e = gridPointOf(terrain, ray, s.depth(k), nearI);
+                            // Knots over the grid, in its heights' shell: where walks go.
+                            if (!(e.z > root.min - 100.0 && e.z < root.max + 100.0 && e.y > 0.0 &&
+                                  e.y < 180.0))
+                                continue;
+                            bool blended = false;
+                            const glm::dvec3 b = segments.knotAt(k, &blended);
+                            if (!blended) {
+                                ++exact;
+                                continue;
+                            }
+                            const double err = glm::length(globe.ecefAt(glm::dvec2(b), b.z) -
+                                                           globe.ecefAt(glm::dvec2(e), e.z));
+                            const double tolerance = 0.02 + 4e-6 * s.depth(k) * ray.dirLength;
+                            worst = std::max(worst, err / tolerance);
+                            ++checked;
+                        }
+                    }
+            }
+        INFO("camera at " << v.pose.heightMeters << " m: " << checked << " blended knots, " << exact
+                          << " exact; worst " << worst << " tolerances");
+        CHECK(checked + exact > 500);
+        CHECK(worst <= 1.5);
     }
 }
 

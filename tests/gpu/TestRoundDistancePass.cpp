@@ -237,6 +237,34 @@ TEST_CASE(
     CHECK(tally.hitPixels > tally.pixels / 5);
 }
 
+TEST_CASE("DistancePass: on the round Earth, the global DEM from space at full size",
+          "[round][realdata]") {
+    // The bench's views of the globe (1280 x 720, 45°): from 26 870 km each lattice cell
+    // spans about 1000 km, and a knot blend checked at the cell's centre alone was
+    // 25 tolerances off elsewhere; 31 starts lay past their hits and 12 pixels
+    // changed with them (PrimaryEarthRays.h).
+    const auto ds = openReal("dem/geographic/ETOPO1_Ice_g_geotiff.resampled-1deg.tif");
+    if (!ds) return;
+    auto ctx = test::headlessContextOrSkip();
+    if (!ctx) return;
+    const Terrain terrain = ds->terrain(1.0, EarthModel{true, 0.13});
+    const World world = ds->world(terrain);
+    auto created = DistancePass::create(terrain);
+    INFO((created ? std::string("pass created") : created.error()));
+    REQUIRE(created.ok());
+    Tally tally;
+    for (const GeodeticPose& pose : {GeodeticPose{0.0, 0.0, 12.05e6, 0.0, -90.0, 0.0},
+                                     GeodeticPose{0.0, 0.0, 26.87e6, 0.0, -90.0, 0.0},
+                                     GeodeticPose{35.0, 140.0, 8e6, 20.0, -70.0, 0.0}}) {
+        const Camera cam = cameraFromPose(world, pose, 45.0, 1280, 720);
+        INFO("camera at " << pose.latDeg << ", " << pose.lonDeg << ", " << pose.heightMeters
+                          << " m");
+        CHECK(test::checkCamera(terrain, *created.value(), cam, Traversal::Pyramid, tally) == "");
+    }
+    CHECK(tally.hitPixels > tally.pixels / 5);
+    ctx->releaseCurrent();
+}
+
 TEST_CASE("BoxCut: on the round Earth, the node box cache and kept lists change no box",
           "[round][realdata]") {
     const auto ds = openReal("hgt/alps/N45E006.hgt");

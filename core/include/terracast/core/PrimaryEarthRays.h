@@ -14,13 +14,20 @@
 // angle), whose curvature is the Earth's. Each cell checks its blend at its centre
 // against the exact knot there; where they differ by more than 2 cm + 4e-6 · t
 // (far away, where a cell spans kilometres: the Earth's drop across it is
-// Δ²/8R, 2 m for 10 km) it adds the quadratic terms, measured as the blend's
-// error at the four edge midpoints (exact for a quadratic map), and checks
-// again; where that fails too (a seam, a pole, the limb of the globe) its pixels
-// compute that knot exactly. The blend, the checks and the fallback are pure
+// Δ²/8R, 2 m for 10 km) it makes the blend the biquadratic through the exact
+// knots at the corners, the edge midpoints and the centre, and checks it at the
+// four points where the cubic terms it leaves show most; where that fails too
+// (from space, where a cell spans hundreds of kilometres) its sub-cells of
+// kSubStep pixels do the same, and where theirs fails (a seam, a pole, the limb
+// of the globe) the pixel computes that knot exactly. The GPU pass pads its
+// boxes by 1.5 times that tolerance, which holds between the checked points
+// (TestEarthRays; a quadratic checked at the centre alone was 25 tolerances off
+// elsewhere from space, and started rays past their hits). The blend, the checks,
+// the sub-cells and the fallback are pure
 // functions of the camera and the pixel, so every mode and `pick` see the same
 // segments.
 
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -32,7 +39,8 @@ namespace terracast {
 
 class PrimaryEarthRays {
   public:
-    static constexpr int kStep = 32;  ///< lattice step, pixels
+    static constexpr int kStep = 64;     ///< lattice step, pixels
+    static constexpr int kSubStep = 16;  ///< the side of a lattice cell's sub-cells, pixels
 
     /// @attention terrain.globe is set; `terrain` outlives this.
     PrimaryEarthRays(const Terrain& terrain, const Camera& camera);
@@ -51,28 +59,45 @@ class PrimaryEarthRays {
     /// where their rays need them.
     class Cell {
       public:
+        /// Lattice cell (cellX, cellY): image points [cellX, cellX + 1) · kStep ×
+        /// [cellY, cellY + 1) · kStep.
         Cell(const PrimaryEarthRays& rays, int cellX, int cellY);
-        int cellX() const { return _cx; }
-        int cellY() const { return _cy; }
         const KnotSchedule& schedule() const { return _schedule; }
+        /// Position (u, v) of image point (px, py) in the cell, [0, 1]² inside it.
+        glm::dvec2 weights(double px, double py) const {
+            return {(px - _x0) * _invSize, (py - _y0) * _invSize};
+        }
+        /// The sub-cell (kSubStep pixels a side) of a lattice cell that holds image
+        /// point (px, py), with the cell's schedule, made when first asked for: where
+        /// the cell's blend of a knot errs too much, its sub-cells' may not (a quarter
+        /// of the size, a sixty-fourth of the cubic terms). Null for a sub-cell.
+        Cell* subCell(double px, double py);
         /// The segment the cell's last ray started in (a guess for the next).
         int lastSegment = -1;
-        /// Knot k over the cell: the exact knots at its corners (top-left, top-right,
-        /// bottom-left, bottom-right) and, where the bilinear blend alone errs too
-        /// much, its bulges along u and v (the blend's error at the edge midpoints,
-        /// for the quadratic terms); or that the cell's pixels compute knot k exactly.
-        struct Knot {
+        /// A point of each of the cell's rays, as a blend over the cell: the points at
+        /// its corners (top-left, top-right, bottom-left, bottom-right), with the
+        /// quadratic terms that make it the biquadratic through the points at the
+        /// corners, the edge midpoints and the centre (all zero: bilinear).
+        struct Blend {
             glm::dvec3 corner[4];
-            glm::dvec3 bulgeU{0.0}, bulgeV{0.0};
-            bool exact = false;
-            bool computed = false;
-            /// The knot at cell position (u, v) in [0, 1]², with qu = 4u(1 − u),
-            /// qv = 4v(1 − v).
+            /// The bulges of the top and left edges (the midpoint less the corners'
+            /// mean), their growth to the bottom and right edges, and what the centre
+            /// needs beyond them.
+            glm::dvec3 bulgeU{0.0}, bulgeUGrowth{0.0}, bulgeV{0.0}, bulgeVGrowth{0.0}, centre{0.0};
+            /// At cell position (u, v) in [0, 1]², with qu = 4u(1 − u), qv = 4v(1 − v).
             glm::dvec3 at(double u, double v, double qu, double qv) const {
                 const glm::dvec3 top = corner[0] + u * (corner[1] - corner[0]);
                 const glm::dvec3 bottom = corner[2] + u * (corner[3] - corner[2]);
-                return top + v * (bottom - top) + qu * bulgeU + qv * bulgeV;
+                return top + v * (bottom - top) + qu * (bulgeU + v * bulgeUGrowth) +
+                       qv * (bulgeV + u * bulgeVGrowth) + (qu * qv) * centre;
             }
+        };
+        /// Knot k over the cell: the blend of the exact knots; or that the cell's
+        /// pixels compute knot k exactly (the blend errs too much).
+        struct Knot {
+            Blend blend;
+            bool exact = false;
+            bool computed = false;
         };
         const Knot& knot(int k) {
             const int n = k - _kBase;
@@ -80,22 +105,16 @@ class PrimaryEarthRays {
                 return _knots[std::size_t(n)];
             return knotSlow(k);
         }
-        /// Segment k over the cell: the corners' segment rays (origin at knot k,
-        /// direction per unit depth to knot k + 1) and bulges, so that a pixel's
-        /// segment is their blend (linear in the knots: the same as blending the
-        /// knots first); or that its pixels compute it from exact knots.
+        /// Segment k over the cell: the blends of its rays' origins (knot k) and
+        /// directions per unit depth (to knot k + 1), so that a pixel's segment is
+        /// their blend (linear in the knots: the same as blending the knots first);
+        /// or that its pixels compute it from exact knots.
         struct Segment {
-            glm::dvec3 origin[4], dir[4];
-            glm::dvec3 originU{0.0}, originV{0.0}, dirU{0.0}, dirV{0.0};
+            Blend origin, dir;
             bool exact = false;
             bool computed = false;
             GridRay at(double u, double v, double qu, double qv) const {
-                const glm::dvec3 ot = origin[0] + u * (origin[1] - origin[0]);
-                const glm::dvec3 ob = origin[2] + u * (origin[3] - origin[2]);
-                const glm::dvec3 dt = dir[0] + u * (dir[1] - dir[0]);
-                const glm::dvec3 db = dir[2] + u * (dir[3] - dir[2]);
-                return {glm::vec3(ot + v * (ob - ot) + qu * originU + qv * originV),
-                        glm::vec3(dt + v * (db - dt) + qu * dirU + qv * dirV)};
+                return {glm::vec3(origin.at(u, v, qu, qv)), glm::vec3(dir.at(u, v, qu, qv))};
             }
         };
         const Segment& segment(int k) {
@@ -106,16 +125,29 @@ class PrimaryEarthRays {
         }
 
       private:
+        /// Image points [x0, x0 + size) × [y0, y0 + size), knots at `schedule`'s depths.
+        Cell(const PrimaryEarthRays& rays, double x0, double y0, double size,
+             const KnotSchedule& schedule);
         Knot compute(int k) const;
         const Knot& knotSlow(int k);
         const Segment& segmentSlow(int k);
         const PrimaryEarthRays& _rays;
-        int _cx, _cy;
+        double _x0, _y0, _size, _invSize;
+        /// Cell position q (0 to 3) at which a biquadratic knot is checked: (a, a),
+        /// (1 − a, a), (a, 1 − a), (1 − a, 1 − a), a = ½ − 1/(2√3), where u(u − ½)(u − 1),
+        /// the error of a quadratic through 0, ½ and 1 that a cubic term leaves, is
+        /// largest.
+        static glm::dvec2 cubicCheckPoint(int q) {
+            constexpr double a = 0.21132486540518713;  // ½ − 1/(2√3)
+            return {q & 1 ? 1.0 - a : a, q & 2 ? 1.0 - a : a};
+        }
         CurvedRay _corners[4], _centre, _edges[4];  ///< edges: top, bottom, left, right midpoints
+        CurvedRay _checks[4];                       ///< at the cubicCheckPoints
         KnotSchedule _schedule;
         int _kBase = 0, _sBase = 0;
         std::vector<Knot> _knots;
         std::vector<Segment> _segments;
+        std::unique_ptr<Cell> _subCells[(kStep / kSubStep) * (kStep / kSubStep)];  ///< row-major
     };
 
     /// The segments of the ray through (px, py), which must lie in `cell`.
@@ -131,10 +163,15 @@ class PrimaryEarthRays {
         /// most rays that start on a GPU box never need it.
         const CurvedRay& ray() const;
 
+        /// Knot k of the ray as its segments have it: its lattice cell's blend, else
+        /// its sub-cell's (Cell::subCell), where one fits, else computed exactly
+        /// (`blended`, when given, says which).
+        glm::dvec3 knotAt(int k, bool* blended = nullptr) const;
+
       private:
-        glm::dvec3 knotAt(int k) const;
         const PrimaryEarthRays& _rays;
         Cell& _cell;
+        double _px, _py;
         double _wx, _wy, _qx, _qy;
         glm::dvec3 _dir;
         double _dirLength;
