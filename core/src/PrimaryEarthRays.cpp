@@ -119,6 +119,7 @@ PrimaryEarthRays::Cell::Knot PrimaryEarthRays::Cell::compute(int k) const {
     b.bulgeUGrowth = (edge[1] - 0.5 * (c[2] + c[3])) - b.bulgeU;
     b.bulgeV = edge[2] - 0.5 * (c[0] + c[2]);
     b.bulgeVGrowth = (edge[3] - 0.5 * (c[1] + c[3])) - b.bulgeV;
+    b.bilinear = false;
     b.centre = centre - b.at(0.5, 0.5, 1.0, 1.0);
     knot.exact = !(finite(b.bulgeU) && finite(b.bulgeUGrowth) && finite(b.bulgeV) &&
                    finite(b.bulgeVGrowth) && finite(b.centre));
@@ -164,6 +165,7 @@ const PrimaryEarthRays::Cell::Segment& PrimaryEarthRays::Cell::segmentSlow(int k
     const Blend &from = a.blend, &to = b.blend;
     sg.origin = from;
     Blend& d = sg.dir;
+    d.bilinear = from.bilinear && to.bilinear;
     for (int c = 0; c < 4; ++c) d.corner[c] = (to.corner[c] - from.corner[c]) * inv;
     d.bulgeU = (to.bulgeU - from.bulgeU) * inv;
     d.bulgeUGrowth = (to.bulgeUGrowth - from.bulgeUGrowth) * inv;

@@ -84,11 +84,15 @@ class PrimaryEarthRays {
             /// mean), their growth to the bottom and right edges, and what the centre
             /// needs beyond them.
             glm::dvec3 bulgeU{0.0}, bulgeUGrowth{0.0}, bulgeV{0.0}, bulgeVGrowth{0.0}, centre{0.0};
+            /// Whether the quadratic terms are all zero.
+            bool bilinear = true;
             /// At cell position (u, v) in [0, 1]², with qu = 4u(1 − u), qv = 4v(1 − v).
             glm::dvec3 at(double u, double v, double qu, double qv) const {
                 const glm::dvec3 top = corner[0] + u * (corner[1] - corner[0]);
                 const glm::dvec3 bottom = corner[2] + u * (corner[3] - corner[2]);
-                return top + v * (bottom - top) + qu * (bulgeU + v * bulgeUGrowth) +
+                const glm::dvec3 linear = top + v * (bottom - top);
+                if (bilinear) return linear;
+                return linear + qu * (bulgeU + v * bulgeUGrowth) +
                        qv * (bulgeV + u * bulgeVGrowth) + (qu * qv) * centre;
             }
         };
