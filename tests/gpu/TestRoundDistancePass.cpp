@@ -152,8 +152,11 @@ struct RoundCameraMaker {
     }
 };
 
+/// `count` random cameras, then the `extra` poses (`extraFov` degrees, extraWidth ×
+/// extraHeight pixels).
 void runRoundCameras(const io::Dataset& ds, double exaggeration, double refraction, unsigned seed,
-                     int count, Tally& tally, const std::vector<GeodeticPose>& extra = {}) {
+                     int count, Tally& tally, const std::vector<GeodeticPose>& extra = {},
+                     double extraFov = 50.0, int extraWidth = 64, int extraHeight = 48) {
     auto ctx = test::headlessContextOrSkip();
     if (!ctx) return;
     const Terrain terrain = ds.terrain(exaggeration, EarthModel{true, refraction});
@@ -188,7 +191,7 @@ void runRoundCameras(const io::Dataset& ds, double exaggeration, double refracti
         check(cam, kind, k);
     }
     for (std::size_t k = 0; k < extra.size(); ++k)
-        check(cameraFromPose(world, extra[k], 50.0, 64, 48), "given", int(k));
+        check(cameraFromPose(world, extra[k], extraFov, extraWidth, extraHeight), "given", int(k));
     ctx->releaseCurrent();
 }
 
@@ -245,24 +248,14 @@ TEST_CASE("DistancePass: on the round Earth, the global DEM from space at full s
     // changed with them (PrimaryEarthRays.h).
     const auto ds = openReal("dem/geographic/ETOPO1_Ice_g_geotiff.resampled-1deg.tif");
     if (!ds) return;
-    auto ctx = test::headlessContextOrSkip();
-    if (!ctx) return;
-    const Terrain terrain = ds->terrain(1.0, EarthModel{true, 0.13});
-    const World world = ds->world(terrain);
-    auto created = DistancePass::create(terrain);
-    INFO((created ? std::string("pass created") : created.error()));
-    REQUIRE(created.ok());
     Tally tally;
-    for (const GeodeticPose& pose : {GeodeticPose{0.0, 0.0, 12.05e6, 0.0, -90.0, 0.0},
-                                     GeodeticPose{0.0, 0.0, 26.87e6, 0.0, -90.0, 0.0},
-                                     GeodeticPose{35.0, 140.0, 8e6, 20.0, -70.0, 0.0}}) {
-        const Camera cam = cameraFromPose(world, pose, 45.0, 1280, 720);
-        INFO("camera at " << pose.latDeg << ", " << pose.lonDeg << ", " << pose.heightMeters
-                          << " m");
-        CHECK(test::checkCamera(terrain, *created.value(), cam, Traversal::Pyramid, tally) == "");
-    }
+    runRoundCameras(*ds, 1.0, 0.13, 5u, 0, tally,
+                    {{0.0, 0.0, 12.05e6, 0.0, -90.0, 0.0},
+                     {0.0, 0.0, 26.87e6, 0.0, -90.0, 0.0},
+                     {35.0, 140.0, 8e6, 20.0, -70.0, 0.0}},
+                    45.0, 1280, 720);
+    if (tally.cameras == 0) return;
     CHECK(tally.hitPixels > tally.pixels / 5);
-    ctx->releaseCurrent();
 }
 
 TEST_CASE("BoxCut: on the round Earth, the node box cache and kept lists change no box",

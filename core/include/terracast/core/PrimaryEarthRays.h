@@ -96,8 +96,9 @@ class PrimaryEarthRays {
                        qv * (bulgeV + u * bulgeVGrowth) + (qu * qv) * centre;
             }
         };
-        /// Knot k over the cell: the blend of the exact knots; or that the cell's
-        /// pixels compute knot k exactly (the blend errs too much).
+        /// Knot k over the cell: the blend of the exact knots, or (`exact`) that it errs
+        /// too much and the cell's pixels take knot k from their sub-cell, else
+        /// compute it exactly (Segments::knotAt).
         struct Knot {
             Blend blend;
             bool exact = false;
@@ -112,7 +113,8 @@ class PrimaryEarthRays {
         /// Segment k over the cell: the blends of its rays' origins (knot k) and
         /// directions per unit depth (to knot k + 1), so that a pixel's segment is
         /// their blend (linear in the knots: the same as blending the knots first);
-        /// or that its pixels compute it from exact knots.
+        /// or, where either knot is `exact`, that its pixels make it from their own
+        /// knots (Segments::knotAt).
         struct Segment {
             Blend origin, dir;
             bool exact = false;
