@@ -91,8 +91,7 @@ PrimaryEarthRays::Cell::Knot PrimaryEarthRays::Cell::compute(int k) const {
     // The blend's error at cell position `uv`, whose exact knot is `exact`, in world
     // metres (+inf where either is not finite).
     auto errorAt = [&](glm::dvec2 uv, glm::dvec3 exact) {
-        const glm::dvec3 blend =
-            b.at(uv.x, uv.y, 4.0 * uv.x * (1.0 - uv.x), 4.0 * uv.y * (1.0 - uv.y));
+        const glm::dvec3 blend = b.at(uv);
         if (!finite(blend) || !finite(exact)) return std::numeric_limits<double>::infinity();
         return glm::length(globe.ecefAt(glm::dvec2(blend), blend.z * zx) -
                            globe.ecefAt(glm::dvec2(exact), exact.z * zx));
@@ -198,10 +197,7 @@ glm::dvec3 PrimaryEarthRays::Segments::knotAt(int k, bool* blended) const {
     if (!knot.exact) return knot.blend.at(_wx, _wy, _qx, _qy);
     if (Cell* sub = _cell.subCell(_px, _py)) {
         const Cell::Knot& fine = sub->knot(k);
-        if (!fine.exact) {
-            const glm::dvec2 w = sub->weights(_px, _py);
-            return fine.blend.at(w.x, w.y, 4.0 * w.x * (1.0 - w.x), 4.0 * w.y * (1.0 - w.y));
-        }
+        if (!fine.exact) return fine.blend.at(sub->weights(_px, _py));
     }
     if (blended) *blended = false;
     return gridPointOf(_rays._terrain, ray(), _cell.schedule().depth(k), _rays._nearI);

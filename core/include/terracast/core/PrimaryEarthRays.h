@@ -95,6 +95,9 @@ class PrimaryEarthRays {
                 return linear + qu * (bulgeU + v * bulgeUGrowth) +
                        qv * (bulgeV + u * bulgeVGrowth) + (qu * qv) * centre;
             }
+            glm::dvec3 at(glm::dvec2 uv) const {
+                return at(uv.x, uv.y, 4.0 * uv.x * (1.0 - uv.x), 4.0 * uv.y * (1.0 - uv.y));
+            }
         };
         /// Knot k over the cell: the blend of the exact knots, or (`exact`) that it errs
         /// too much and the cell's pixels take knot k from their sub-cell, else
