@@ -84,7 +84,9 @@ PrimaryEarthRays::Cell::Knot PrimaryEarthRays::Cell::compute(int k) const {
     Knot knot;
     knot.computed = true;
     Blend& b = knot.blend;
-    for (int c = 0; c < 4; ++c) b.corner[c] = gridPointOf(terrain, _corners[c], z, _rays._nearI);
+    glm::dvec3 c[4];
+    for (int n = 0; n < 4; ++n) c[n] = gridPointOf(terrain, _corners[n], z, _rays._nearI);
+    b.setCorners(c);
     const Globe& globe = *terrain.globe;
     const double zx = terrain.frame.exaggeration;
     const double tolerance = 0.02 + 4e-6 * z * _centre.dirLength;
@@ -113,7 +115,6 @@ PrimaryEarthRays::Cell::Knot PrimaryEarthRays::Cell::compute(int k) const {
     if (knot.exact) return knot;
     glm::dvec3 edge[4];
     for (int e = 0; e < 4; ++e) edge[e] = gridPointOf(terrain, _edges[e], z, _rays._nearI);
-    const glm::dvec3* c = b.corner;
     b.bulgeU = edge[0] - 0.5 * (c[0] + c[1]);
     b.bulgeUGrowth = (edge[1] - 0.5 * (c[2] + c[3])) - b.bulgeU;
     b.bulgeV = edge[2] - 0.5 * (c[0] + c[2]);
@@ -165,7 +166,10 @@ const PrimaryEarthRays::Cell::Segment& PrimaryEarthRays::Cell::segmentSlow(int k
     sg.origin = from;
     Blend& d = sg.dir;
     d.bilinear = from.bilinear && to.bilinear;
-    for (int c = 0; c < 4; ++c) d.corner[c] = (to.corner[c] - from.corner[c]) * inv;
+    d.base = (to.base - from.base) * inv;
+    d.du = (to.du - from.du) * inv;
+    d.dv = (to.dv - from.dv) * inv;
+    d.duv = (to.duv - from.duv) * inv;
     d.bulgeU = (to.bulgeU - from.bulgeU) * inv;
     d.bulgeUGrowth = (to.bulgeUGrowth - from.bulgeUGrowth) * inv;
     d.bulgeV = (to.bulgeV - from.bulgeV) * inv;

@@ -74,23 +74,32 @@ class PrimaryEarthRays {
         Cell* subCell(double px, double py);
         /// The segment the cell's last ray started in (a guess for the next).
         int lastSegment = -1;
-        /// A point of each of the cell's rays, as a blend over the cell: the points at
-        /// its corners (top-left, top-right, bottom-left, bottom-right), with the
-        /// quadratic terms that make it the biquadratic through the points at the
-        /// corners, the edge midpoints and the centre (all zero: bilinear).
+        /// A point of each of the cell's rays, as a blend over the cell: the bilinear
+        /// blend of the points at its corners, with the quadratic terms that make it the
+        /// biquadratic through the points at the corners, the edge midpoints and the centre (all
+        /// zero: bilinear).
         struct Blend {
-            glm::dvec3 corner[4];
+            /// The bilinear part, base + u · du + v · dv + uv · duv: the corners'
+            /// point, and their differences along the top edge, the left edge and
+            /// across (set by setCorners).
+            glm::dvec3 base{0.0}, du{0.0}, dv{0.0}, duv{0.0};
             /// The bulges of the top and left edges (the midpoint less the corners'
             /// mean), their growth to the bottom and right edges, and what the centre
             /// needs beyond them.
             glm::dvec3 bulgeU{0.0}, bulgeUGrowth{0.0}, bulgeV{0.0}, bulgeVGrowth{0.0}, centre{0.0};
             /// Whether the quadratic terms are all zero.
             bool bilinear = true;
+            /// Makes the bilinear part the one through the points at the corners
+            /// (top-left, top-right, bottom-left, bottom-right).
+            void setCorners(const glm::dvec3 (&c)[4]) {
+                base = c[0];
+                du = c[1] - c[0];
+                dv = c[2] - c[0];
+                duv = (c[3] - c[2]) - du;
+            }
             /// At cell position (u, v) in [0, 1]², with qu = 4u(1 − u), qv = 4v(1 − v).
             glm::dvec3 at(double u, double v, double qu, double qv) const {
-                const glm::dvec3 top = corner[0] + u * (corner[1] - corner[0]);
-                const glm::dvec3 bottom = corner[2] + u * (corner[3] - corner[2]);
-                const glm::dvec3 linear = top + v * (bottom - top);
+                const glm::dvec3 linear = base + u * du + v * dv + (u * v) * duv;
                 if (bilinear) return linear;
                 return linear + qu * (bulgeU + v * bulgeUGrowth) +
                        qv * (bulgeV + u * bulgeVGrowth) + (qu * qv) * centre;
