@@ -99,13 +99,20 @@ void Globe::buildLattices(const GridGeography& geo) {
     _east = enu.east;
     _north = enu.north;
 
-    // Grid → normal, nodes every `stride` samples (about a kilometre apart).
+    // Grid → normal, nodes every `stride` samples, about a kilometre apart (at most
+    // kMaxLatticeNodes a side). On a grid of samples coarser than a kilometre that is
+    // a fraction of a sample: the lattices' errors grow with the square of their
+    // spacing, and nodes at the samples of a grid of 25 km cells (an EEA tile in LAEA
+    // Europe) put points of its cells 6 m off (a grazing ray's hit on a 4 % slope
+    // tens of metres).
     const glm::dvec3 e0 = wgs84::ellipsoidPointFromNormal(exactNormal(centre));
     const double spacing = std::max(
         glm::length(wgs84::ellipsoidPointFromNormal(exactNormal(centre + glm::dvec2(1, 0))) - e0),
         1e-3);
-    double stride = std::max(1.0, std::floor(kLatticeSpacingMeters / spacing));
-    stride = std::max(stride, std::ceil(std::max(w, h) / double(kMaxLatticeNodes - 1)));
+    const double perKilometre = kLatticeSpacingMeters / spacing;
+    const double fewest = std::max(w, h) / double(kMaxLatticeNodes - 1);
+    const double stride = std::max(perKilometre >= 1.0 ? std::floor(perKilometre) : perKilometre,
+                                   fewest > 1.0 ? std::ceil(fewest) : fewest);
     _normals.nx = int(std::ceil(w / stride)) + 1;
     _normals.ny = int(std::ceil(h / stride)) + 1;
     _normals.origin = glm::dvec2(0.0);
@@ -238,8 +245,8 @@ void Globe::ecefRow(int j, int i0, int count, glm::dvec3* out) const {
         do {
             const double fx = double(i0 + k) * perColumn - fx0;
             const glm::dvec3 m = base + fx * slope;
-            const double scale = wgs84::kSemiMajorMeters /
-                                 std::sqrt(m.x * m.x + m.y * m.y + kPolar * m.z * m.z);
+            const double scale =
+                wgs84::kSemiMajorMeters / std::sqrt(m.x * m.x + m.y * m.y + kPolar * m.z * m.z);
             out[k] = {scale * m.x, scale * m.y, scale * kPolar * m.z};
             ++k;
         } while (k < count && double(i0 + k) < cellEnd);

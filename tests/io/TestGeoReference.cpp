@@ -1,12 +1,16 @@
 // GdalGeoReference: the world frame of geographic and projected DEMs.
 
 #include <cmath>
+#include <random>
 
+#include <ogr_spatialref.h>
+#include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/TransverseMercator.hpp>
 #include <catch2/catch.hpp>
 
 #include <TestData.h>
 #include <io/IoTestSupport.h>
+#include <terracast/core/Globe.h>
 #include <terracast/io/Dataset.h>
 #include <terracast/io/GdalGeoReference.h>
 
@@ -183,4 +187,53 @@ TEST_CASE("GeoReference: a geographic grid past a pole is an error naming the fi
     // Up to the pole itself is fine.
     const std::array<double, 6> polar{-180, 5.625, 0, 90, 0, -0.25};
     CHECK(GdalGeoReference::create("pole.tif", kWgs84Wkt, polar, 64, 48).ok() == true);
+}
+
+TEST_CASE(
+    "GeoReference: the round Earth's lattices map a projected grid within millimetres, "
+    "one of 25 km cells within decimetres",
+    "[round]") {
+    // The Globe's lattices (grid -> normal, stereographic plane -> grid) against the
+    // exact maps (PROJ, GeographicLib) at random points of the grid. On 25 km cells
+    // (an EEA tile in LAEA Europe) their nodes lay at the samples, and points inside
+    // the cells strayed by up to 6 m.
+    struct Case {
+        int epsg;
+        std::array<double, 6> gt;
+        int width, height;
+        double tolerance;  // metres
+    };
+    for (const Case& c :
+         {Case{3035, {2975000.0, 25000.0, 0.0, 3025000.0, 0.0, -25000.0}, 42, 42, 0.25},
+          Case{26910, {586000.0, 30.0, 0.0, 5036000.0, 0.0, -30.0}, 1013, 799, 0.002}}) {
+        OGRSpatialReference crs;
+        REQUIRE(crs.importFromEPSG(c.epsg) == OGRERR_NONE);
+        char* wkt = nullptr;
+        crs.exportToWkt(&wkt);
+        const std::string crsWkt = wkt;
+        CPLFree(wkt);
+        auto geo = GdalGeoReference::create("grid.tif", crsWkt, c.gt, c.width, c.height);
+        REQUIRE(geo.ok());
+        const auto globe = terracast::Globe::create(*geo.value(), c.width, c.height);
+        std::mt19937 rng(12);
+        std::uniform_real_distribution<double> ux(0.0, c.width - 1.0), uy(0.0, c.height - 1.0);
+        double forward = 0.0, back = 0.0;
+        for (int k = 0; k < 2000; ++k) {
+            const glm::dvec2 g(ux(rng), uy(rng));
+            const double h = 3000.0 * double(k) / 2000.0;
+            const glm::dvec2 ll = geo.value()->lonLatFromGrid(g);
+            glm::dvec3 want;
+            GeographicLib::Geocentric::WGS84().Forward(ll.y, ll.x, h, want.x, want.y, want.z);
+            forward = std::max(forward, glm::length(globe->ecefAt(g, h) - want));
+            const glm::dvec3 b = globe->gridFromEcef(want, g.x);
+            back = std::max(back, glm::length(globe->ecefAt(glm::dvec2(b), h) - want));
+            REQUIRE(b.z == Approx(h).margin(1e-6));
+        }
+        INFO("EPSG:" << c.epsg << ": grid -> ECEF off by up to " << forward
+                     << " m, ECEF -> grid by " << back << " m; map error "
+                     << globe->mapErrorMeters() << " m");
+        CHECK(forward < c.tolerance);
+        CHECK(back < c.tolerance);
+        CHECK(globe->mapErrorMeters() < 2.0 * c.tolerance);
+    }
 }
