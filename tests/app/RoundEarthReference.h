@@ -162,8 +162,12 @@ class RoundEarthReference {
         State prev = stateAt(t);
         while (t <= tOut) {
             // Height changes at most a metre per metre along a line: far above the
-            // highest sample the ray may skip ahead.
-            t += std::max(_step, prev.margin > 0.0 ? prev.margin : 0.0);
+            // highest sample the ray may skip ahead. Near the camera the step is a
+            // fifth of a percent of the distance (at least 5 cm): a grazing ray from
+            // just above the ground dips under it for centimetres to metres, which a
+            // quarter cell steps over.
+            const double step = std::min(_step, std::max(0.05, 2e-3 * t));
+            t += std::max(step, prev.margin > 0.0 ? prev.margin : 0.0);
             const State s = stateAt(t);
             if (s.valid && prev.valid && s.above != prev.above) {
                 // The crossing lies in (prevT, t]: bisect on the side of the surface.

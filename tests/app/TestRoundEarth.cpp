@@ -137,6 +137,14 @@ TEST_CASE(
         const ReferencePose pose{45.272, -121.875, 1600.0, 52.0, 1.5, 0.0, 30.0, 320, 180};
         requireAgreement(compareWithReference({hood}, pose, "--refraction 0", 300, 100e3), 150);
     }
+    SECTION("an EEA tile of 25 km cells (LAEA Europe), from 40 m above the Pyrenees") {
+        // With lattice nodes 25 km apart (before 430dec8) 10 of its 167 hits lay outside.
+        const auto laea = dataFile("dem/projected/N2000000E3000000.TIF");
+        if (laea.empty()) return;
+        const ReferencePose pose{42.6206755609, 1.0126261523, 2030.5494, 250.0, -3.0,
+                                 0.0,           30.0,         320,       120};
+        requireAgreement(compareWithReference({laea}, pose, "--refraction 0", 300, 100e3), 100);
+    }
     SECTION("ETOPO1 (global, 1 degree) from 12 000 km, straight down: a globe with its limb") {
         const auto etopo = dataFile("dem/geographic/ETOPO1_Ice_g_geotiff.resampled-1deg.tif");
         if (etopo.empty()) return;
