@@ -25,8 +25,17 @@ Observer placeObserver(const io::Dataset& dataset, const Terrain& terrain, const
     if (!(heightMeters >= 0.0 && heightMeters < 1e7))
         throw UserError{what + ": the height above the ground must be 0 or more metres (got " +
                         std::to_string(heightMeters) + ")"};
-    const glm::dvec3 grid =
+    glm::dvec3 grid =
         world.gridFromWorld(world.worldFromLonLatHeight(glm::dvec3(lonDeg, latDeg, 0.0)));
+    // A sample's own longitude and latitude (a viewshed cell's centre, the DEM's
+    // corner) come back a little off the sample: rounded, or through another tool's
+    // transformation (gdaltransform's of a LAEA Europe cell centre was 3e-6 cells,
+    // 8 cm, from terracast's). Taken as the sample, it lies on the DEM and on every
+    // cell around it, as the viewshed's target does.
+    constexpr double kOnSample = 1e-5;  // cells
+    for (const int axis : {0, 1})
+        if (const double near = std::round(grid[axis]); std::abs(grid[axis] - near) <= kOnSample)
+            grid[axis] = near;
     const io::DatasetInfo& info = dataset.info();
     const auto& e = info.extentLonLat;
     char extent[160];
@@ -59,8 +68,7 @@ void ObserverOptions::add(CLI::App& cmd) {
     cmd.add_option("--height-field", heightField,
                    "--observers: the field holding each observer's height above the ground");
     cmd.add_option("--name-field", nameField, "--observers: the field naming each observer");
-    cmd.add_option("--observer-height", heightMeters,
-                   "the observers' eye above the ground, metres")
+    cmd.add_option("--observer-height", heightMeters, "the observers' eye above the ground, metres")
         ->capture_default_str();
 }
 

@@ -121,8 +121,8 @@ TEST_CASE("count is the sum of single viewsheds, visible their union, min-height
     if (hood.empty()) return;
     const Raster dem = readRaster(hood);
     TempDir dir;
-    const std::string common = quote(hood) + " --cache-dir " + quote(dir.file("cache")) +
-                               " --max-distance 3500 ";
+    const std::string common =
+        quote(hood) + " --cache-dir " + quote(dir.file("cache")) + " --max-distance 3500 ";
     const std::string o1 = latLon(latLonOf(dem, 480, 420), 10.0),
                       o2 = latLon(latLonOf(dem, 430, 450), 3.0);
     auto run = [&](const std::string& args, const std::string& name) {
@@ -145,8 +145,8 @@ TEST_CASE("count is the sum of single viewsheds, visible their union, min-height
         const double a = v1.values[p], b = v2.values[p];
         const bool in1 = a != 128, in2 = b != 128;
         if (!in1 && !in2) {
-            mismatches += count.values[p] != 65535 || both.values[p] != 128 ||
-                          !std::isnan(mBoth.values[p]);
+            mismatches +=
+                count.values[p] != 65535 || both.values[p] != 128 || !std::isnan(mBoth.values[p]);
             continue;
         }
         ++cells;
@@ -179,8 +179,10 @@ TEST_CASE("los agrees with viewshed, and min-height is the height los needs",
     REQUIRE(runTerracast("viewshed " + common + "--max-distance 4000 --observer " + observer +
                          " -o " + quote(vsPath))
                 .exitCode == 0);
-    REQUIRE(runTerracast("viewshed " + common + "--max-distance 4000 --mode min-height "
-                         "--observer " + observer + " -o " + quote(mhPath))
+    REQUIRE(runTerracast("viewshed " + common +
+                         "--max-distance 4000 --mode min-height "
+                         "--observer " +
+                         observer + " -o " + quote(mhPath))
                 .exitCode == 0);
     const Raster vs = readRaster(vsPath), mh = readRaster(mhPath);
     auto los = [&](int i, int j, double h) {
@@ -215,6 +217,59 @@ TEST_CASE("los agrees with viewshed, and min-height is the height los needs",
     }
 }
 
+TEST_CASE(
+    "los takes a point a rounding error off a sample as the sample: on the DEM's border "
+    "and beside a hole, it agrees with the viewshed's cell",
+    "[viewshed][los][realdata]") {
+    // A viewshed cell's centre passed to los comes back from PROJ a little off the
+    // sample (another tool's transformation: 3e-6 cells). Off the border, or into a
+    // hole cell beside it, los refused it ("outside the DEM", "over a hole").
+    struct Case {
+        const char* dem;
+        std::string observer;
+        int i, j;
+        double di, dj;  // the offset from the sample, cells
+    };
+    for (const Case& c : {Case{"dem/projected/N2000000E3000000.TIF", "42.62067,1.01263,2", 41, 1,
+                               2e-6, 0.0},  // the last column
+                          Case{"dem/projected/N2000000E3000000.TIF", "42.62067,1.01263,2", 16, 4,
+                               2e-6, -2e-6},  // towards cell (16, 3), a hole
+                          Case{"drape/olinda/olinda_dem_utm25s.tif", "-7.99,-34.87,10", 37, 110,
+                               0.0, 2e-6}}) {  // the last row
+        const std::string path = dataFile(c.dem);
+        if (path.empty()) return;
+        const Raster dem = readRaster(path);
+        TempDir dir;
+        const std::string common = quote(path) + " --cache-dir " + quote(dir.file("cache")) + " ";
+        const std::string vsPath = dir.file("vs.tif");
+        REQUIRE(
+            runTerracast("viewshed " + common + "--observer " + c.observer + " -o " + quote(vsPath))
+                .exitCode == 0);
+        const Raster vs = readRaster(vsPath);
+        INFO(c.dem << " sample " << c.i << "," << c.j);
+        REQUIRE(vs.at(c.i, c.j) != 128);  // on the surface: a target of the viewshed
+        double x = dem.gt[0] + (c.i + 0.5 + c.di) * dem.gt[1] + (c.j + 0.5 + c.dj) * dem.gt[2];
+        double y = dem.gt[3] + (c.i + 0.5 + c.di) * dem.gt[4] + (c.j + 0.5 + c.dj) * dem.gt[5];
+        OGRSpatialReference crs, wgs84;
+        crs.importFromWkt(dem.crsWkt.c_str());
+        crs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        wgs84.SetWellKnownGeogCS("WGS84");
+        wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        std::unique_ptr<OGRCoordinateTransformation> t(
+            OGRCreateCoordinateTransformation(&crs, &wgs84));
+        REQUIRE(t);
+        REQUIRE(t->Transform(1, &x, &y));
+        char to[96];
+        std::snprintf(to, sizeof to, "%.12f,%.12f,0", y, x);
+        const auto r =
+            runTerracast("los " + common + "--json --from " + c.observer + " --to " + to);
+        INFO(r.output);
+        REQUIRE(r.exitCode == 0);
+        CHECK(nlohmann::json::parse(r.output).at("visible").get<bool>() ==
+              (vs.at(c.i, c.j) == 255));
+    }
+}
+
 TEST_CASE("los reports the obstruction, the clearance and the Fresnel zone", "[los]") {
     TempDir dir;
     // Two points on the sample DEM (EPSG:32632) with a ridge between or not.
@@ -223,9 +278,9 @@ TEST_CASE("los reports the obstruction, the clearance and the Fresnel zone", "[l
         "los " + quote(samplePath()) + " --cache-dir " + quote(dir.file("cache")) + " --json ";
     const std::string a = latLon(latLonOf(dem, 100, 100), 2.0);
     const std::string profile = dir.file("profile.csv");
-    const auto r = runTerracast(common + "--from " + a + " --to " +
-                                latLon(latLonOf(dem, 400, 380), 2.0) +
-                                " --frequency 2400 --profile " + quote(profile));
+    const auto r =
+        runTerracast(common + "--from " + a + " --to " + latLon(latLonOf(dem, 400, 380), 2.0) +
+                     " --frequency 2400 --profile " + quote(profile));
     INFO(r.output);
     REQUIRE(r.exitCode == 0);
     const auto js = nlohmann::json::parse(r.output);
@@ -280,8 +335,7 @@ TEST_CASE("viewshed and los refuse bad input with one line and write nothing", "
         {"viewshed " + common + " --observer " + inside + " -o " +
              quote(dir.file("missing/vs.tif")),
          "missing"},
-        {"viewshed " + common + " --observers " + quote(dir.file("none.csv")) + " -o " +
-             quote(out),
+        {"viewshed " + common + " --observers " + quote(dir.file("none.csv")) + " -o " + quote(out),
          "none.csv"},
         {"los " + common + " --from " + inside + " --to " + inside, "same point"},
         {"los " + common + " --from " + inside + " --to 80,80", "outside the DEM"},
@@ -309,14 +363,14 @@ TEST_CASE("viewshed reads observers from a point file with heights and names", "
           << "south," << q.y << "," << q.x << ",12\n";
     }
     const std::string common = quote(samplePath()) + " --cache-dir " + quote(dir.file("cache"));
-    const auto fromFile = runTerracast("viewshed " + common + " --mode count --observers " +
-                                       quote(csv) + " --height-field mast -o " +
-                                       quote(dir.file("file.tif")));
+    const auto fromFile =
+        runTerracast("viewshed " + common + " --mode count --observers " + quote(csv) +
+                     " --height-field mast -o " + quote(dir.file("file.tif")));
     INFO(fromFile.output);
     REQUIRE(fromFile.exitCode == 0);
-    const auto fromFlags = runTerracast("viewshed " + common + " --mode count --observer " +
-                                        latLon(p, 30) + " --observer " + latLon(q, 12) + " -o " +
-                                        quote(dir.file("flags.tif")));
+    const auto fromFlags =
+        runTerracast("viewshed " + common + " --mode count --observer " + latLon(p, 30) +
+                     " --observer " + latLon(q, 12) + " -o " + quote(dir.file("flags.tif")));
     REQUIRE(fromFlags.exitCode == 0);
     const Raster a = readRaster(dir.file("file.tif")), b = readRaster(dir.file("flags.tif"));
     CHECK(a.values == b.values);
