@@ -103,8 +103,8 @@ void Globe::buildLattices(const GridGeography& geo) {
     // kMaxLatticeNodes a side). On a grid of samples coarser than a kilometre that is
     // a fraction of a sample: the lattices' errors grow with the square of their
     // spacing, and nodes at the samples of a grid of 25 km cells (an EEA tile in LAEA
-    // Europe) put points of its cells 6 m off (a grazing ray's hit on a 4 % slope
-    // tens of metres).
+    // Europe) put points inside its cells 6 m off (a grazing ray's hit on a 4 % slope
+    // 10 m off along it).
     const glm::dvec3 e0 = wgs84::ellipsoidPointFromNormal(exactNormal(centre));
     const double spacing = std::max(
         glm::length(wgs84::ellipsoidPointFromNormal(exactNormal(centre + glm::dvec2(1, 0))) - e0),

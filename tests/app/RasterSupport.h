@@ -58,21 +58,24 @@ inline Raster readRaster(const std::string& path) {
     return r;
 }
 
-/// Latitude and longitude of the centre of sample (i, j) of a raster.
-inline glm::dvec2 latLonOf(const Raster& r, int i, int j) {
-    double x = r.gt[0] + (i + 0.5) * r.gt[1] + (j + 0.5) * r.gt[2];
-    double y = r.gt[3] + (i + 0.5) * r.gt[4] + (j + 0.5) * r.gt[5];
+/// Latitude and longitude of pixel position (px, py) of a raster (GDAL's: sample
+/// (i, j)'s centre is (i + ½, j + ½)).
+inline glm::dvec2 latLonAt(const Raster& r, double px, double py) {
+    double x = r.gt[0] + px * r.gt[1] + py * r.gt[2];
+    double y = r.gt[3] + px * r.gt[4] + py * r.gt[5];
     OGRSpatialReference crs, wgs84;
     crs.importFromWkt(r.crsWkt.c_str());
     crs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
     wgs84.SetWellKnownGeogCS("WGS84");
     wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    std::unique_ptr<OGRCoordinateTransformation> t(
-        OGRCreateCoordinateTransformation(&crs, &wgs84));
+    std::unique_ptr<OGRCoordinateTransformation> t(OGRCreateCoordinateTransformation(&crs, &wgs84));
     REQUIRE(t);
     REQUIRE(t->Transform(1, &x, &y));
     return {y, x};
 }
+
+/// Latitude and longitude of the centre of sample (i, j) of a raster.
+inline glm::dvec2 latLonOf(const Raster& r, int i, int j) { return latLonAt(r, i + 0.5, j + 0.5); }
 
 /// "LAT,LON" or "LAT,LON,H" for the command line.
 inline std::string latLon(glm::dvec2 p, double h = -1) {

@@ -248,19 +248,9 @@ TEST_CASE(
         const Raster vs = readRaster(vsPath);
         INFO(c.dem << " sample " << c.i << "," << c.j);
         REQUIRE(vs.at(c.i, c.j) != 128);  // on the surface: a target of the viewshed
-        double x = dem.gt[0] + (c.i + 0.5 + c.di) * dem.gt[1] + (c.j + 0.5 + c.dj) * dem.gt[2];
-        double y = dem.gt[3] + (c.i + 0.5 + c.di) * dem.gt[4] + (c.j + 0.5 + c.dj) * dem.gt[5];
-        OGRSpatialReference crs, wgs84;
-        crs.importFromWkt(dem.crsWkt.c_str());
-        crs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-        wgs84.SetWellKnownGeogCS("WGS84");
-        wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-        std::unique_ptr<OGRCoordinateTransformation> t(
-            OGRCreateCoordinateTransformation(&crs, &wgs84));
-        REQUIRE(t);
-        REQUIRE(t->Transform(1, &x, &y));
+        const glm::dvec2 p = latLonAt(dem, c.i + 0.5 + c.di, c.j + 0.5 + c.dj);
         char to[96];
-        std::snprintf(to, sizeof to, "%.12f,%.12f,0", y, x);
+        std::snprintf(to, sizeof to, "%.12f,%.12f,0", p.x, p.y);
         const auto r =
             runTerracast("los " + common + "--json --from " + c.observer + " --to " + to);
         INFO(r.output);

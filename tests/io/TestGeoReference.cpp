@@ -230,7 +230,7 @@ TEST_CASE(
             REQUIRE(b.z == Approx(h).margin(1e-6));
         }
         INFO("EPSG:" << c.epsg << ": grid -> ECEF off by up to " << forward
-                     << " m, ECEF -> grid by " << back << " m; map error "
+                     << " m, ECEF -> grid -> ECEF by " << back << " m; map error "
                      << globe->mapErrorMeters() << " m");
         CHECK(forward < c.tolerance);
         CHECK(back < c.tolerance);

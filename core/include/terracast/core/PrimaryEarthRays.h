@@ -75,9 +75,9 @@ class PrimaryEarthRays {
         /// The segment the cell's last ray started in (a guess for the next).
         int lastSegment = -1;
         /// A point of each of the cell's rays, as a blend over the cell: the bilinear
-        /// blend of the points at its corners, with the quadratic terms that make it the
-        /// biquadratic through the points at the corners, the edge midpoints and the centre (all
-        /// zero: bilinear).
+        /// blend of the points at its corners, with the quadratic terms that make it
+        /// the biquadratic through the points at the corners, the edge midpoints and
+        /// the centre (all zero: bilinear).
         struct Blend {
             /// The bilinear part, base + u · du + v · dv + uv · duv: the corners'
             /// point, and their differences along the top edge, the left edge and
