@@ -69,7 +69,9 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::boundAt(glm::dvec2 gr
     b.e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
           b.sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
           _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
-    b.tEndLow = b.tEndHigh = detail::endFractionOf(length);
+    // The exact line's own stop: the same arithmetic on the same ends.
+    b.tEndLow = b.tEndHigh = detail::endFractionOf(length, glm::length(grid - _origin.grid),
+                                                   detail::ownTriangleCells(grid));
     b.length = length;
     if (!std::isfinite(b.e)) return std::nullopt;
     return b;
@@ -115,11 +117,19 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(
     const double reach = blockReachMeters(i0, j0, i1, j1) + 0.5 * heights + 1.0;
     lLo -= reach, lHi += reach;
     if (!(lLo > 1.0) || !std::isfinite(lHi)) return std::nullopt;
+    // The targets' distances from A over the grid: from the box's nearest point to
+    // its farthest corner (a part in 10^12 to spare for the rounding).
+    const glm::dvec2 a = _origin.grid;
+    const glm::dvec2 off(std::max({double(i0) - a.x, 0.0, a.x - double(i1)}),
+                         std::max({double(j0) - a.y, 0.0, a.y - double(j1)}));
+    const glm::dvec2 far(std::max(std::abs(double(i0) - a.x), std::abs(double(i1) - a.x)),
+                         std::max(std::abs(double(j0) - a.y), std::abs(double(j1) - a.y)));
+    const double own = detail::ownTriangleCells(glm::dvec2(i0, j0));  // every sample's
     Bound b;
     b.sag = KnotSchedule::sagBound(1.0, lHi);
     b.e = eHi + (eHi - eLo) + 0.01;
-    b.tEndLow = detail::endFractionOf(lHi);
-    b.tEndHigh = detail::endFractionOf(lLo);
+    b.tEndLow = detail::endFractionOf(lHi, glm::length(far) * (1.0 + 1e-12), own);
+    b.tEndHigh = detail::endFractionOf(lLo, glm::length(off) * (1.0 - 1e-12), own);
     return b;
 }
 

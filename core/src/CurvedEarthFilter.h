@@ -69,8 +69,11 @@ inline double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x;
 /// the polyline rides above the arc even at B, the height's curve being convex), it
 /// is above: blocked, the target is hidden. Otherwise, or when anything is not
 /// finite, the exact SightLine decides. Both walks stop where the exact one does
-/// (endFractionOf). What is left, a line whose clearance at its last centimetres
-/// is within the polyline's sag, is the exact walk's own grazing tie.
+/// (endFractionOf: 0.35 cells before the target, past which its own triangle
+/// cannot hide it), so no line ends on the surface: the lowered one clears it there
+/// by its rise over those 0.35 cells, the raised one by the sag at least, and a
+/// verdict is not the float rounding's (tests/core/TestVisibility.cpp checks every
+/// target's verdict against its exact line's).
 ///
 /// Most of a segment is not walked: the lowered one lies above the straight line
 /// from A of slope (h'_B − h_A − 4E) / |B − A|, the raised one above that of slope
@@ -119,7 +122,7 @@ class CurvedEarthFilter {
 
     /// What decides a target's line: the envelope E of the class comment, the
     /// polyline's sag, and where the walks stop. The exact walk stops at
-    /// detail::endFractionOf(L); the lowered line is walked to tEndLow (no earlier) and the
+    /// detail::endFractionOf; the lowered line is walked to tEndLow (no earlier) and the
     /// raised one to tEndHigh (no later), so a verdict holds for the exact stop.
     struct Bound {
         double e = 0, sag = 0, tEndLow = 1, tEndHigh = 1;

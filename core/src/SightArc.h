@@ -20,9 +20,17 @@ namespace terracast::detail {
 /// needs it across the tangent).
 CurvedRay sightArc(const SightOrigin& origin, glm::dvec3 to);
 
-/// The fraction of a sight line of `lengthMeters` where its visibility test stops:
-/// the end's last 1e-6 of the length, and 1 cm (Visibility.h).
-double endFractionOf(double lengthMeters);
+/// How far before its end B (grid cells) a sight line lies over one triangle of the
+/// surface: half the distance from B to the nearest cell edge or diagonal that does
+/// not pass through B (one within 1e-7 cells counts as passing through), so
+/// 1/(2√2) for B over a sample. The trace over the grid is straight there to well
+/// under a millionth of a cell.
+double ownTriangleCells(glm::dvec2 gridB);
+
+/// The fraction of a sight line where its visibility test stops (Visibility.h): its
+/// last `ownCells` (ownTriangleCells) of its `cells` over the grid, and at least
+/// 1e-6 of its `lengthMeters` and 1 cm. The fraction rises with each length.
+double endFractionOf(double lengthMeters, double cells, double ownCells);
 
 /// f(t) for every t in (t0, t1) where the grid segment origin + t · dir crosses a
 /// cell edge or diagonal (an integer x, y or x − y), unsorted: the surface is linear

@@ -51,13 +51,13 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
             exact = verdict == CurvedEarthFilter::Verdict::Undecided;
             if (!exact) return verdict == CurvedEarthFilter::Verdict::Visible;
         }
-        return SightLine(terrain, holes, world, observer, to).clear(stats, horizon);
+        return SightLine(terrain, holes, world, observer, to, grid).clear(stats, horizon);
     };
     const bool atGround = seen(0.0);
     exactAtGround = exact;
     if (atGround) return 0.0;
     const SightLine line(terrain, holes, world, observer,
-                         world.worldFromGrid(glm::dvec3(grid, ground)));
+                         world.worldFromGrid(glm::dvec3(grid, ground)), grid);
     double estimate = 0.0;
     for (const SightProfilePoint& p : line.profile()) {
         if (!(p.fraction > 1e-9 && p.fraction < 1.0 - 1e-9) || std::isnan(p.terrainHeight))
@@ -382,7 +382,8 @@ std::vector<T> viewshedOf(const Terrain& terrain, const World& world,
                 bool clear = verdict == CurvedEarthFilter::Verdict::Visible;
                 if (verdict == CurvedEarthFilter::Verdict::Undecided) {
                     if (!target) target = world.worldFromGrid(glm::dvec3(grid, z));
-                    clear = SightLine(terrain, holes, world, origin, *target).clear(s, horizon);
+                    clear =
+                        SightLine(terrain, holes, world, origin, *target, grid).clear(s, horizon);
                     ++fallbacks;
                 }
                 lastHidden = !clear;

@@ -61,8 +61,19 @@ CurvedRay sightArc(const SightOrigin& origin, glm::dvec3 to) {
     return c;
 }
 
-double endFractionOf(double lengthMeters) {
-    return 1.0 - std::max(1e-6, 0.01 / std::max(lengthMeters, 1e-9));
+double ownTriangleCells(glm::dvec2 gridB) {
+    // The distance from v to the nearest integer that v is not on, in units of the
+    // family's spacing.
+    auto away = [](double v) {
+        const double f = v - std::floor(v), d = std::min(f, 1.0 - f);
+        return d < 1e-7 ? 1.0 : d;
+    };
+    return 0.5 * std::min({away(gridB.x), away(gridB.y), away(gridB.x - gridB.y) / std::sqrt(2.0)});
+}
+
+double endFractionOf(double lengthMeters, double cells, double ownCells) {
+    return 1.0 - std::max({1e-6, 0.01 / std::max(lengthMeters, 1e-9),
+                           ownCells / std::max(cells, 1e-300)});
 }
 }  // namespace detail
 
@@ -169,11 +180,11 @@ SightOrigin SightOrigin::at(const Terrain& terrain, const World& world, glm::dve
 }
 
 SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World& world,
-                     const SightOrigin& origin, glm::dvec3 to)
+                     const SightOrigin& origin, glm::dvec3 to, std::optional<glm::dvec2> toGrid)
     : _terrain(terrain), _holes(holes) {
     _lengthMeters = glm::length(to - origin.point);
     _gridA = origin.grid;
-    if (!holes.empty()) _gridB = glm::dvec2(world.gridFromWorld(to));
+    _gridB = toGrid ? *toGrid : glm::dvec2(world.gridFromWorld(to));
     if (terrain.round()) {
         _curve = detail::sightArc(origin, to);
         _lengthMeters = _curve.dirLength;
@@ -183,7 +194,8 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
         const glm::dvec3 a = world.gridFromWorld(origin.point), b = world.gridFromWorld(to);
         _flat = {glm::vec3(a), glm::vec3(b - a)};
     }
-    _endFraction = detail::endFractionOf(_lengthMeters);
+    _endFraction = detail::endFractionOf(_lengthMeters, glm::length(_gridB - _gridA),
+                                         detail::ownTriangleCells(_gridB));
 }
 
 bool SightLine::nearHoles(double f0, double f1) const {

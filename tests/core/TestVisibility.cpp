@@ -67,8 +67,9 @@ Tally compareWithOracle(const Terrain& terrain, const World& world, unsigned see
         if (clear == (oracle > 0.0))
             ++t.agree;
         else
-            std::fprintf(stderr, "line %.3f,%.3f -> %.0f,%.0f: oracle clearance %.3f, SightLine %s\n",
-                         ga.x, ga.y, gb.x, gb.y, oracle, clear ? "clear" : "blocked");
+            std::fprintf(stderr,
+                         "line %.3f,%.3f -> %.0f,%.0f: oracle clearance %.3f, SightLine %s\n", ga.x,
+                         ga.y, gb.x, gb.y, oracle, clear ? "clear" : "blocked");
     }
     return t;
 }
@@ -129,7 +130,8 @@ TEST_CASE("a sight line's profile holds its least clearance", "[visibility]") {
     for (int k = 0; k < 40; ++k) {
         const glm::dvec3 a = above(terrain, world, {u(rng), u(rng)}, 30.0);
         const glm::dvec3 b = above(terrain, world, {u(rng), u(rng)}, 10.0);
-        const std::vector<SightProfilePoint> profile = SightLine(terrain, holes, world, a, b).profile();
+        const std::vector<SightProfilePoint> profile =
+            SightLine(terrain, holes, world, a, b).profile();
         REQUIRE(profile.size() >= 2);
         CHECK(profile.front().fraction == 0.0);
         CHECK(profile.back().fraction == Approx(1.0));
@@ -219,8 +221,8 @@ namespace {
 /// width × height grid against every target's exact SightLine; returns its stats,
 /// checks as it goes.
 ViewshedStats checkViewshedAgainstSightLines(double cellDeg, double holeFraction, double k,
-                                             glm::dvec2 observer, int width = 96,
-                                             int height = 80, double eyeHeight = 150.0) {
+                                             glm::dvec2 observer, int width = 96, int height = 80,
+                                             double eyeHeight = 150.0) {
     INFO("cell " << cellDeg << "°, holes " << holeFraction << ", k " << k << ", observer "
                  << observer.x << "," << observer.y << ", " << width << " × " << height);
     const auto owned = makeRoundTerrain(width, height, 17, holeFraction, 7.0, 46.0, cellDeg);
@@ -242,23 +244,8 @@ ViewshedStats checkViewshedAgainstSightLines(double cellDeg, double holeFraction
     const HoleTiles holes(terrain.heights);
     const SightOrigin eye =
         SightOrigin::at(terrain, world, above(terrain, world, observer, eyeHeight));
-    int disagree = 0, grazing = 0, hidden = 0;
+    int disagree = 0, hidden = 0;
     TraversalStats traversal;
-    // The ground's steepest rise per metre between neighbouring samples.
-    double rise = 0.0;
-    const glm::dvec3 centre = world.worldFromGrid(glm::dvec3(width / 2, height / 2, 0));
-    const double metresI = glm::length(
-                     world.worldFromGrid(glm::dvec3(width / 2 + 1, height / 2, 0)) - centre),
-                 metresJ = glm::length(
-                     world.worldFromGrid(glm::dvec3(width / 2, height / 2 + 1, 0)) - centre);
-    for (int j = 0; j + 1 < height; ++j)
-        for (int i = 0; i + 1 < width; ++i) {
-            const double h = terrain.heights.at(i, j);
-            const double di = std::abs(terrain.heights.at(i + 1, j) - h) / metresI,
-                         dj = std::abs(terrain.heights.at(i, j + 1) - h) / metresJ;
-            if (std::isfinite(di)) rise = std::max(rise, di);
-            if (std::isfinite(dj)) rise = std::max(rise, dj);
-        }
     for (int j = 0; j < height; ++j)
         for (int i = 0; i < width; ++i) {
             const float v = fast[std::size_t(j) * std::size_t(width) + std::size_t(i)];
@@ -267,37 +254,21 @@ ViewshedStats checkViewshedAgainstSightLines(double cellDeg, double holeFraction
                 continue;
             }
             const SightLine line(terrain, holes, world, eye,
-                                 world.worldFromGrid(glm::dvec3(i, j, terrain.heights.at(i, j))));
+                                 world.worldFromGrid(glm::dvec3(i, j, terrain.heights.at(i, j))),
+                                 glm::dvec2(i, j));
             const bool clear = line.clear(traversal);
             hidden += !clear;
             if (v == (clear ? 1.0f : 0.0f)) continue;
             ++disagree;
-            // A tie: a blocked line nowhere deeper under the surface than the knot
-            // polyline may stray from the true line at its end (its sag, 2.2 cm and
-            // more on long lines, below or beside the line: beside it, times the
-            // ground's rise per metre; so the walk's polyline may dip under steep
-            // ground in the last centimetres where the line does not); a clear one
-            // within 1 cm of it before its last 5 cm (where every line to a target on
-            // the ground is).
-            double deepest = std::numeric_limits<double>::infinity(), least = deepest;
-            for (const SightProfilePoint& p : line.profile()) {
-                if (!(p.fraction > 0.0) || std::isnan(p.terrainHeight)) continue;
-                const double clearance = p.lineHeight - p.terrainHeight;
-                if (p.distanceMeters < line.lengthMeters() - 0.01)
-                    deepest = std::min(deepest, clearance);
-                if (p.distanceMeters < line.lengthMeters() - 0.05)
-                    least = std::min(least, clearance);
-            }
-            const bool tie =
-                clear ? least < 0.01
-                      : deepest > -KnotSchedule::sagBound(1.0, line.lengthMeters()) * (1.0 + rise);
-            grazing += tie;
-            if (!tie)
-                std::fprintf(stderr,
-                             "target %d,%d: exact %s over %.1f m, least clearance %.4f m "
-                             "(%.4f m before the last 5 cm)\n",
-                             i, j, clear ? "clear" : "blocked", line.lengthMeters(), deepest,
-                             least);
+            // Where it does not, what the line's profile says (the least clearance
+            // before its last 5 cm).
+            double least = std::numeric_limits<double>::infinity();
+            for (const SightProfilePoint& p : line.profile())
+                if (p.fraction > 0.0 && !std::isnan(p.terrainHeight) &&
+                    p.distanceMeters < line.lengthMeters() - 0.05)
+                    least = std::min(least, p.lineHeight - p.terrainHeight);
+            std::fprintf(stderr, "target %d,%d: exact %s over %.1f m, least clearance %.4f m\n", i,
+                         j, clear ? "clear" : "blocked", line.lengthMeters(), least);
         }
     std::fprintf(stderr,
                  "cell %g, holes %g, k %g, observer %g,%g: %llu targets, %d hidden, "
@@ -306,7 +277,7 @@ ViewshedStats checkViewshedAgainstSightLines(double cellDeg, double holeFraction
                  static_cast<unsigned long long>(stats.targets), hidden,
                  static_cast<unsigned long long>(stats.exactFallbacks),
                  static_cast<unsigned long long>(stats.blockBounded), disagree);
-    CHECK(disagree == grazing);
+    CHECK(disagree == 0);
     CHECK(hidden > 500);
     CHECK(hidden < int(stats.targets) - 500);
     CHECK(stats.exactFallbacks < stats.targets / 20);  // the filter decides
@@ -323,10 +294,11 @@ TEST_CASE("on the round Earth a viewshed decides every target as its exact sight
           "[visibility]") {
     // The viewshed's flat-grid filter against the exact walk, target by target, on
     // 1.1 km, 110 m and 33 m cells (lines of up to 120 km, 12 km and 4 km), with and
-    // without holes and refraction; the bounds per target and per block. A disagreement is allowed only where the exact line
-    // grazes, within 1 cm (those seen: blocked in its last centimetres by less than
-    // a millimetre, the knot polyline ending off B by its sag, which the filter,
-    // bracketing the true arc, does not copy).
+    // without holes and refraction; the bounds per target and per block. Not one
+    // target may differ: the filter's margins hold from the observer to the exact
+    // walk's stop, and past it, over the target's own triangle, the line is not
+    // tested (while every line ended on the surface, its float rounding there made
+    // grazing ones a toss-up between the two).
     for (const double cellDeg : {0.01, 0.001, 0.0003})
         for (const double holeFraction : {0.0, 0.03})
             for (const double k : {0.0, 0.13}) {
@@ -342,8 +314,8 @@ TEST_CASE("on the round Earth whole blocks hidden by one obstruction are what th
     // every target is still checked against its exact line, with and without holes
     // (near holes, which are on nearly every line here, blocks are not tried).
     for (const double holeFraction : {0.0, 0.03}) {
-        const ViewshedStats stats = checkViewshedAgainstSightLines(
-            0.0003, holeFraction, 0.13, {100.5, 90.25}, 224, 192, 10.0);
+        const ViewshedStats stats = checkViewshedAgainstSightLines(0.0003, holeFraction, 0.13,
+                                                                   {100.5, 90.25}, 224, 192, 10.0);
         if (holeFraction == 0.0) CHECK(stats.blockHidden > stats.targets / 10);
     }
 }

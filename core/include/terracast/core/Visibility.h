@@ -9,9 +9,15 @@
 // refraction coefficient k, the arc from A through B bent towards the Earth with
 // curvature k cos(e) / R (e its elevation at A, the render's model: the arc
 // bulges above the chord by k L² / 8R, so refraction lets one see further). B is
-// visible from A when the line meets the surface nowhere before B: a target that
-// lies on the surface is reached at its end, which the test leaves out (its last
-// 1e-6 of length, and 1 cm).
+// visible from A when the line meets the surface nowhere before B. The test leaves
+// out the line's last stretch over the triangle that holds B (half the way to the
+// nearest cell edge or diagonal not through B: 0.35 cells before a sample; at least
+// 1e-6 of the length and 1 cm). Nothing is lost: there the surface is a plane and
+// the line straight, so the line's height over it is linear, no less than the
+// smaller of its values at the stretch's ends, the walk's stop and B (the target
+// height, ≥ 0). What is gained: a line to a target on the ground no longer ends on
+// the surface, where its float rounding made a line that meets it at a grazing
+// angle a toss-up (between the viewshed's filter and the exact walk, too).
 
 #include <cstdint>
 #include <functional>
@@ -89,8 +95,11 @@ class SightLine {
     SightLine(const Terrain& terrain, const HoleTiles& holes, const World& world, glm::dvec3 from,
               glm::dvec3 to)
         : SightLine(terrain, holes, world, SightOrigin::at(terrain, world, from), to) {}
+    /// `toGrid`: B over the grid, where the caller has it exactly (a sample's i, j;
+    /// else taken from `to`).
     SightLine(const Terrain& terrain, const HoleTiles& holes, const World& world,
-              const SightOrigin& from, glm::dvec3 to);
+              const SightOrigin& from, glm::dvec3 to,
+              std::optional<glm::dvec2> toGrid = std::nullopt);
 
     double lengthMeters() const { return _lengthMeters; }
     /// The first point where the line meets the surface before its end, or nullopt
