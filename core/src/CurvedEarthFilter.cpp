@@ -112,8 +112,14 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(
         heights = std::max(heights, c->zHi - c->zLo);
     }
     // Widely spread corners (large cells, lines of similar length): each target's
-    // own bound is tighter, and the undecided lines would cost more than it.
-    if (!(eHi - eLo < 0.25 * eLo + 0.02)) return std::nullopt;
+    // own bound is tighter, and the undecided lines would cost more than it. The
+    // spread is weighed against the least envelope as it was when this was tuned,
+    // with the polyline's sag floor at 2 cm (KnotSchedule::sagBound): the 5 mm floor
+    // takes 1.1 · 1.5 cm times the slope factor off every envelope, and a quarter of
+    // the smaller ones turned most blocks of 33 m cells away.
+    const double tunedLo =
+        eLo + 1.1 * 0.015 * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y);
+    if (!(eHi - eLo < 0.25 * tunedLo + 0.02)) return std::nullopt;
     const double reach = blockReachMeters(i0, j0, i1, j1) + 0.5 * heights + 1.0;
     lLo -= reach, lHi += reach;
     if (!(lLo > 1.0) || !std::isfinite(lHi)) return std::nullopt;

@@ -17,7 +17,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinRadiusMeters =
     wgs84::kSemiMinorMeters * wgs84::kSemiMinorMeters / wgs84::kSemiMajorMeters;
 /// The polyline's sag budget: kSagFloorMeters + kSagPerMeter · t (header comment).
-constexpr double kSagFloorMeters = 0.02;
+constexpr double kSagFloorMeters = 0.005;
 constexpr double kSagPerMeter = 2e-6;
 constexpr double kMaxLatitudeForScheduleDeg = 75.0;
 }  // namespace

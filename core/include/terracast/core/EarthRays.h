@@ -23,14 +23,15 @@
 // with the meridians' convergence (κ ≤ tan φ / R); the schedule's segment at
 // distance t is L(t) = sqrt(8 R_min (δ0 + ε t) / Φ), Φ = 1 + tan φ_max (φ_max the
 // grid's highest |latitude|, capped at 75°), so the sag stays below δ0 + ε t with
-// δ0 = 2 cm and ε = 2e-6: 2 cm near the camera, 0.2 m at 100 km, 0.6 m at 300 km,
+// δ0 = 5 mm and ε = 2e-6: 5 mm near the camera, 0.2 m at 100 km, 0.6 m at 300 km,
 // far inside the tolerance of max(2 m, 0.1 % of the distance) of DESIGN.md. (Over
 // 75° the sideways sag grows with tan φ / Φ: 2.4 × at 85°, 11 × at 89°, where a
 // lon/lat grid's cells shrink to slivers; still within the tolerance.)
 // Terrain that a straight ray grazes at an angle α is reached within
 // (δ0 + ε t) / sin α of the exact distance: within 0.1 % for α > 0.12° far away
-// and within 2 m for α > 0.6° near the camera. (Halving the budget costs 20 % more
-// segment crossings per ray; see BENCHMARKS.md.)
+// and within 2 m for α > 0.15° near the camera. (Halving the budget costs 20 % more
+// segment crossings per ray; the floor δ0 went from 2 cm to 5 mm for 2–3 % of the
+// round cast, BENCHMARKS.md.)
 
 #include <glm/glm.hpp>
 
