@@ -33,9 +33,9 @@ using detail::kNaN;
 /// The least height above the ground at which a target over sample (i, j) is seen
 /// from `observer`: 0 when it is visible there; else found from the line's profile
 /// (the height that clears its worst point, a straight line's raise being
-/// proportional to the fraction along it), then made exact to 5 mm by bisection
-/// on the sight lines themselves (at the ground through `filter` where it decides,
-/// as the visible mode does).
+/// proportional to the fraction along it), then made exact to 5 mm by a bracket
+/// around that estimate and bisection on the sight lines themselves (at the ground
+/// through `filter` where it decides, as the visible mode does).
 double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const World& world,
                            const SightOrigin& observer, const CurvedEarthFilter* filter,
                            const SightHorizon* horizon, glm::dvec2 grid, double ground,
@@ -64,11 +64,26 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
             continue;
         estimate = std::max(estimate, (p.terrainHeight - p.lineHeight) / p.fraction);
     }
-    double lo = 0.0, hi = estimate + 0.05;
-    while (!seen(hi)) {
-        lo = hi;
-        hi = 2.0 * hi + 1.0;
-        if (hi > 1e7) return std::numeric_limits<double>::infinity();
+    // A bracket [lo, hi] (hidden at lo, seen at hi) of 5 mm around the estimate,
+    // widened by steps from 5 mm growing fourfold where it does not hold, then
+    // bisected: bisecting up from the ground took 15 lines and more. (The estimate
+    // is exact on the flat Earth; on the round one a line over a point rises by a
+    // little more than f·h, and the estimate is high by up to a few parts in 10^4:
+    // within 2.5 mm for about half of Mt Hood's hidden targets.)
+    double lo = std::max(estimate - 0.0025, 0.0), hi = estimate + 0.0025, step = 0.005;
+    if (seen(hi)) {
+        while (lo > 0.0 && seen(lo)) {
+            hi = lo;
+            lo = std::max(lo - step, 0.0);
+            step *= 4.0;
+        }
+    } else {
+        do {
+            lo = hi;
+            hi += step;
+            step *= 4.0;
+            if (hi > 1e7) return std::numeric_limits<double>::infinity();
+        } while (!seen(hi));
     }
     while (hi - lo > 0.005) {
         const double mid = 0.5 * (lo + hi);
