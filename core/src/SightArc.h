@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <glm/glm.hpp>
 
@@ -33,21 +34,35 @@ double ownTriangleCells(glm::dvec2 gridB);
 double endFractionOf(double lengthMeters, double cells, double ownCells);
 
 /// f(t) for every t in (t0, t1) where the grid segment origin + t · dir crosses a
-/// cell edge or diagonal (an integer x, y or x − y), unsorted: the surface is linear
-/// along the segment between them. Nothing for a segment over a million cells long
-/// (no sight line is).
-template <class F>
-void forEachCellCrossing(glm::dvec2 origin, glm::dvec2 dir, double t0, double t1, F&& f) {
+/// cell edge or diagonal (an integer x, y or x − y): the surface is linear along the
+/// segment between them. The crossings of the x lines come in increasing t, then
+/// those of the y lines, then those of the diagonals, each family followed by a call
+/// of endFamily(). Nothing for a segment over a million cells long (no sight line
+/// is).
+template <class F, class E>
+void forEachCellCrossing(glm::dvec2 origin, glm::dvec2 dir, double t0, double t1, F&& f,
+                         E&& endFamily) {
     auto crossings = [&](double o, double d) {
         if (d == 0.0) return;
         const double a = o + t0 * d, b = o + t1 * d;
         const double lo = std::min(a, b), hi = std::max(a, b);
         if (!(hi - lo < 1e6)) return;
-        for (double line = std::floor(lo) + 1.0; line < hi; line += 1.0) f((line - o) / d);
+        const double first = std::floor(lo) + 1.0, last = std::ceil(hi) - 1.0;
+        if (d > 0.0)
+            for (double line = first; line < hi; line += 1.0) f((line - o) / d);
+        else
+            for (double line = last; line > lo; line -= 1.0) f((line - o) / d);
     };
     crossings(origin.x, dir.x);
+    endFamily();
     crossings(origin.y, dir.y);
+    endFamily();
     crossings(origin.x - origin.y, dir.x - dir.y);
+    endFamily();
+}
+template <class F>
+void forEachCellCrossing(glm::dvec2 origin, glm::dvec2 dir, double t0, double t1, F&& f) {
+    forEachCellCrossing(origin, dir, t0, t1, std::forward<F>(f), [] {});
 }
 
 }  // namespace terracast::detail

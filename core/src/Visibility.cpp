@@ -21,14 +21,20 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Where a straight grid-space segment (t in [t0, t1]) crosses cell edges and
-/// diagonals: the t of every crossing of an integer x, y or x − y, sorted.
+/// diagonals: the t of every crossing of an integer x, y or x − y, sorted (each
+/// family of lines comes sorted, and is merged into those before).
 void breakpoints(const GridRay& seg, double t0, double t1, std::vector<double>& out) {
     out.clear();
     out.push_back(t0);
-    detail::forEachCellCrossing(glm::dvec2(seg.origin), glm::dvec2(seg.dir), t0, t1,
-                                [&](double t) { out.push_back(t); });
+    std::size_t sorted = out.size();
+    detail::forEachCellCrossing(
+        glm::dvec2(seg.origin), glm::dvec2(seg.dir), t0, t1, [&](double t) { out.push_back(t); },
+        [&] {
+            std::inplace_merge(out.begin(), out.begin() + std::ptrdiff_t(sorted), out.end());
+            sorted = out.size();
+        });
     out.push_back(t1);
-    std::sort(out.begin(), out.end());
+    std::inplace_merge(out.begin(), out.begin() + std::ptrdiff_t(sorted), out.end());
 }
 
 }  // namespace
