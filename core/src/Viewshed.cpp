@@ -20,6 +20,7 @@
 #include <terracast/core/Check.h>
 #include <terracast/core/LargeBuffer.h>
 #include <terracast/core/MinMaxPyramid.h>
+#include <terracast/core/Wgs84.h>
 
 #include "CurvedEarthFilter.h"
 #include "SightArc.h"
@@ -58,18 +59,32 @@ double minimumTargetHeight(const Terrain& terrain, const HoleTiles& holes, const
     if (atGround) return 0.0;
     const SightLine line(terrain, holes, world, observer,
                          world.worldFromGrid(glm::dvec3(grid, ground)), grid);
+    // Raising B by h raises the line over a point at fraction f by f·h on the flat
+    // Earth; on the round one, to first order in L/R, by f·h (1 − s (1 − f) L / R),
+    // s = (z_B + h − z_A) / L the slope of the raised line (its points move along
+    // B's vertical, which leans towards B by (1 − f) L / R there; a line falling
+    // towards B rises more).
+    const std::vector<SightProfilePoint> profile = line.profile();
+    const double length = line.lengthMeters();
+    const double lean = terrain.round() ? length / wgs84::kMeanRadiusMeters : 0.0;
+    const double slope = profile.size() > 1 && length > 0.0
+                             ? (profile.back().lineHeight - profile.front().lineHeight) / length
+                             : 0.0;
     double estimate = 0.0;
-    for (const SightProfilePoint& p : line.profile()) {
+    for (const SightProfilePoint& p : profile) {
         if (!(p.fraction > 1e-9 && p.fraction < 1.0 - 1e-9) || std::isnan(p.terrainHeight))
             continue;
-        estimate = std::max(estimate, (p.terrainHeight - p.lineHeight) / p.fraction);
+        const double flat = (p.terrainHeight - p.lineHeight) / p.fraction;
+        if (flat > 0.0)  // (the correction is for heights to add, not the line's clearance)
+            estimate = std::max(estimate,
+                                flat * (1.0 + (slope + flat / length) * (1.0 - p.fraction) * lean));
     }
     // A bracket [lo, hi] (hidden at lo, seen at hi) of 5 mm around the estimate,
     // widened by steps from 5 mm growing fourfold where it does not hold, then
     // bisected: bisecting up from the ground took 15 lines and more. (The estimate
-    // is exact on the flat Earth; on the round one a line over a point rises by a
-    // little more than f·h, and the estimate is high by up to a few parts in 10^4:
-    // within 2.5 mm for about half of Mt Hood's hidden targets.)
+    // is exact on the flat Earth; on Mt Hood's round one it is within 2.5 mm for
+    // half of the hidden targets and never 3 cm low: the knot polyline of the raised
+    // line is not quite the raised polyline.)
     double lo = std::max(estimate - 0.0025, 0.0), hi = estimate + 0.0025, step = 0.005;
     if (seen(hi)) {
         while (lo > 0.0 && seen(lo)) {
