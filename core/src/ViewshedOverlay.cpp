@@ -27,7 +27,8 @@ ViewshedTintStats tintViewshed(RgbImage& image, const Terrain& viewTerrain, cons
             // The grid point hit: (i, j, height not exaggerated).
             const glm::dvec3 g = round ? hits.hitRays[p].gridPoint() : hitPointGrid(rays(x, y), hit);
             const bool clear =
-                SightLine(real, holes, realWorld, origin, realWorld.worldFromGrid(g)).clear(stats);
+                SightLine(real, holes, realWorld, origin, realWorld.worldFromGrid(g), glm::dvec2(g))
+                    .clear(stats);
             ++tested;
             seen += clear;
             std::uint8_t* c = &image.rgb[p * 3];

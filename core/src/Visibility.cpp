@@ -190,8 +190,8 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
     : _terrain(terrain), _holes(holes) {
     _lengthMeters = glm::length(to - origin.point);
     _gridA = origin.grid;
-    _gridB = toGrid ? *toGrid : glm::dvec2(world.gridFromWorld(to));
     if (terrain.round()) {
+        _gridB = toGrid ? *toGrid : glm::dvec2(world.gridFromWorld(to));
         _curve = detail::sightArc(origin, to);
         _lengthMeters = _curve.dirLength;
         _schedule = KnotSchedule::make(*terrain.globe, std::max(1.0, _curve.dirLength));
@@ -199,6 +199,7 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
     } else {
         const glm::dvec3 a = world.gridFromWorld(origin.point), b = world.gridFromWorld(to);
         _flat = {glm::vec3(a), glm::vec3(b - a)};
+        _gridB = toGrid ? *toGrid : glm::dvec2(b);
     }
     _endFraction = detail::endFractionOf(_lengthMeters, glm::length(_gridB - _gridA),
                                          detail::ownTriangleCells(_gridB));
