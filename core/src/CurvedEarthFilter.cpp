@@ -65,7 +65,7 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::boundAt(glm::dvec2 gr
     if (!(off.x + off.y < 1.0 + 0.01 * (std::abs(ab.x) + std::abs(ab.y)))) return std::nullopt;
     const double ez = mid.z - (_zA + tm * (zBOf(grid, z) - _zA) + dropAt(q));
     Bound b;
-    b.sag = KnotSchedule::sagBound(1.0, length);
+    b.sag = KnotSchedule::sagBound(1.0, length, KnotSchedule::Use::Sight);
     b.e = 1.5 * (std::abs(ez) + _slope.x * off.x + _slope.y * off.y) / (4.0 * tm * (1.0 - tm)) +
           b.sag * (1.0 + _slope.x / _cellMeters.x + _slope.y / _cellMeters.y) +
           _drop * glm::dot(_cellMeters, _cellMeters) * 0.5 + 0.05;
@@ -132,7 +132,7 @@ std::optional<CurvedEarthFilter::Bound> CurvedEarthFilter::blockBound(
                          std::max(std::abs(double(j0) - a.y), std::abs(double(j1) - a.y)));
     const double own = detail::ownTriangleCells(glm::dvec2(i0, j0));  // every sample's
     Bound b;
-    b.sag = KnotSchedule::sagBound(1.0, lHi);
+    b.sag = KnotSchedule::sagBound(1.0, lHi, KnotSchedule::Use::Sight);
     b.e = eHi + (eHi - eLo) + 0.01;
     b.tEndLow = detail::endFractionOf(lHi, glm::length(far) * (1.0 + 1e-12), own);
     b.tEndHigh = detail::endFractionOf(lLo, glm::length(off) * (1.0 - 1e-12), own);

@@ -16,9 +16,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// The least radius of curvature of WGS84 (meridian at the equator), b² / a.
 constexpr double kMinRadiusMeters =
     wgs84::kSemiMinorMeters * wgs84::kSemiMinorMeters / wgs84::kSemiMajorMeters;
-/// The polyline's sag budget: kSagFloorMeters + kSagPerMeter · t (header comment).
+/// The polyline's sag budget: kSagFloorMeters + ε · t, ε per KnotSchedule::Use
+/// (header comment).
 constexpr double kSagFloorMeters = 0.005;
-constexpr double kSagPerMeter = 2e-6;
+double sagPerMeter(KnotSchedule::Use use) { return use == KnotSchedule::Use::View ? 4e-6 : 2e-6; }
 constexpr double kMaxLatitudeForScheduleDeg = 75.0;
 }  // namespace
 
@@ -76,20 +77,22 @@ int KnotSchedule::segmentOf(double z) const {
     return n;
 }
 
-KnotSchedule KnotSchedule::make(const Globe& globe, double maxDirLength) {
+KnotSchedule KnotSchedule::make(const Globe& globe, double maxDirLength, Use use) {
     const double phi = glm::radians(std::min(globe.maxAbsLatDeg(), kMaxLatitudeForScheduleDeg));
     const double spread = 1.0 + std::tan(phi);
     const double d = std::max(maxDirLength, 1.0);
     KnotSchedule s;
+    s.use = use;
     // Segment length L(t) = sqrt(8 R (δ0 + ε t) / Φ) in world metres, in depth units.
     s.a = std::sqrt(8.0 * kMinRadiusMeters * kSagFloorMeters / spread) / d;
-    s.b = 2.0 * kMinRadiusMeters * kSagPerMeter / (spread * d);
+    s.b = 2.0 * kMinRadiusMeters * sagPerMeter(use) / (spread * d);
     return s;
 }
 
-double KnotSchedule::sagBound(double z, double maxDirLength) {
+double KnotSchedule::sagBound(double z, double maxDirLength, Use use) {
     // The closed form's segments are up to b longer than L(t): (1 + b / a)² ≤ 1.1.
-    return 1.1 * (kSagFloorMeters + kSagPerMeter * std::max(z, 0.0) * std::max(maxDirLength, 1.0));
+    return 1.1 *
+           (kSagFloorMeters + sagPerMeter(use) * std::max(z, 0.0) * std::max(maxDirLength, 1.0));
 }
 
 bool EarthBox::clip(glm::dvec3 o, glm::dvec3 d, double pad, double& zEnter, double& zExit) const {

@@ -47,7 +47,7 @@ PrimaryEarthRays::Cell::Cell(const PrimaryEarthRays& rays, int cellX, int cellY)
     : Cell(rays, double(cellX) * kStep, double(cellY) * kStep, kStep, KnotSchedule{}) {
     double longest = 1.0;
     for (const CurvedRay& corner : _corners) longest = std::max(longest, corner.dirLength);
-    _schedule = KnotSchedule::make(*rays._terrain.globe, longest);
+    _schedule = KnotSchedule::make(*rays._terrain.globe, longest, KnotSchedule::Use::View);
 }
 
 PrimaryEarthRays::Cell::Cell(const PrimaryEarthRays& rays, double x0, double y0, double size,
@@ -292,7 +292,8 @@ bool ExactEarthSegments::segment(int k, GridRay& out) const {
 
 EarthRayContext earthRayContext(const Terrain& terrain) {
     TERRACAST_CHECK(terrain.globe != nullptr);
-    return {KnotSchedule::make(*terrain.globe, 1.0), terrainBounds(terrain)};
+    return {KnotSchedule::make(*terrain.globe, 1.0, KnotSchedule::Use::View),
+            terrainBounds(terrain)};
 }
 
 PathHit castEarthRay(const Terrain& terrain, const EarthRayContext& context, const CurvedRay& ray,

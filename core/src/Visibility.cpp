@@ -194,7 +194,8 @@ SightLine::SightLine(const Terrain& terrain, const HoleTiles& holes, const World
         _gridB = toGrid ? *toGrid : glm::dvec2(world.gridFromWorld(to));
         _curve = detail::sightArc(origin, to);
         _lengthMeters = _curve.dirLength;
-        _schedule = KnotSchedule::make(*terrain.globe, std::max(1.0, _curve.dirLength));
+        _schedule = KnotSchedule::make(*terrain.globe, std::max(1.0, _curve.dirLength),
+                                       KnotSchedule::Use::Sight);
         _nearI = origin.nearI;
     } else {
         const glm::dvec3 a = world.gridFromWorld(origin.point), b = world.gridFromWorld(to);

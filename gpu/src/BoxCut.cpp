@@ -481,7 +481,7 @@ void buildRoundCut(const Terrain& terrain, const Camera& camera, const BoxCut& c
     v.pixelAngle = 2.0 * v.tanY / double(camera.height);
     v.maxDirLength = std::sqrt(1.0 + v.tanX * v.tanX + v.tanY * v.tanY);
     v.mapError = terrain.globe->mapErrorMeters();
-    v.schedule = KnotSchedule::make(*terrain.globe, v.maxDirLength);
+    v.schedule = KnotSchedule::make(*terrain.globe, v.maxDirLength, KnotSchedule::Use::View);
 
     out.rasterBoxes.clear();
     out.fullscreenBoxes.clear();

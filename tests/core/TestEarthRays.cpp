@@ -2,6 +2,7 @@
 // Globe's maps against GeographicLib, and castPath against brute force over each
 // segment's cells.
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <GeographicLib/Geocentric.hpp>
@@ -21,8 +22,11 @@ TEST_CASE("KnotSchedule: segmentOf finds the segment holding a depth, segments g
           "[round]") {
     const LonLatGridGeography geography({7.0, 0.001, 46.0, -0.001}, 100);
     const auto globe = Globe::create(geography, 100, 100);
-    for (const double maxDir : {1.0, 1.4, 6.0}) {
-        const KnotSchedule s = KnotSchedule::make(*globe, maxDir);
+    for (const auto& [maxDir, use] :
+         {std::pair{1.0, KnotSchedule::Use::View}, std::pair{1.4, KnotSchedule::Use::View},
+          std::pair{6.0, KnotSchedule::Use::View}, std::pair{1.0, KnotSchedule::Use::Sight},
+          std::pair{6.0, KnotSchedule::Use::Sight}}) {
+        const KnotSchedule s = KnotSchedule::make(*globe, maxDir, use);
         REQUIRE(s.depth(0) == 0.0);
         for (const double z : {0.0, 1e-9, 1.0, 700.0, 712.0, 5e3, 1e5, 3e5, 1.2e7, 4e7}) {
             const int k = s.segmentOf(z);
@@ -38,6 +42,71 @@ TEST_CASE("KnotSchedule: segmentOf finds the segment holding a depth, segments g
             REQUIRE(sag <= s.sagBound(s.depth(k + 1), maxDir));
         }
     }
+}
+
+TEST_CASE(
+    "KnotSchedule: a polyline through exact knots stays within sagBound of its ray, on lon/lat "
+    "grids from the equator to 75 degrees, any heading and elevation",
+    "[round]") {
+    // What every walk relies on (EarthRays.h): at each depth z of segment k, the point
+    // of the chord between the exact knots k and k + 1 lies within sagBound of the
+    // ray's own point at z, in metres. Measured on ECEF points, so the grid's own
+    // distortions (the meridians' convergence, the metres per column shrinking with
+    // latitude) count as they do for the walk.
+    double worstShare = 0.0;
+    for (const double lat : {0.5, 30.0, 46.0, 60.0, 75.0}) {
+        double worstHere = 0.0;
+        // 3° square grids of 0.01° cells, their north edge at `lat` + 1.5°.
+        const auto round = test::makeRoundTerrain(300, 300, 5, 0.0, 7.0, lat + 1.5, 0.01);
+        const Terrain terrain = round->terrain();
+        const Globe& globe = *round->globe;
+        for (const auto& [refraction, use] :
+             {std::pair{0.0, KnotSchedule::Use::View}, std::pair{0.13, KnotSchedule::Use::View},
+              std::pair{0.13, KnotSchedule::Use::Sight}}) {
+            for (const double heading : {0.0, 45.0, 90.0, 135.0, 200.0, 290.0}) {
+                for (const double elevation : {-60.0, -2.0, -0.3, 0.0, 1.0}) {
+                    const glm::dvec2 ll = round->lonLatAt(150.0, 150.0);
+                    const glm::dvec3 origin =
+                        wgs84::ecefFromLonLatHeight(glm::dvec3(ll, elevation < -10.0 ? 90e3 : 3e3));
+                    const wgs84::Enu enu = wgs84::enuAt(ll.x, ll.y);
+                    const double h = glm::radians(heading), e = glm::radians(elevation);
+                    // Directions up to 1.4 long, as a wide view's corner rays are.
+                    const glm::dvec3 dir =
+                        1.4 * (enu.east * (std::sin(h) * std::cos(e)) +
+                               enu.north * (std::cos(h) * std::cos(e)) + enu.up * std::sin(e));
+                    const CurvedRay ray = CurvedRay::make(origin, dir, enu.up, refraction);
+                    const KnotSchedule s = KnotSchedule::make(globe, ray.dirLength, use);
+                    const double nearI = 150.0;
+                    // Out to 300 km, or the grid's edge.
+                    for (int k = 0; s.depth(k) * ray.dirLength < 300e3; ++k) {
+                        const glm::dvec3 a = gridPointOf(terrain, ray, s.depth(k), nearI);
+                        const glm::dvec3 b = gridPointOf(terrain, ray, s.depth(k + 1), nearI);
+                        if (!(a.x > 0.0 && a.x < 299.0 && a.y > 0.0 && a.y < 299.0 && b.x > 0.0 &&
+                              b.x < 299.0 && b.y > 0.0 && b.y < 299.0))
+                            continue;
+                        for (int q = 1; q < 16; ++q) {
+                            const double f = q / 16.0;
+                            const double z = s.depth(k) + f * (s.depth(k + 1) - s.depth(k));
+                            const glm::dvec3 chord = a + f * (b - a);
+                            const double off =
+                                glm::length(globe.ecefAt(glm::dvec2(chord), chord.z) - ray.at(z));
+                            const double share = off / s.sagBound(z, ray.dirLength);
+                            INFO("lat " << lat << " heading " << heading << " elevation "
+                                        << elevation << " k " << refraction << " depth "
+                                        << z * ray.dirLength << " m: " << off << " m off");
+                            REQUIRE(share <= 1.0);
+                            worstShare = std::max(worstShare, share);
+                            worstHere = std::max(worstHere, share);
+                        }
+                    }
+                }
+            }
+        }
+        std::printf("polyline at %.1f: worst sag %.2f of sagBound\n", lat, worstHere);
+    }
+    // The bound is not loose by more than a factor of 3 somewhere (it sets the cost).
+    std::printf("polyline: worst sag %.2f of sagBound\n", worstShare);
+    CHECK(worstShare > 0.33);
 }
 
 TEST_CASE("Globe: a lon/lat grid's ECEF equals GeographicLib's, and the inverse returns it",
@@ -355,7 +424,8 @@ TEST_CASE("castPath: a crossing between two segments at their knot is a hit ther
     const auto owned = test::makeRoundTerrain(40, 30, 4, 0.0, 7.0, 46.0, 0.01);
     const Terrain terrain = owned->terrain(1.0, 0.13);
     const double dirLength = 1000.0;
-    const KnotSchedule schedule = KnotSchedule::make(*terrain.globe, dirLength);
+    const KnotSchedule schedule =
+        KnotSchedule::make(*terrain.globe, dirLength, KnotSchedule::Use::View);
     const glm::dvec2 q(20.3, 15.6);
     const double ground = *surfaceHeight(terrain.heights, q.x, q.y);
     const CrackedSegments cracked(schedule, q, ground, 5e-4);

@@ -23,15 +23,20 @@
 // with the meridians' convergence (κ ≤ tan φ / R); the schedule's segment at
 // distance t is L(t) = sqrt(8 R_min (δ0 + ε t) / Φ), Φ = 1 + tan φ_max (φ_max the
 // grid's highest |latitude|, capped at 75°), so the sag stays below δ0 + ε t with
-// δ0 = 5 mm and ε = 2e-6: 5 mm near the camera, 0.2 m at 100 km, 0.6 m at 300 km,
-// far inside the tolerance of max(2 m, 0.1 % of the distance) of DESIGN.md. (Over
-// 75° the sideways sag grows with tan φ / Φ: 2.4 × at 85°, 11 × at 89°, where a
-// lon/lat grid's cells shrink to slivers; still within the tolerance.)
+// δ0 = 5 mm. ε depends on what the rays are for (KnotSchedule::Use): 4e-6 for the
+// views' rays (render, pick, the GPU's boxes: 5 mm near the camera, 0.4 m at
+// 100 km, 1.2 m at 300 km), 2e-6 for sight lines (viewshed, los, labels, the
+// overlay: 0.2 m at 100 km), whose verdict at a grazing line is the answer itself
+// and whose cost is the filter's, not the exact walk's. Both are far inside the
+// tolerance of max(2 m, 0.1 % of the distance) of DESIGN.md. (Over 75° the sideways
+// sag grows with tan φ / Φ: 2.4 × at 85°, 11 × at 89°, where a lon/lat grid's cells
+// shrink to slivers; still within the tolerance.)
 // Terrain that a straight ray grazes at an angle α is reached within
-// (δ0 + ε t) / sin α of the exact distance: within 0.1 % for α > 0.12° far away
-// and within 2 m for α > 0.15° near the camera. (Halving the budget costs 20 % more
-// segment crossings per ray; the floor δ0 went from 2 cm to 5 mm for 2–3 % of the
-// round cast, BENCHMARKS.md.)
+// (δ0 + ε t) / sin α of the exact distance: within 0.1 % for α > 0.23° far away
+// (0.12° for a sight line) and within 2 m for α > 0.15° near the camera. (A view's
+// ε went from 2e-6 to 4e-6 for 4–6 % of the round cast, the floor δ0 from 2 cm to
+// 5 mm at a cost of 2–3 %, BENCHMARKS.md; tests/core/TestEarthRays.cpp measures the
+// polyline against its ray.)
 
 #include <glm/glm.hpp>
 
@@ -76,8 +81,12 @@ struct CurvedRay {
 /// The knots of a frame's rays: knot k at depth z_k = k · (a + b · k), so a
 /// segment at depth z is about sqrt(a² + 4 b z) long (see the header comment).
 struct KnotSchedule {
+    /// What the rays are for, which sets the sag budget's ε (the header comment).
+    enum class Use { View, Sight };
+
     double a = 712.0;  ///< first segment's length (depth units)
     double b = 12.7;   ///< growth
+    Use use = Use::View;
 
     double depth(int k) const { return double(k) * (a + b * double(k)); }
     /// The k with depth(k) <= z < depth(k + 1) (0 for z <= 0).
@@ -92,11 +101,13 @@ struct KnotSchedule {
         return segmentOf(z);
     }
     /// The schedule for rays of the round Earth over `globe` whose directions are at
-    /// most `maxDirLength` long.
-    static KnotSchedule make(const Globe& globe, double maxDirLength);
-    /// Upper bound of the polyline's sag below or beside the curve at depth z, metres.
-    /// (The same for every schedule: the schedules are made to keep it.)
-    static double sagBound(double z, double maxDirLength);
+    /// most `maxDirLength` long, for `use`.
+    static KnotSchedule make(const Globe& globe, double maxDirLength, Use use);
+    /// Upper bound of the polyline's sag below or beside the curve at depth z, metres,
+    /// for the schedules of `use` (all of them are made to keep it).
+    static double sagBound(double z, double maxDirLength, Use use);
+    /// sagBound for this schedule's use.
+    double sagBound(double z, double maxDirLength) const { return sagBound(z, maxDirLength, use); }
 };
 
 /// A conservative box around a part of the terrain in the world frame: every point
