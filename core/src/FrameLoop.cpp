@@ -114,6 +114,7 @@ Status FrameLoop::stream(const CameraSource& next, const Consumer& consume) {
         stats.castMs = stats.cast.castMs;
         stats.frameMs = msSince(frameStart);
         consume(k, *current, hits, stats);
+        if (_source && !startDistance.empty()) _source->recycle(std::move(startDistance));
         if (!following) {
             following = next(true);
             request(k + 1, following);

@@ -389,7 +389,7 @@ Status DistancePass::submit(const Camera& camera, std::uint64_t frameIndex) {
     return checkGlError("DistancePass::submit");
 }
 
-Result<DistanceFrame> DistancePass::fetch() {
+Result<DistanceFrame> DistancePass::fetch(std::vector<float> reuse) {
     using R = Result<DistanceFrame>;
     Impl& m = *_impl;
     TERRACAST_CHECK(std::this_thread::get_id() == m.thread);
@@ -410,6 +410,7 @@ Result<DistanceFrame> DistancePass::fetch() {
 
     DistanceFrame frame = std::move(slot.frame);
     const int w = frame.width, h = frame.height;
+    frame.startDistance = std::move(reuse);  // every element is written below
     frame.startDistance.resize(std::size_t(w) * std::size_t(h));
     glBindBuffer(GL_PIXEL_PACK_BUFFER, slot.pbo);
     const auto* gl = static_cast<const float*>(

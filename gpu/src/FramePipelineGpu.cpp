@@ -25,6 +25,9 @@ class GpuStartDistances final : public StartDistanceSource {
         d.boxes = frame->stats.boxesDrawn;
         return d;
     }
+    void recycle(std::vector<float> distances) override {
+        _pipeline->recycle(std::move(distances));
+    }
     std::string summary() const override { return _pipeline->contextSummary(); }
 
   private:

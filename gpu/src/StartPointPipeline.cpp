@@ -29,6 +29,7 @@ struct StartPointPipeline::Impl {
     std::deque<Request> queue;
     std::set<std::uint64_t> inFlight;  // requested, not yet finished
     std::map<std::uint64_t, Result<DistanceFrame>> results;
+    std::vector<std::vector<float>> spare;  // recycled distance buffers
     std::optional<BoxCut> newCut;
     bool stop = false;
     std::thread thread;
@@ -82,7 +83,15 @@ struct StartPointPipeline::Impl {
             }
             const std::uint64_t index = submitted.front();
             submitted.pop_front();
-            finish(index, pass->fetch());
+            std::vector<float> reuse;
+            {
+                std::lock_guard lock(mutex);
+                if (!spare.empty()) {
+                    reuse = std::move(spare.back());
+                    spare.pop_back();
+                }
+            }
+            finish(index, pass->fetch(std::move(reuse)));
         }
         pass.reset();
         context->releaseCurrent();
@@ -150,6 +159,12 @@ Result<DistanceFrame> StartPointPipeline::wait(std::uint64_t frameIndex) {
     Result<DistanceFrame> r = std::move(it->second);
     _impl->results.erase(it);
     return r;
+}
+
+void StartPointPipeline::recycle(std::vector<float> distances) {
+    std::lock_guard lock(_impl->mutex);
+    if (_impl->spare.size() < std::size_t(DistancePass::kRingSize) && distances.capacity() > 0)
+        _impl->spare.push_back(std::move(distances));
 }
 
 void StartPointPipeline::setCut(const BoxCut& cut) {

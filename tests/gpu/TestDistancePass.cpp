@@ -304,6 +304,20 @@ TEST_CASE("DistancePass: the PBO ring returns frames in order") {
     CHECK(fa.value().startDistance == refA.value().startDistance);
     CHECK(fb.value().startDistance == refB.value().startDistance);
     CHECK(!pass.fetch().ok());  // nothing pending is an error value
+
+    // A frame fetched into a buffer handed back: that storage (alive until fetch
+    // returns, so a fresh one could not share its address), every element written,
+    // whether the buffer was larger or smaller than the frame.
+    for (const std::size_t size : {std::size_t(10), std::size_t(97 * 31 * 2)}) {
+        std::vector<float> reuse(size, -12345.0f);
+        reuse.reserve(std::size_t(97) * 31);
+        const float* storage = reuse.data();
+        REQUIRE(pass.submit(b, 12).ok());
+        auto fc = pass.fetch(std::move(reuse));
+        REQUIRE(fc.ok());
+        CHECK(fc.value().startDistance.data() == storage);
+        CHECK(fc.value().startDistance == refB.value().startDistance);
+    }
     ctx->releaseCurrent();
 }
 

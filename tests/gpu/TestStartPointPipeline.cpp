@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstring>
 
 #include <catch2/catch.hpp>
@@ -29,7 +30,9 @@ Camera pathCamera(int k) {
 
 }  // namespace
 
-TEST_CASE("StartPointPipeline: a camera path equals the same cameras one by one") {
+TEST_CASE(
+    "StartPointPipeline: a camera path equals the same cameras one by one, in recycled buffers "
+    "too") {
     if (test::glDisabledByEnvironment()) {
         WARN("SKIPPED: TERRACAST_NO_GL=1");
         return;
@@ -40,6 +43,8 @@ TEST_CASE("StartPointPipeline: a camera path equals the same cameras one by one"
     constexpr int kFrames = 12;
 
     std::vector<std::vector<float>> piped(kFrames);
+    std::vector<const float*> recycled;  // the storage handed back
+    int reused = 0;
     {
         auto pipeline = StartPointPipeline::create(terrain);
         INFO((pipeline ? pipeline.value()->contextSummary() : pipeline.error()));
@@ -53,8 +58,19 @@ TEST_CASE("StartPointPipeline: a camera path equals the same cameras one by one"
             REQUIRE(f.ok());
             CHECK(f.value().frameIndex == std::uint64_t(k));
             CHECK(f.value().width == pathCamera(k).width);
-            piped[std::size_t(k)] = std::move(f.value().startDistance);
+            std::vector<float>& got = f.value().startDistance;
+            for (const float* r : recycled) reused += got.data() == r;
+            piped[std::size_t(k)] = got;
+            // Every other frame's buffer goes back, filled with what no pass writes:
+            // a later frame must overwrite all of it.
+            if (k % 2 == 0) {
+                std::fill(got.begin(), got.end(), -12345.0f);
+                recycled.push_back(got.data());
+                p.recycle(std::move(got));
+            }
         }
+        INFO(reused << " frames in recycled buffers");
+        CHECK(reused >= kFrames / 2 - 2);
         CHECK(!p.wait(999).ok());       // never requested: an error value, no hang
         p.request(500, pathCamera(3));  // left pending: the destructor must not hang
     }

@@ -56,6 +56,8 @@ class StartDistanceSource {
     virtual void request(std::uint64_t frameIndex, const Camera& camera) = 0;
     /// Frame `frameIndex`'s distances (once), or why the source failed.
     virtual Result<StartDistances> wait(std::uint64_t frameIndex) = 0;
+    /// Takes back a frame's distances, done with, for a later frame to fill.
+    virtual void recycle(std::vector<float> /*distances*/) {}
     /// One line for logs ("OpenGL 4.5 core, llvmpipe ..., EGL surfaceless").
     virtual std::string summary() const = 0;
 };

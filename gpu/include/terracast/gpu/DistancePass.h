@@ -70,9 +70,11 @@ class DistancePass {
     /// Issues the pass and its readback for `camera`; returns at once.
     /// @attention pending() < kRingSize (fetch first).
     Status submit(const Camera& camera, std::uint64_t frameIndex = 0);
-    /// Waits for the oldest submitted frame and returns it. Fails if none is
-    /// pending, on a GL error, or if the GPU does not finish within 60 s.
-    Result<DistanceFrame> fetch();
+    /// Waits for the oldest submitted frame and returns it, its distances in the
+    /// storage of `reuse` (a frame's distances handed back: no fresh pages per
+    /// frame). Fails if none is pending, on a GL error, or if the GPU does not
+    /// finish within 60 s.
+    Result<DistanceFrame> fetch(std::vector<float> reuse = {});
     /// Frames submitted and not yet fetched.
     int pending() const;
     /// submit() then fetch(). @attention pending() == 0.

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <terracast/core/Camera.h>
 #include <terracast/core/Result.h>
@@ -45,6 +46,9 @@ class StartPointPipeline {
     /// Blocks until frame `frameIndex` is done and hands it over (once). Fails at
     /// once for a frame never requested, or with the GL error that stopped it.
     Result<DistanceFrame> wait(std::uint64_t frameIndex);
+    /// Hands a frame's start distances back once they are no longer read: a later
+    /// frame's are written into that storage (a few are kept).
+    void recycle(std::vector<float> distances);
     /// Changes the cut for requests processed from now on.
     void setCut(const BoxCut& cut);
     /// The context's GlInfo::summary(), for the log.
