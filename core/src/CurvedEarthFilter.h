@@ -59,7 +59,7 @@ inline double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x;
 ///   E = 1.5 (|e_z| + S_i |δ_i| + S_j |δ_j|) / (4 t_m (1 − t_m))  (the parabola's peak,
 ///       with half again for what is not parabolic)
 ///     + sag (1 + S_i / s_i + S_j / s_j)  (the exact walk's knot polyline strays from the
-///       arc by KnotSchedule::sagBound; s the metres per cell)
+///       arc by KnotSchedule::sagBound for Use::Sight; s the metres per cell)
 ///     + c (s_i² + s_j²) / 2  (h' is linear on a cell, c d² is not: twice its error)
 ///     + 5 cm (float rounding, the terms of higher order).
 ///
