@@ -133,8 +133,10 @@ class RoundEarthReference {
     /// Distance along the unit ray to where it first crosses the surface (the
     /// union of the cells' triangles: from above, or from below after passing under
     /// it through a hole), or +inf. A ray that enters valid terrain from a hole
-    /// while below its height has not crossed the surface there.
-    double hitDistance(glm::dvec3 origin, glm::dvec3 dir, double tMax) const {
+    /// while below its height has not crossed the surface there. `fine`: steps of
+    /// 0.05 % of the distance (1 cm to 10 m) instead of 0.2 % (5 cm to a quarter
+    /// cell), for thin grazes (the opt-in sweep of TestRoundEarth.cpp).
+    double hitDistance(glm::dvec3 origin, glm::dvec3 dir, double tMax, bool fine = false) const {
         const auto& earth = GeographicLib::Geocentric::WGS84();
         struct State {
             bool valid = false, above = false;
@@ -166,7 +168,8 @@ class RoundEarthReference {
             // fifth of a percent of the distance (at least 5 cm): a grazing ray from
             // just above the ground dips under it for centimetres to metres, which a
             // quarter cell steps over.
-            const double step = std::min(_step, std::max(0.05, 2e-3 * t));
+            const double step = fine ? std::clamp(5e-4 * t, 0.01, std::min(_step, 10.0))
+                                     : std::min(_step, std::max(0.05, 2e-3 * t));
             t += std::max(step, prev.margin > 0.0 ? prev.margin : 0.0);
             const State s = stateAt(t);
             if (s.valid && prev.valid && s.above != prev.above) {

@@ -3,10 +3,17 @@
 // the DEM read by GDAL, within DESIGN.md's max(2 m, 0.1 % of the distance); and what
 // refraction and a view from space must show.
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
 #include <random>
+#include <string>
 #include <tuple>
+#include <vector>
 
+#include <gdal_priv.h>
 #include <gdal_utils.h>
+#include <ogr_spatialref.h>
 #include <catch2/catch.hpp>
 
 #include "CliSupport.h"
@@ -47,9 +54,10 @@ struct Agreement {
 };
 
 /// Renders `files` from `pose` with `extra` options and compares `samples` random
-/// pixels' --depth with the reference march.
+/// pixels' --depth with the reference march (RoundEarthReference::hitDistance, `fine`).
 Agreement compareWithReference(const std::vector<std::string>& files, const ReferencePose& pose,
-                               const std::string& extra, int samples, double tMax) {
+                               const std::string& extra, int samples, double tMax,
+                               bool fine = false) {
     TempDir dir;
     std::string fileArgs;
     for (const auto& f : files) fileArgs += quote(f) + " ";
@@ -67,7 +75,7 @@ Agreement compareWithReference(const std::vector<std::string>& files, const Refe
         const int x = int(rng() % unsigned(pose.width)), y = int(rng() % unsigned(pose.height));
         glm::dvec3 o, d;
         ref.pixelRay(pose, x + 0.5, y + 0.5, o, d);
-        const double want = ref.hitDistance(o, d, tMax);
+        const double want = ref.hitDistance(o, d, tMax, fine);
         const double got = depth[std::size_t(y * pose.width + x)];
         ++a.pixels;
         if (std::isfinite(want) != std::isfinite(got)) {
@@ -268,5 +276,103 @@ TEST_CASE("Round Earth: the globe's limb, the poles and the antimeridian of a gl
                     INFO("pixel " << x << "," << y);
                     REQUIRE(std::isfinite(depth[std::size_t(y * pose.width + x)]));
                 }
+    }
+}
+
+namespace {
+
+/// The longitude and latitude span of a raster GDAL opens (its corners, edge
+/// midpoints and centre, each 2 % inside the grid).
+struct LonLatBox {
+    double lon0, lat0, lon1, lat1;
+};
+LonLatBox lonLatBoxOf(const std::string& dem) {
+    GDALAllRegister();
+    std::unique_ptr<GDALDataset> ds(GDALDataset::Open(dem.c_str(), GDAL_OF_RASTER));
+    REQUIRE(ds);
+    double gt[6];
+    REQUIRE(ds->GetGeoTransform(gt) == CE_None);
+    const OGRSpatialReference* crs = ds->GetSpatialRef();
+    REQUIRE(crs);
+    std::unique_ptr<OGRCoordinateTransformation> toLonLat;
+    if (!crs->IsGeographic()) {
+        OGRSpatialReference from(*crs), wgs84;
+        from.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        wgs84.SetWellKnownGeogCS("WGS84");
+        wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        toLonLat.reset(OGRCreateCoordinateTransformation(&from, &wgs84));
+        REQUIRE(toLonLat);
+    }
+    const double w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
+    LonLatBox box{1e9, 1e9, -1e9, -1e9};
+    for (const double fx : {0.02, 0.5, 0.98})
+        for (const double fy : {0.02, 0.5, 0.98}) {
+            double x = gt[0] + gt[1] * fx * w + gt[2] * fy * h;
+            double y = gt[3] + gt[4] * fx * w + gt[5] * fy * h;
+            if (toLonLat) REQUIRE(toLonLat->Transform(1, &x, &y));
+            box = {std::min(box.lon0, x), std::min(box.lat0, y), std::max(box.lon1, x),
+                   std::max(box.lat1, y)};
+        }
+    return box;
+}
+
+}  // namespace
+
+// Opt-in, hidden from ctest: the accuracy sweep of BENCHMARKS.md ("eighth stop"),
+//   TERRACAST_SWEEP=DEM[,DEM...] build/tests/terracast_tests "[sweep]"
+// Eight views per DEM (its south edge, its north-east corner, high above, 2 m above
+// its highest point at −0.5° and −2°, and three panoramas from there), 500 pixels
+// each, against the reference's finer march; each view must meet the thresholds.
+TEST_CASE("Round Earth: the accuracy sweep over the DEMs of TERRACAST_SWEEP (opt-in)",
+          "[.][sweep]") {
+    const char* list = std::getenv("TERRACAST_SWEEP");
+    // Run only when asked for: without DEMs to sweep, the request is wrong.
+    if (!list || !*list) FAIL("TERRACAST_SWEEP names no DEM (TERRACAST_SWEEP=a.tif,b.vrt)");
+    std::vector<std::string> dems;
+    for (std::string rest = list; !rest.empty();) {
+        const auto comma = rest.find(',');
+        dems.push_back(rest.substr(0, comma));
+        rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    }
+    for (const std::string& dem : dems) {
+        const RoundEarthReference ref(dem);
+        const LonLatBox box = lonLatBoxOf(dem);
+        // The highest point on a 200 × 200 lattice of the box.
+        double top = -1e9, topLon = 0, topLat = 0;
+        for (int a = 0; a < 200; ++a)
+            for (int b = 0; b < 200; ++b) {
+                const double lon = box.lon0 + (box.lon1 - box.lon0) * (a + 0.5) / 200;
+                const double lat = box.lat0 + (box.lat1 - box.lat0) * (b + 0.5) / 200;
+                if (const auto h = ref.terrainAt(lon, lat); h && *h > top)
+                    top = *h, topLon = lon, topLat = lat;
+            }
+        const double midLon = 0.5 * (box.lon0 + box.lon1), midLat = 0.5 * (box.lat0 + box.lat1);
+        const double span =
+            std::max((box.lat1 - box.lat0) * 111e3,
+                     (box.lon1 - box.lon0) * 111e3 * std::cos(glm::radians(midLat)));
+        const double relief = std::max(ref.maxHeight() - ref.minHeight(), 10.0);
+        const double dLat = box.lat1 - box.lat0, dLon = box.lon1 - box.lon0;
+        const std::vector<ReferencePose> poses = {
+            {box.lat0 + 0.03 * dLat, midLon, top + 0.3 * relief, 0.0, -8.0, 0.0, 50.0, 320, 180},
+            {box.lat1 - 0.01 * dLat, box.lon1 - 0.01 * dLon, top + 0.05 * relief + 20, 225.0, -3.0,
+             2.0, 60.0, 320, 180},
+            {midLat, midLon, top + 0.8 * span, 30.0, -60.0, 0.0, 45.0, 240, 240},
+            {topLat, topLon, top + 2.0, 77.0, -0.5, 0.0, 90.0, 360, 120},
+            {topLat, topLon, top + 2.0, 250.0, -2.0, 0.0, 30.0, 320, 120},
+            {topLat, topLon, top + 2.0, 110.0, -1.0, 0.0, 40.0, 360, 120},
+            {topLat, topLon, top + 2.0, 135.0, 0.0, 0.0, 30.0, 360, 120},
+            {topLat, topLon, top + 2.0, 20.0, -0.3, 0.0, 60.0, 360, 120},
+        };
+        for (const ReferencePose& pose : poses) {
+            const Agreement a =
+                compareWithReference({dem}, pose, "--refraction 0", 500, 5e6, /*fine=*/true);
+            std::printf("sweep %s %s: class %d/%d, within %d/%d, worst %.3g %%\n",
+                        dem.substr(dem.rfind('/') + 1).c_str(), cameraArgs(pose).c_str(),
+                        a.sameClass, a.pixels, a.closeEnough, a.bothHit, 100.0 * a.worstRelative);
+            std::fflush(stdout);
+            INFO(dem << " " << cameraArgs(pose));
+            CHECK(a.sameClass >= 0.995 * a.pixels);
+            CHECK(a.closeEnough >= 0.99 * a.bothHit);
+        }
     }
 }
