@@ -5,19 +5,17 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <memory>
 #include <random>
 #include <string>
 #include <tuple>
 #include <vector>
 
-#include <gdal_priv.h>
 #include <gdal_utils.h>
-#include <ogr_spatialref.h>
 #include <catch2/catch.hpp>
 
 #include "CliSupport.h"
 #include "ImageSupport.h"
+#include "RasterSupport.h"
 #include "RoundEarthReference.h"
 #include "io/IoTestSupport.h"
 
@@ -287,31 +285,13 @@ struct LonLatBox {
     double lon0, lat0, lon1, lat1;
 };
 LonLatBox lonLatBoxOf(const std::string& dem) {
-    GDALAllRegister();
-    std::unique_ptr<GDALDataset> ds(GDALDataset::Open(dem.c_str(), GDAL_OF_RASTER));
-    REQUIRE(ds);
-    double gt[6];
-    REQUIRE(ds->GetGeoTransform(gt) == CE_None);
-    const OGRSpatialReference* crs = ds->GetSpatialRef();
-    REQUIRE(crs);
-    std::unique_ptr<OGRCoordinateTransformation> toLonLat;
-    if (!crs->IsGeographic()) {
-        OGRSpatialReference from(*crs), wgs84;
-        from.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-        wgs84.SetWellKnownGeogCS("WGS84");
-        wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-        toLonLat.reset(OGRCreateCoordinateTransformation(&from, &wgs84));
-        REQUIRE(toLonLat);
-    }
-    const double w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
+    const Raster r = readRaster(dem);
     LonLatBox box{1e9, 1e9, -1e9, -1e9};
     for (const double fx : {0.02, 0.5, 0.98})
         for (const double fy : {0.02, 0.5, 0.98}) {
-            double x = gt[0] + gt[1] * fx * w + gt[2] * fy * h;
-            double y = gt[3] + gt[4] * fx * w + gt[5] * fy * h;
-            if (toLonLat) REQUIRE(toLonLat->Transform(1, &x, &y));
-            box = {std::min(box.lon0, x), std::min(box.lat0, y), std::max(box.lon1, x),
-                   std::max(box.lat1, y)};
+            const glm::dvec2 latLon = latLonAt(r, fx * r.width, fy * r.height);
+            box = {std::min(box.lon0, latLon.y), std::min(box.lat0, latLon.x),
+                   std::max(box.lon1, latLon.y), std::max(box.lat1, latLon.x)};
         }
     return box;
 }
