@@ -114,7 +114,7 @@ void buildCut(const Terrain& terrain, const Camera& camera, const BoxCut& cut, C
 // the pixel centre never exceeds the CPU's hit on the same pixel: the CPU hits at
 // depth z_h on its polyline (EarthRays.h), a point of the terrain inside the
 // node's box; the straight ray's point at the same depth lies within
-//   ρ(t) = sag bound (1.1 (5 mm + 2e-6 t)) + lattice blend tolerance
+//   ρ(t) = sag bound (1.1 (5 mm + 4e-6 t), a view's) + lattice blend tolerance
 //          (1.5 (2 cm + 4e-6 t), PrimaryEarthRays.h) + the Globe's map error
 //          + float rounding (2e-6 t) + 1 mm
 // of it, plus the refraction bend b(t) = (1 − cos κt) / κ. So each box is moved
